@@ -1,0 +1,1 @@
+"""RL training scripts (stable-baselines3 through ``gym.make``) and hyperparameters."""
