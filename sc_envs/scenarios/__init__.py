@@ -1,0 +1,1 @@
+"""Mission geometry: orbits, ground targets, pointing schedules."""
