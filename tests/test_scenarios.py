@@ -110,7 +110,7 @@ def test_access_respects_the_off_nadir_limit(default_pass):
     k = 250
     points = p.points_eci_m(k)
     off = np.degrees(off_nadir_angle_rad(p.r_eci_m[k], points))
-    np.testing.assert_array_equal(p.access[k], off <= 45.0)
+    np.testing.assert_array_equal(p.access[k], off <= p.geometry.off_nadir_max_deg)
 
 
 @pytest.mark.parametrize("limit_deg", [45.0, 62.0])
@@ -164,3 +164,33 @@ def test_region_grid_centre_is_the_city():
     city = GroundRegion("c", 10.0, 20.0)
     grid = region_grid_ecef(city, 11, 8e3)
     np.testing.assert_allclose(grid[5, 5], geodetic_to_ecef(np.radians(10.0), np.radians(20.0)))
+
+
+def test_default_scenario_meets_the_thesis_scale(default_pass):
+    s = build_schedule(default_pass)
+    assert s.n_observations >= 150 and len(s.regions_visited) >= 5
+    assert s.t_s[-1] <= 600.0
+
+
+def test_node_targets_mark_observations_and_zero_rate_neighbours(default_pass):
+    s = build_schedule(default_pass)
+    targets = s.node_targets(default_pass.t_s.size)
+    assert targets.q_mask.sum() == s.n_observations
+    np.testing.assert_allclose(np.linalg.norm(targets.q_desired, axis=-1), 1.0, atol=1e-12)
+    from sc_envs.dynamics.quaternion import quat_to_rotation_matrix
+    np.testing.assert_allclose(quat_to_rotation_matrix(targets.q_desired[s.nodes]),
+                               s.attitude_matrix, atol=1e-12)
+    for k in s.nodes:
+        assert targets.omega_mask[max(k - 1, 0):k + 2].all()
+    assert targets.omega_mask.sum() <= 3 * s.n_observations
+
+
+def test_random_task_is_seeded_and_schedulable():
+    from sc_envs.scenarios.pointing_schedule import random_task
+    a = random_task(np.random.default_rng(3))
+    b = random_task(np.random.default_rng(3))
+    assert a[0] == b[0] and a[1].points_per_region == b[1].points_per_region
+    schedule = build_schedule(EarthObservationPass(a[0]), a[1])
+    assert schedule.n_observations > 0
+    with pytest.raises(ValueError, match="n_regions"):
+        random_task(np.random.default_rng(0), n_regions=(0, 9))

@@ -76,7 +76,11 @@ class PassGeometry:
         inclination_deg: orbit inclination [deg] (thesis: 98.5, sun-synchronous).
         window_s: length of the observation window [s] (thesis: 10 minutes).
         node_step_s: time between schedule nodes [s] (thesis: K = 601 nodes, 1 s apart).
-        off_nadir_max_deg: access limit on the off-nadir angle [deg].
+        off_nadir_max_deg: access limit on the off-nadir angle [deg]. The default, 62 deg,
+            reproduces the thesis' "~10-minute window from the time when one of the 726 GPs
+            first becomes accessible to the time that none are accessible" for this pass
+            (measured: 610 s). A 45 deg limit keeps the cluster in view for only 278 s,
+            room for about 66 observations (tests/test_scenarios.py).
         earth_rotation_angle_at_epoch_rad: angle of ECEF x from ECI x at t = 0 [rad].
         crossing_time_s: time the ground track crosses the cluster centroid [s];
             ``None`` = mid-window.
@@ -90,7 +94,7 @@ class PassGeometry:
     inclination_deg: float = 98.5
     window_s: float = 600.0
     node_step_s: float = 1.0
-    off_nadir_max_deg: float = 45.0
+    off_nadir_max_deg: float = 62.0
     earth_rotation_angle_at_epoch_rad: float = 0.0
     crossing_time_s: float | None = None
     descending: bool = True

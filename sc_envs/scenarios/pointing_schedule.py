@@ -25,14 +25,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sc_envs.scenarios.earth_observation import EarthObservationPass, pointing_frame
+from sc_envs.constants import R_EARTH_M
+from sc_envs.dynamics.quaternion import QUAT_IDENTITY, rotation_matrix_to_quat
+from sc_envs.scenarios.earth_observation import (
+    GANGES_BRAHMAPUTRA_CITIES,
+    EarthObservationPass,
+    PassGeometry,
+    pointing_frame,
+)
 
 __all__ = [
     "THESIS_TABLE_3_4",
+    "NodeTargets",
     "PointingSchedule",
     "PowerLawSlewModel",
     "ScheduleOptions",
     "build_schedule",
+    "random_task",
     "rotation_angle_rad",
 ]
 
@@ -119,6 +128,44 @@ class PointingSchedule:
     @property
     def n_observations(self) -> int:
         return int(self.nodes.size)
+
+    @property
+    def attitude_quat(self) -> np.ndarray:
+        """Desired attitudes as canonical scalar-last quaternions (n_obs, 4)."""
+        return rotation_matrix_to_quat(self.attitude_matrix)
+
+    def node_targets(self, n_nodes: int) -> NodeTargets:
+        """Per-node desired attitude and rate, the schedule {t_k, q_bar, w_bar} of (3.14).
+
+        The desired rate is zero at and next to each observation node (thesis Sec. 3.3:
+        w_bar(t_{k-1}) = w_bar(t_k) = w_bar(t_{k+1}) = 0), to limit motion blur.
+        """
+        q_des = np.tile(QUAT_IDENTITY, (n_nodes, 1))
+        q_mask = np.zeros(n_nodes, dtype=bool)
+        q_des[self.nodes] = self.attitude_quat
+        q_mask[self.nodes] = True
+        omega_mask = np.zeros(n_nodes, dtype=bool)
+        for offset in (-1, 0, 1):
+            idx = self.nodes + offset
+            omega_mask[idx[(idx >= 0) & (idx < n_nodes)]] = True
+        return NodeTargets(q_des, q_mask, np.zeros((n_nodes, 3)), omega_mask)
+
+
+@dataclass(frozen=True)
+class NodeTargets:
+    """Desired states on the schedule's node grid.
+
+    Attributes:
+        q_desired: desired attitude at each node (K, 4); meaningful where ``q_mask``.
+        q_mask: nodes with an attitude target, the set K of (3.14) (K,).
+        omega_desired: desired body rate (K, 3) [rad/s]; meaningful where ``omega_mask``.
+        omega_mask: nodes with a rate target (K,).
+    """
+
+    q_desired: np.ndarray
+    q_mask: np.ndarray
+    omega_desired: np.ndarray
+    omega_mask: np.ndarray
 
 
 def _sweep_order(
@@ -235,3 +282,45 @@ def _earliest_node(prev_node, prev_attitude, access_point, r, v, point_eci, opts
         return None
     node = int(candidates[np.argmax(ok)])
     return node if node < n_nodes else None
+
+
+def random_task(
+    rng: np.random.Generator,
+    *,
+    n_regions: tuple[int, int] = (3, 6),
+    points_per_region: tuple[int, int] = (11, 33),
+    crossing_offset_s: float = 120.0,
+    cross_track_offset_m: float = 100e3,
+) -> tuple[PassGeometry, ScheduleOptions]:
+    """A seeded random variant of the Sec. 3.3 task, for randomised environments.
+
+    Draws, from ``rng`` only: which regions (a random subset of the six cities, size
+    uniform in ``n_regions``), the points per region (uniform in ``points_per_region``),
+    the crossing time (mid-window +/- ``crossing_offset_s``) and a cross-track offset of
+    the ground track from the cluster (uniform +/- ``cross_track_offset_m``, applied by
+    shifting every region's centre east-west by that distance).
+
+    Returns:
+        (geometry, options) to build ``EarthObservationPass(geometry)`` and its schedule.
+    """
+    lo, hi = n_regions
+    if not 1 <= lo <= hi <= len(GANGES_BRAHMAPUTRA_CITIES):
+        raise ValueError(f"random_task: n_regions must satisfy 1 <= lo <= hi <= "
+                         f"{len(GANGES_BRAHMAPUTRA_CITIES)}, got {n_regions!r}")
+    p_lo, p_hi = points_per_region
+    if not 1 <= p_lo <= p_hi:
+        raise ValueError(f"random_task: points_per_region must satisfy 1 <= lo <= hi, "
+                         f"got {points_per_region!r}")
+    count = int(rng.integers(lo, hi + 1))
+    chosen = np.sort(rng.choice(len(GANGES_BRAHMAPUTRA_CITIES), size=count, replace=False))
+    shift_m = float(rng.uniform(-cross_track_offset_m, cross_track_offset_m))
+    regions = []
+    for i in chosen:
+        city = GANGES_BRAHMAPUTRA_CITIES[i]
+        dlon = np.degrees(shift_m / (R_EARTH_M * np.cos(np.radians(city.latitude_deg))))
+        regions.append(type(city)(city.name, city.latitude_deg, city.longitude_deg + dlon))
+    base = PassGeometry()
+    crossing = 0.5 * base.window_s + float(rng.uniform(-crossing_offset_s, crossing_offset_s))
+    geometry = PassGeometry(regions=tuple(regions), crossing_time_s=crossing)
+    options = ScheduleOptions(points_per_region=int(rng.integers(p_lo, p_hi + 1)))
+    return geometry, options
