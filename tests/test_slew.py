@@ -1,0 +1,163 @@
+"""Minimum-Time Slew OCP (3.4)-(3.12) with PTR: analytic principal-axis optima, non-principal
+axes, constraints, regularisation and solver agreement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from baselines.scp.engine import PTRSettings, solve_ptr
+from baselines.scp.slew import (
+    MinTimeSlewProblem,
+    eigenaxis_time_s,
+    principal_axis_min_time_s,
+    solve_min_time_slew,
+)
+from sc_envs.dynamics.quaternion import attitude_error_angle_rad, axis_angle_to_quat
+from sc_envs.spacecraft import AgileImager
+
+VEHICLE = AgileImager()
+RHO_MAX, TAU_MAX = VEHICLE.wheel_momentum_max_Nms, VEHICLE.wheel_torque_max_Nm
+RANDOM_AXES = np.random.default_rng(2021).standard_normal((2, 3))
+
+
+def test_principal_axis_closed_form_values():
+    # x: ||A_r^T e_x||_1 = 2.72, J_xx = 8.5: a = 0.0192 rad/s², bang-bang for all θ <= 180°.
+    a_x = TAU_MAX * 2.72 / 8.5
+    theta = np.deg2rad(60.0)
+    assert principal_axis_min_time_s(VEHICLE, 0, theta) == pytest.approx(2 * np.sqrt(theta / a_x))
+    # z: ||A_r^T e_z||_1 = 1.04, J_zz = 6: ω_m = 0.8 * 1.04 / 6, momentum-limited above ~106°.
+    a_z, w_z = TAU_MAX * 1.04 / 6.0, RHO_MAX * 1.04 / 6.0
+    theta_switch = w_z**2 / a_z
+    assert np.rad2deg(theta_switch) == pytest.approx(106.0, abs=0.5)
+    big = np.deg2rad(170.0)
+    assert principal_axis_min_time_s(VEHICLE, 2, big) == pytest.approx(big / w_z + w_z / a_z)
+    # Continuous across the switch.
+    below = principal_axis_min_time_s(VEHICLE, 2, theta_switch * (1 - 1e-9))
+    above = principal_axis_min_time_s(VEHICLE, 2, theta_switch * (1 + 1e-9))
+    assert below == pytest.approx(above, rel=1e-8)
+
+
+@pytest.mark.parametrize("axis_index", [0, 1, 2])
+def test_eigenaxis_time_equals_closed_form_about_principal_axes(axis_index):
+    for angle in np.deg2rad([10.0, 120.0, 175.0]):
+        assert eigenaxis_time_s(VEHICLE, np.eye(3)[axis_index], angle) == pytest.approx(
+            principal_axis_min_time_s(VEHICLE, axis_index, angle), rel=1e-9)
+
+
+@pytest.mark.parametrize("angle_deg", [10.0, 75.0, 170.0])
+@pytest.mark.parametrize("axis_index", [0, 1, 2])
+def test_principal_axis_slew_matches_closed_form(axis_index, angle_deg):
+    """K = 30 leaves a node-spacing bias of +0.02 % (the bang-bang switch falls inside an FOH
+    interval); z at 170° is momentum-limited (bang-coast-bang)."""
+    result = solve_min_time_slew(np.eye(3)[axis_index], angle_deg, nodes=30)
+    assert result.converged, result.scp.message
+    exact = principal_axis_min_time_s(VEHICLE, axis_index, np.deg2rad(angle_deg))
+    assert abs(result.final_time_s / exact - 1.0) < 5e-3
+    assert result.scp.max_defect < 1e-6
+
+
+def _check_slew_solution(result, axis, angle_deg):
+    scp = result.scp
+    assert scp.converged and scp.iterations <= 20, scp.message
+    assert scp.max_defect < 1e-4
+    x, u = scp.x, scp.u
+    q_target = axis_angle_to_quat(axis, np.deg2rad(angle_deg))
+    assert attitude_error_angle_rad(q_target, x[-1, :4]) < 1e-6            # (3.12)
+    assert attitude_error_angle_rad(q_target, scp.x_propagated[-1, :4]) < 2e-4
+    assert np.allclose(x[0], np.r_[0, 0, 0, 1, np.zeros(7)], atol=1e-8)     # (3.11)
+    assert np.max(np.abs(x[-1, 4:7])) < 1e-8                                # ω(t_f) = 0
+    assert np.max(np.abs(x[:, 7:])) <= RHO_MAX * (1 + 1e-6)                 # (3.9)
+    assert np.max(np.abs(u)) <= TAU_MAX * (1 + 1e-6)                        # (3.10)
+    assert np.max(np.abs(np.linalg.norm(x[:, :4], axis=1) - 1)) < 1e-6
+    # Torque saturation: a minimum-time slew uses the wheels at their limits (Fig. 3.6).
+    assert np.mean(np.abs(u) > 0.99 * TAU_MAX) > 0.5
+
+
+@pytest.mark.parametrize("axis", [np.ones(3) / np.sqrt(3), *RANDOM_AXES],
+                         ids=["111", "random0", "random1"])
+def test_non_principal_60_degree_slews(axis):
+    axis = axis / np.linalg.norm(axis)
+    result = solve_min_time_slew(axis, 60.0)
+    _check_slew_solution(result, axis, 60.0)
+    # No slower than the fastest eigenaxis manoeuvre (feasible, so an upper bound), up to the
+    # node-spacing bias; the thesis notes the optimum is generally not an eigenaxis slew.
+    assert result.final_time_s <= eigenaxis_time_s(VEHICLE, axis, np.deg2rad(60.0)) * 1.001
+    assert 0 < result.energy_J <= result.peak_power_W * result.final_time_s
+    assert result.peak_power_W < 15.0 and result.energy_J < 150.0  # thesis Figs. 3.7-3.8
+
+
+def test_control_regularisation_changes_final_time_by_less_than_0p1_percent():
+    axis, angle = np.ones(3) / np.sqrt(3), np.deg2rad(60.0)
+    guess = eigenaxis_time_s(VEHICLE, axis, angle)
+    times = []
+    for weight in (0.0, 1e-3):
+        problem = MinTimeSlewProblem(VEHICLE, axis_angle_to_quat(axis, angle), 30,
+                                     t_f_guess_s=guess, control_weight_s=weight)
+        result = solve_ptr(problem, PTRSettings(max_iterations=40, compute_defect=False))
+        assert result.converged, result.message
+        times.append(result.t_f)
+    assert abs(times[1] / times[0] - 1) < 1e-3
+
+
+@pytest.mark.parametrize("omega_max", [0.02, 0.05])
+def test_slew_rate_bound(omega_max):
+    axis = np.ones(3) / np.sqrt(3)
+    free = solve_min_time_slew(axis, 60.0)
+    bounded = solve_min_time_slew(axis, 60.0, omega_max_rad_s=omega_max)
+    assert bounded.converged, bounded.scp.message
+    rates = np.linalg.norm(bounded.scp.x[:, 4:7], axis=1)
+    assert rates.max() <= omega_max * (1 + 1e-6)                            # (3.8)
+    assert bounded.final_time_s >= free.final_time_s * (1 - 1e-6)
+    # Rotating 60° at most at ω_max takes at least θ / ω_max.
+    assert bounded.final_time_s >= np.deg2rad(60.0) / omega_max * (1 - 1e-3)
+
+
+def test_clarabel_agrees_with_qoco():
+    axis = np.array([0.3, -0.5, 0.8])
+    qoco = solve_min_time_slew(axis, 60.0, solver="QOCO")
+    clarabel = solve_min_time_slew(axis, 60.0, solver="CLARABEL")
+    assert qoco.converged and clarabel.converged
+    assert clarabel.final_time_s == pytest.approx(qoco.final_time_s, rel=1e-5)
+
+
+@pytest.mark.parametrize("kwargs", [dict(axis=[0, 0, 0], angle_deg=30.0),
+                                    dict(axis=[1, 0, 0], angle_deg=float("nan")),
+                                    dict(axis=[1, 0, 0], angle_deg=0.0),
+                                    dict(axis=[1, 0, 0], angle_deg=30.0, nodes=2)])
+def test_bad_inputs_raise_value_error(kwargs):
+    with pytest.raises(ValueError):
+        solve_min_time_slew(**kwargs)
+
+
+@pytest.mark.parametrize("bounds", [dict(power_max_W=4.0), dict(energy_max_J=60.0),
+                                    dict(power_max_W=7.0, energy_max_J=80.0)],
+                         ids=["power", "energy", "both"])
+def test_power_and_energy_bounds(bounds):
+    """(3.27)-(3.28): the unconstrained 60° slew peaks at 9.99 W and uses 109 J."""
+    axis = np.ones(3) / np.sqrt(3)
+    free = solve_min_time_slew(axis, 60.0)
+    bounded = solve_min_time_slew(axis, 60.0, **bounds)
+    assert bounded.converged, bounded.scp.message
+    assert bounded.scp.max_defect < 1e-4
+    # Bounds hold at the nodes up to the last (converged, non-zero) trust-region step.
+    if "power_max_W" in bounds:
+        assert free.peak_power_W > bounds["power_max_W"]
+        assert bounded.peak_power_W <= bounds["power_max_W"] * 1.01
+    if "energy_max_J" in bounds:
+        assert free.energy_J > bounds["energy_max_J"]
+        assert bounded.energy_J <= bounds["energy_max_J"] * 1.01
+    assert bounded.final_time_s > free.final_time_s
+
+
+@pytest.mark.parametrize("axis", [np.array([0.0, 0.0, 1.0]), np.ones(3) / np.sqrt(3)],
+                         ids=["z", "111"])
+def test_half_turn_converges(axis):
+    """At θ = 180° a terminal constraint on q_v(t_f) itself loses rank; the error-quaternion
+    form used here does not."""
+    result = solve_min_time_slew(axis, 180.0)
+    assert result.converged and result.scp.iterations <= 20, result.scp.message
+    q_target = axis_angle_to_quat(axis, np.pi)
+    assert attitude_error_angle_rad(q_target, result.scp.x[-1, :4]) < 1e-6
+    assert result.scp.max_defect < 1e-4
+    assert result.final_time_s <= eigenaxis_time_s(VEHICLE, axis, np.pi) * 1.001
