@@ -19,6 +19,14 @@ _ENVS = {
         "vector_entry_point": "sc_envs.envs.slew_vector:SlewVectorEnv",
         "max_episode_steps": round(_SLEW_EPISODE_S / _SLEW_CONTROL_STEP_S),
     },
+    # The 600 s window of the Sec. 3.3 pass at 1 s control steps.
+    "sc_envs/MultiTargetPointing-v0": {
+        "entry_point": "sc_envs.envs.multi_target_pointing:MultiTargetPointingEnv",
+        "vector_entry_point": (
+            "sc_envs.envs.multi_target_pointing_vector:MultiTargetPointingVectorEnv"
+        ),
+        "max_episode_steps": 600,
+    },
     # 1.5 x the Edelbaum bound of the default 250 -> 550 km task (47.0 h) at 300 s steps;
     # the env truncates other tasks at their own limit (info["time_limit_steps"]).
     "sc_envs/OrbitRaise-v0": {
