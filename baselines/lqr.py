@@ -44,7 +44,7 @@ from sc_envs.dynamics.quaternion import (
     rotation_vector_to_quat,
     skew,
 )
-from sc_envs.spacecraft import AgileImager
+from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
 
 __all__ = [
     "THESIS_MISMATCH_INERTIA_KG_M2",
@@ -62,14 +62,6 @@ __all__ = [
     "tvlqr_torque",
     "vehicle_with_inertia",
 ]
-
-#: Perturbed "true" inertia J~ of (3.33) used in the thesis' open-loop vs LQR comparison
-#: (Table 3.6), against the nominal diag(8.5, 8.5, 6.0) of Table 3.1 [kg m^2].
-THESIS_MISMATCH_INERTIA_KG_M2 = np.array(
-    [[15.0, -1.0, 2.0], [-1.0, 7.0, -3.0], [2.0, -3.0, 9.0]]
-)
-THESIS_MISMATCH_INERTIA_KG_M2.setflags(write=False)
-
 
 def thesis_mismatch_inertia() -> np.ndarray:
     """A fresh copy of the thesis' mismatched inertia J~ of (3.33), shape (3, 3) [kg m^2]."""

@@ -15,11 +15,20 @@ import numpy as np
 from sc_envs.constants import G0_M_S2
 
 __all__ = [
+    "THESIS_MISMATCH_INERTIA_KG_M2",
     "AgileImager",
     "AreostationarySmallsat",
     "LowThrustSmallsat",
     "SolarSail",
 ]
+
+
+#: The thesis' "badly wrong" inertia model J~ of (3.33) [kg m^2], the truth in the
+#: tracking experiments of Sec. 3.3 (Table 3.6) while planners assume Table 3.1's J.
+THESIS_MISMATCH_INERTIA_KG_M2 = np.array(
+    [[15.0, -1.0, 2.0], [-1.0, 7.0, -3.0], [2.0, -3.0, 9.0]]
+)
+THESIS_MISMATCH_INERTIA_KG_M2.setflags(write=False)
 
 
 def _readonly(name: str, value, shape: tuple[int, ...] | None = None) -> np.ndarray:

@@ -60,7 +60,7 @@ from sc_envs.scenarios.pointing_schedule import (
     build_schedule,
     random_task,
 )
-from sc_envs.spacecraft import AgileImager
+from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
 
 __all__ = [
     "ARRAY_OPS",
@@ -92,11 +92,6 @@ N_OBS = 18
 #: Times to the targets are observed as min(Δt / TIME_OBS_SCALE_S, 1): gaps between
 #: observations in the default schedule are 2-15 s, and the first comes 21 s in.
 TIME_OBS_SCALE_S = 60.0
-#: The thesis' perturbed "true" inertia J̃ of (3.33) [kg m^2]. Same matrix as
-#: ``baselines.lqr.THESIS_MISMATCH_INERTIA_KG_M2`` (an env may not import baselines).
-THESIS_MISMATCH_INERTIA_KG_M2 = np.array([[15.0, -1.0, 2.0], [-1.0, 7.0, -3.0],
-                                          [2.0, -3.0, 9.0]])
-THESIS_MISMATCH_INERTIA_KG_M2.setflags(write=False)
 #: Control step = schedule node step (1 s, the thesis' K = 601 nodes over 600 s) [s].
 CONTROL_STEP_S = PassGeometry().node_step_s
 _GAMMA_ON = ("attitude", "rate")
