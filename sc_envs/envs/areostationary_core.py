@@ -1,0 +1,409 @@
+"""Simulation core of the areostationary phasing task (thesis Ch. 6): parameters, the Sec. 6.5
+initial-condition sampler, the sampled-data plant step, local observations, the global state
+and the per-agent reward. Pure functions on float64 arrays; the PettingZoo shell
+(``areostationary_phasing.py``) only converts to and from agent dictionaries.
+
+The plant is the planar simulation model (6.7) of ``sc_envs.dynamics.planar`` with the
+Phobos and Deimos point-mass forces (6.32)-(6.33) on circular equatorial orbits (Sec. 6.5),
+integrated with classical RK4 while the thrust is held over a control step (zero-order hold).
+
+Notation:
+    N, M = N - 1            satellites and links of the open chain (6.9)
+    x_i = [r, v, ω, θ]      satellite state [m, m/s, rad/s, rad], array (N, 4)
+    τ_i = [τ_r, τ_θ]        thrust [N], array (N, 2)
+    r_d, ω_d = sqrt(μ/r_d^3)  areostationary radius [m] and rate [rad/s] (Sec. 6.5)
+    θ_l^rel = θ_l - θ_{l+1} link angle (6.9), (6.13a); θ_d = 2π/N its desired value (6.34)
+    e_l = θ_l^rel - θ_d     spacing error of link l [rad] (= the link output h_l of (6.34))
+    h                       control step [s] (control_step_s)
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sc_envs.constants import (
+    MU_DEIMOS_M3_S2,
+    MU_MARS_M3_S2,
+    MU_PHOBOS_M3_S2,
+    R_AREOSTATIONARY_M,
+    R_DEIMOS_ORBIT_M,
+    R_PHOBOS_ORBIT_M,
+    SOL_S,
+)
+from sc_envs.dynamics.planar import (
+    chain_incidence_matrix,
+    link_angles,
+    moon_angles,
+    planar_rhs,
+    point_mass_perturbation_accel,
+)
+from sc_envs.spacecraft import AreostationarySmallsat
+
+__all__ = [
+    "OBS_DIM",
+    "OBS_HAS_AHEAD",
+    "OBS_HAS_BEHIND",
+    "OBS_RADIAL_SPEED",
+    "OBS_RADIUS_ERROR",
+    "OBS_RATE_ERROR",
+    "OBS_SPACING_AHEAD",
+    "OBS_SPACING_BEHIND",
+    "OBS_TIME_FRACTION",
+    "AreostationaryParams",
+    "global_state",
+    "local_observations",
+    "moon_specific_force",
+    "propagate_step",
+    "sample_initial_conditions",
+    "spacing_errors",
+    "state_dim",
+    "step_rewards",
+]
+
+# Layout of one agent's local observation (float32 in the env, float64 here).
+OBS_RADIUS_ERROR = 0  # (r - r_d) / radius_scale_m
+OBS_RADIAL_SPEED = 1  # v / radial_speed_scale_m_s
+OBS_RATE_ERROR = 2  # (ω - ω_d) / rate_scale_rad_s
+OBS_SPACING_AHEAD = 3  # e of the link to the satellite ahead, θ_{i-1} - θ_i - θ_d [rad]
+OBS_SPACING_BEHIND = 4  # e of the link to the satellite behind, θ_i - θ_{i+1} - θ_d [rad]
+OBS_HAS_AHEAD = 5  # 1 if that link exists (0 for the leading end of the chain)
+OBS_HAS_BEHIND = 6  # 1 if that link exists (0 for the trailing end)
+OBS_TIME_FRACTION = 7  # t / episode_duration_s
+OBS_DIM = 8
+
+_MOON_RADII_M = np.array([[R_PHOBOS_ORBIT_M], [R_DEIMOS_ORBIT_M]])  # (2, 1)
+_MOON_MU_M3_S2 = np.array([[[MU_PHOBOS_M3_S2]], [[MU_DEIMOS_M3_S2]]])  # (2, 1, 1)
+
+
+@dataclass(frozen=True)
+class AreostationaryParams:
+    """Parameters of the areostationary phasing task (thesis Sec. 6.5-6.6).
+
+    The thesis writes the initial conditions as ``centre ± half-width``; they are read here as
+    independent uniform distributions on [centre - half-width, centre + half-width] (a normal
+    reading would need a stated standard deviation; the thesis gives none).
+
+    Attributes:
+        n_satellites: N >= 2, satellites of the chain (thesis: 10).
+        vehicle: mass [kg] and per-axis thrust bound [N] (thesis: 100 kg, 100 mN).
+        control_step_s: h, thrust hold time per step [s].
+        n_substeps: RK4 sub-steps per control step.
+        episode_sols: episode length [sol] (thesis formation time t_f = 355 sols).
+        moons: include the Phobos and Deimos forces (6.32).
+        moon_force_per_stage: evaluate the moon force at every RK4 stage; False holds it over
+            the control step like the thrust (it changes by < 15 % of its ~1e-8 m/s^2 size in
+            600 s, i.e. < 2e-6 of the thrust authority), which halves the cost of a step.
+        theta0_phobos_rad, theta0_deimos_rad: moon angles at t = 0 [rad]; the thesis does not
+            state them; ``None`` draws each uniformly on [0, 2π) from the episode's generator.
+        r0_mean_m, r0_halfwidth_m: initial radius, (20 428.0 ± 0.1) km.
+        v0_mean_m_s, v0_halfwidth_m_s: initial radial speed, (0 ± 1) × 1e-8 m/s.
+        omega0_mean_rad_s, omega0_halfwidth_rad_s: initial rate, (7.0879 ± 0.0100) × 1e-5 rad/s.
+        theta0_mean_rad, theta0_halfwidth_rad: initial angle, (0 ± 5) × 1e-3 rad.
+        spacing_tolerance_rad: success tolerance on every |e_l| (thesis: 0.5 deg).
+        delta_v_weight_per_m_s: reward cost of 1 m/s of an agent's delta-v, in units of
+            rad·sol of spacing error.
+        radius_scale_m, radial_speed_scale_m_s, rate_scale_rad_s: observation scales.
+        state_bound: bound of the scaled observation and state entries (finite Box bounds;
+            values beyond it are clipped, far outside the operating envelope).
+        mu_m3_s2: Mars' gravitational parameter [m^3/s^2].
+        radius_desired_m: r_d [m].
+    """
+
+    n_satellites: int = 10
+    vehicle: AreostationarySmallsat = field(default_factory=AreostationarySmallsat)
+    control_step_s: float = 600.0
+    n_substeps: int = 1
+    episode_sols: float = 355.0
+    moons: bool = True
+    moon_force_per_stage: bool = False
+    theta0_phobos_rad: float | None = None
+    theta0_deimos_rad: float | None = None
+    r0_mean_m: float = 20_428.0e3
+    r0_halfwidth_m: float = 0.1e3
+    v0_mean_m_s: float = 0.0
+    v0_halfwidth_m_s: float = 1.0e-8
+    omega0_mean_rad_s: float = 7.0879e-5
+    omega0_halfwidth_rad_s: float = 0.0100e-5
+    theta0_mean_rad: float = 0.0
+    theta0_halfwidth_rad: float = 5.0e-3
+    spacing_tolerance_rad: float = math.radians(0.5)
+    delta_v_weight_per_m_s: float = 0.01
+    radius_scale_m: float = 1.0e3
+    radial_speed_scale_m_s: float = 1.0
+    rate_scale_rad_s: float = 1.0e-7
+    state_bound: float = 1.0e4
+    mu_m3_s2: float = MU_MARS_M3_S2
+    radius_desired_m: float = R_AREOSTATIONARY_M
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_satellites, bool) or int(self.n_satellites) != self.n_satellites \
+                or self.n_satellites < 2:
+            raise ValueError(
+                f"AreostationaryParams.n_satellites must be an integer >= 2, "
+                f"got {self.n_satellites!r}"
+            )
+        if int(self.n_substeps) != self.n_substeps or self.n_substeps < 1:
+            raise ValueError(
+                f"AreostationaryParams.n_substeps must be an integer >= 1, got {self.n_substeps!r}"
+            )
+        for name in ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_scale_m",
+                     "radial_speed_scale_m_s", "rate_scale_rad_s", "state_bound", "mu_m3_s2",
+                     "radius_desired_m", "r0_mean_m"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"AreostationaryParams.{name} must be positive, got {value!r}")
+        for name in ("r0_halfwidth_m", "v0_halfwidth_m_s", "omega0_halfwidth_rad_s",
+                     "theta0_halfwidth_rad", "delta_v_weight_per_m_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(
+                    f"AreostationaryParams.{name} must be non-negative, got {value!r}"
+                )
+        for name in ("theta0_phobos_rad", "theta0_deimos_rad"):
+            value = getattr(self, name)
+            if value is not None and not np.isfinite(value):
+                raise ValueError(f"AreostationaryParams.{name} must be finite, got {value!r}")
+
+    @property
+    def n_links(self) -> int:
+        """M = N - 1 links of the chain (6.9)."""
+        return self.n_satellites - 1
+
+    @property
+    def omega_desired_rad_s(self) -> float:
+        """ω_d = sqrt(μ / r_d^3) [rad/s] (Sec. 6.5)."""
+        return math.sqrt(self.mu_m3_s2 / self.radius_desired_m**3)
+
+    @property
+    def spacing_desired_rad(self) -> float:
+        """θ_d = 2π/N [rad], the desired link angle of (6.34)."""
+        return 2.0 * math.pi / self.n_satellites
+
+    @property
+    def mass_kg(self) -> float:
+        return self.vehicle.mass_kg
+
+    @property
+    def thrust_max_N(self) -> float:
+        """Thrust bound per axis [N]; actions in [-1, 1] scale to it."""
+        return self.vehicle.thrust_max_per_axis_N
+
+    @property
+    def n_steps(self) -> int:
+        """Control steps per episode, enough to cover ``episode_sols``."""
+        return math.ceil(self.episode_sols * SOL_S / self.control_step_s - 1e-9)
+
+    @property
+    def episode_duration_s(self) -> float:
+        return self.n_steps * self.control_step_s
+
+    def incidence_matrix(self) -> np.ndarray:
+        """D (N x M) of (6.9)."""
+        return chain_incidence_matrix(self.n_satellites)
+
+
+def sample_initial_conditions(
+    params: AreostationaryParams, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Draw the Sec. 6.5 initial states and the moons' initial angles.
+
+    Args:
+        params: task parameters (uniform bounds, see ``AreostationaryParams``).
+        rng: the episode's generator (the only source of randomness).
+
+    Returns:
+        (states (N, 4) [m, m/s, rad/s, rad], moon_phases_rad (2,) [Phobos, Deimos] at t = 0).
+    """
+    n = params.n_satellites
+    centre = np.array([params.r0_mean_m, params.v0_mean_m_s, params.omega0_mean_rad_s,
+                       params.theta0_mean_rad])
+    half = np.array([params.r0_halfwidth_m, params.v0_halfwidth_m_s,
+                     params.omega0_halfwidth_rad_s, params.theta0_halfwidth_rad])
+    states = centre + half * rng.uniform(-1.0, 1.0, size=(n, 4))
+    phases = rng.uniform(0.0, 2.0 * math.pi, size=2)
+    if params.theta0_phobos_rad is not None:
+        phases[0] = params.theta0_phobos_rad
+    if params.theta0_deimos_rad is not None:
+        phases[1] = params.theta0_deimos_rad
+    return states, phases
+
+
+def moon_specific_force(
+    params: AreostationaryParams, states: np.ndarray, t_s: float, moon_phases_rad: np.ndarray
+) -> np.ndarray:
+    """Phobos + Deimos specific force (6.32) on each satellite, (e_r, e_θ) components [m/s^2].
+
+    Both moons go through one batched call of the kernel (the moons on a leading axis).
+
+    Args:
+        params: task parameters (μ for the moons' mean motion).
+        states: (N, 4) [m, m/s, rad/s, rad]; t_s: time [s].
+        moon_phases_rad: (2,) moon angles at t = 0 [rad].
+
+    Returns:
+        (N, 2) [m/s^2].
+    """
+    theta_phobos, theta_deimos = moon_angles(
+        t_s, moon_phases_rad[0], moon_phases_rad[1], params.mu_m3_s2
+    )
+    theta_moons = np.array([[theta_phobos], [theta_deimos]])
+    accel = point_mass_perturbation_accel(
+        states[:, 0], states[:, 3], _MOON_RADII_M, theta_moons, _MOON_MU_M3_S2
+    )
+    return accel[0] + accel[1]
+
+
+ThrustLaw = Callable[[np.ndarray, float], np.ndarray]
+
+
+def propagate_step(
+    params: AreostationaryParams,
+    states: np.ndarray,
+    thrust_N: np.ndarray | ThrustLaw,
+    t_s: float,
+    moon_phases_rad: np.ndarray,
+) -> np.ndarray:
+    """Advance all satellites by one control step h with RK4 on (6.7) + (6.32).
+
+    Args:
+        params: task parameters.
+        states: (N, 4) at time t_s [m, m/s, rad/s, rad].
+        thrust_N: (N, 2) thrust held over the step [N] (sampled-data control), or a function
+            ``thrust(states, t_s) -> (N, 2)`` evaluated at every RK4 stage (continuous-time
+            feedback, used to simulate the thesis' closed loop).
+        t_s: time at the start of the step [s].
+        moon_phases_rad: (2,) moon angles at t = 0 [rad].
+
+    Returns:
+        (N, 4) states at t_s + h.
+    """
+    h = params.control_step_s / params.n_substeps
+    mass = params.mass_kg
+    mu = params.mu_m3_s2
+    held_force = None
+    if params.moons and not params.moon_force_per_stage:
+        held_force = moon_specific_force(params, states, t_s, moon_phases_rad)
+
+    def rhs(x: np.ndarray, t: float) -> np.ndarray:
+        thrust = thrust_N(x, t) if callable(thrust_N) else thrust_N
+        if held_force is not None or not params.moons:
+            force = held_force
+        else:
+            force = moon_specific_force(params, x, t, moon_phases_rad)
+        return planar_rhs(x, thrust, mass_kg=mass, mu=mu, accel_pert=force)
+
+    x = states
+    t = t_s
+    for _ in range(params.n_substeps):
+        k1 = rhs(x, t)
+        k2 = rhs(x + (0.5 * h) * k1, t + 0.5 * h)
+        k3 = rhs(x + (0.5 * h) * k2, t + 0.5 * h)
+        k4 = rhs(x + h * k3, t + h)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        t = t + h
+    return x
+
+
+def spacing_errors(params: AreostationaryParams, states: np.ndarray) -> np.ndarray:
+    """e_l = θ_l^rel - θ_d of the M links (6.9), (6.34) [rad], shape (M,)."""
+    return link_angles(states[..., 3]) - params.spacing_desired_rad
+
+
+def local_observations(
+    params: AreostationaryParams, states: np.ndarray, t_s: float, *, clip: bool = True
+) -> np.ndarray:
+    """Every agent's local observation, one row per agent (layout ``OBS_*``), float64.
+
+    Row i holds satellite i's own state relative to the areostationary orbit (scaled), the
+    spacing errors of its own links (0 and a 0 mask where the chain ends) and the time
+    fraction. Nothing else: the coordination law (6.14) needs only this.
+
+    Args:
+        params: task parameters; states: (N, 4); t_s: time [s].
+        clip: clip to the observation Box (the env does; a continuous-time simulation may not).
+
+    Returns:
+        (N, OBS_DIM).
+    """
+    layout = _observation_layout(params)
+    err = spacing_errors(params, states)
+    obs = layout["template"].copy()
+    obs[:, :3] = (states[:, :3] - layout["offset"]) * layout["inverse_scale"]
+    obs[1:, OBS_SPACING_AHEAD] = err
+    obs[:-1, OBS_SPACING_BEHIND] = err
+    obs[:, OBS_TIME_FRACTION] = t_s / params.episode_duration_s
+    if clip:
+        np.clip(obs, layout["low"], layout["high"], out=obs)
+    return obs
+
+
+@functools.lru_cache(maxsize=32)
+def _observation_layout(params: AreostationaryParams) -> dict:
+    """Constant parts of ``local_observations`` for one parameter set (masks, scales, bounds)."""
+    n = params.n_satellites
+    template = np.zeros((n, OBS_DIM))
+    template[1:, OBS_HAS_AHEAD] = 1.0
+    template[:-1, OBS_HAS_BEHIND] = 1.0
+    high = np.full(OBS_DIM, params.state_bound)
+    high[[OBS_SPACING_AHEAD, OBS_SPACING_BEHIND]] = 2.0 * math.pi
+    high[[OBS_HAS_AHEAD, OBS_HAS_BEHIND, OBS_TIME_FRACTION]] = 1.0
+    low = -high
+    low[[OBS_HAS_AHEAD, OBS_HAS_BEHIND, OBS_TIME_FRACTION]] = 0.0
+    links_per_agent = np.full(n, 2.0)
+    links_per_agent[[0, -1]] = 1.0
+    return {
+        "template": template, "low": low, "high": high,
+        "offset": np.array([params.radius_desired_m, 0.0, params.omega_desired_rad_s]),
+        "inverse_scale": 1.0 / np.array([params.radius_scale_m, params.radial_speed_scale_m_s,
+                                         params.rate_scale_rad_s]),
+        "links_per_agent": links_per_agent,
+    }
+
+
+def state_dim(params: AreostationaryParams) -> int:
+    """Length of ``global_state``: 3N scaled states, M errors, 2N and 4 angle cos/sin, time."""
+    return 5 * params.n_satellites + params.n_links + 5
+
+
+def global_state(
+    params: AreostationaryParams, states: np.ndarray, t_s: float, moon_phases_rad: np.ndarray
+) -> np.ndarray:
+    """Global state for centralised critics, float64, shape (``state_dim``,).
+
+    [scaled (r - r_d, v, ω - ω_d) of every satellite (3N), link errors e (M) [rad],
+    cos θ_i, sin θ_i (2N), cos/sin of the Phobos and Deimos angles (4), t / duration (1)].
+    """
+    local = local_observations(params, states, t_s)
+    moons = np.array(moon_angles(t_s, moon_phases_rad[0], moon_phases_rad[1], params.mu_m3_s2))
+    err = np.clip(spacing_errors(params, states), -2.0 * math.pi, 2.0 * math.pi)
+    theta = states[:, 3]
+    return np.concatenate([
+        local[:, :3].ravel(), err, np.cos(theta), np.sin(theta), np.cos(moons), np.sin(moons),
+        [local[0, OBS_TIME_FRACTION]],
+    ])
+
+
+def step_rewards(
+    params: AreostationaryParams, spacing_err_rad: np.ndarray, thrust_N: np.ndarray
+) -> np.ndarray:
+    """Per-agent reward of one step: -(mean |e| of its links)·h/sol - w·Δv_i.
+
+    The first term integrates to the agent's spacing error in rad·sol over an episode; the
+    second prices its delta-v, Δv_i = (|τ_r| + |τ_θ|) h / m [m/s] (one thruster per axis, as
+    the per-axis thrust bound of Sec. 6.5 implies).
+
+    Args:
+        params: task parameters; spacing_err_rad: (M,) [rad]; thrust_N: (N, 2) applied [N].
+
+    Returns:
+        (N,) rewards.
+    """
+    padded = np.abs(np.concatenate(([0.0], spacing_err_rad, [0.0])))
+    mean_err = (padded[:-1] + padded[1:]) / _observation_layout(params)["links_per_agent"]
+    delta_v = np.abs(thrust_N).sum(axis=-1) * (params.control_step_s / params.mass_kg)
+    return mean_err * (-params.control_step_s / SOL_S) - params.delta_v_weight_per_m_s * delta_v

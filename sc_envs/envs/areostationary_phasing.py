@@ -1,0 +1,313 @@
+"""PettingZoo ParallelEnv shell of the areostationary phasing task; the physics, observations
+and rewards live in ``areostationary_core``."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from sc_envs.constants import R_DEIMOS_ORBIT_M, R_MARS_M, R_PHOBOS_ORBIT_M, SOL_S
+from sc_envs.dynamics.planar import moon_angles
+from sc_envs.envs.areostationary_core import (
+    OBS_DIM,
+    AreostationaryParams,
+    global_state,
+    local_observations,
+    propagate_step,
+    sample_initial_conditions,
+    spacing_errors,
+    state_dim,
+    step_rewards,
+)
+
+__all__ = ["AreostationaryPhasingEnv", "draw_constellation"]
+
+ENV_NAME = "areostationary_phasing_v0"
+
+
+class AreostationaryPhasingEnv(ParallelEnv):
+    """Distributed phasing of N small satellites into an equally spaced areostationary
+    constellation (thesis Ch. 6).
+
+    ## Description
+    N satellites (default 10), batch-deployed near one point of the areostationary orbit
+    (r_d = 20 428.2 km), must spread out to an equal spacing of 360/N deg and stay there,
+    perturbed by Phobos and Deimos (Sec. 6.5). They form an open chain of links (6.9):
+    satellite i talks only to i - 1 (ahead, along the orbital motion) and i + 1 (behind); the
+    chain's two ends have one link each. The plant is the planar polar model (6.7) with the
+    moons' point-mass forces (6.32), integrated by RK4 with the thrust held over a step.
+
+    ## Action Space
+    Per agent ``Box(-1, 1, (2,), float32)``: [radial, tangential] thrust over the per-axis bound
+    (100 mN). Finite actions outside [-1, 1] are clipped (counted in ``infos``); NaN or inf
+    raises ``ValueError``.
+
+    ## Observation Space
+    Per agent ``Box((8,), float32)``, local information only:
+    0 (r - r_d)/1 km, 1 v/(1 m/s), 2 (ω - ω_d)/(1e-7 rad/s) (clipped to ±1e4),
+    3 θ_{i-1} - θ_i - 2π/N [rad] (link ahead), 4 θ_i - θ_{i+1} - 2π/N [rad] (link behind)
+    (both clipped to ±2π, 0 where the link does not exist), 5-6 masks of those links (0/1),
+    7 elapsed fraction of the episode in [0, 1] (time-varying controllers need t).
+    ``state()`` (``state_space``) gives the global state of ``areostationary_core.global_state``.
+
+    ## Rewards
+    Per agent and step: -(mean |spacing error| of its links [rad]) · h / sol - w · Δv_i with
+    Δv_i = (|τ_r| + |τ_θ|) h / m [m/s], w = ``delta_v_weight_per_m_s`` (0.01). The spacing term
+    sums to the agent's error in rad·sol over an episode.
+
+    ## Starting State
+    Sec. 6.5, uniform within the stated ± bounds: r = 20 428.0 ± 0.1 km, v = 0 ± 1e-8 m/s,
+    ω = (7.0879 ± 0.0100) × 1e-5 rad/s, θ = 0 ± 5e-3 rad; moon angles uniform on [0, 2π)
+    unless fixed by ``theta0_phobos_rad`` / ``theta0_deimos_rad``. ``reset(options=...)`` may
+    pass ``{"states": (N, 4) array, "moon_phases_rad": (2,)}``; other keys are ignored.
+
+    ## Episode End
+    No termination: formation and station-keeping have no terminal state. All agents are
+    truncated after ``max_cycles`` steps (default covers 355 sols: 52 526 steps of 600 s), then
+    ``agents`` is empty. Success (every link within 0.5 deg of 360/N) is reported in ``infos``:
+    each step ``all_within_tolerance``; on the last step ``is_success`` (at the end),
+    ``time_to_tolerance_sols`` (first time, None if never), ``final_spacing_err_deg_max``,
+    ``final_closing_gap_err_deg`` (the unlinked gap from satellite N to 1 minus 360/N, which
+    is -Σ e_l and not regulated directly), and
+    per agent ``max_thrust_N`` (peak applied |thrust| per axis) and ``delta_v_m_s``.
+
+    ## Arguments
+    ``n_satellites=10``, ``control_step_s=600.0``, ``episode_sols=355.0``, ``moons=True``,
+    ``theta0_phobos_rad=None``, ``theta0_deimos_rad=None``, ``render_mode=None`` or
+    ``"rgb_array"``, and any other ``AreostationaryParams`` field as a keyword.
+    ``reference_problem()`` returns the ``AreostationaryParams`` a model-based controller needs.
+
+    ## Version History
+    v0: initial version.
+
+    Example::
+
+        from sc_envs import areostationary_phasing_v0
+        env = areostationary_phasing_v0.parallel_env(n_satellites=10)
+        obs, infos = env.reset(seed=0)
+        actions = {a: env.action_space(a).sample() for a in env.agents}
+        obs, rewards, terminations, truncations, infos = env.step(actions)
+    """
+
+    metadata: ClassVar[dict] = {"name": ENV_NAME, "render_modes": ["rgb_array"],
+                                "is_parallelizable": True, "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, **param_kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"{ENV_NAME}: render_mode must be None or 'rgb_array', "
+                             f"got {render_mode!r}")
+        self.render_mode = render_mode
+        self.params = AreostationaryParams(**param_kwargs)
+        self.max_cycles = self.params.n_steps
+        n = self.params.n_satellites
+        self.possible_agents = [f"satellite_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        bound = np.full(OBS_DIM, self.params.state_bound, dtype=np.float32)
+        bound[3:5] = 2.0 * math.pi
+        low = -bound
+        low[5:] = 0.0
+        high = bound.copy()
+        high[5:] = 1.0
+        self._observation_spaces = {
+            a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents
+        }
+        self._action_spaces = {
+            a: spaces.Box(-1.0, 1.0, (2,), dtype=np.float32) for a in self.possible_agents
+        }
+        # the public dicts of the PettingZoo API hold the same (cached) space objects
+        self.observation_spaces = self._observation_spaces
+        self.action_spaces = self._action_spaces
+        n_state = state_dim(self.params)
+        state_high = np.ones(n_state, dtype=np.float32)
+        state_high[:3 * n] = self.params.state_bound
+        state_high[3 * n:3 * n + self.params.n_links] = 2.0 * math.pi
+        state_low = -state_high
+        state_low[-1] = 0.0
+        self.state_space = spaces.Box(state_low, state_high, dtype=np.float32)
+        self.np_random, self.np_random_seed = seeding.np_random(None)
+        self._states = np.zeros((n, 4))
+        self._moon_phases = np.zeros(2)
+        self._t_s = 0.0
+        self._step_count = 0
+
+    # --- spaces -----------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._action_spaces[agent]
+
+    def reference_problem(self) -> AreostationaryParams:
+        """The task model for controllers: masses, thrust bound, μ, r_d, ω_d, θ_d, step,
+        episode duration and the observation scales (frozen)."""
+        return self.params
+
+    # --- API ----------------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self.np_random, self.np_random_seed = seeding.np_random(seed)
+        states, phases = sample_initial_conditions(self.params, self.np_random)
+        options = options or {}
+        if "states" in options:
+            states = np.array(options["states"], dtype=np.float64)
+            if states.shape != (self.params.n_satellites, 4) or not np.all(np.isfinite(states)):
+                raise ValueError(f"{ENV_NAME}: options['states'] must be a finite "
+                                 f"({self.params.n_satellites}, 4) array, got {states.shape}")
+        if "moon_phases_rad" in options:
+            phases = np.array(options["moon_phases_rad"], dtype=np.float64).reshape(2)
+        self._states, self._moon_phases = states, phases
+        self._t_s = 0.0
+        self._step_count = 0
+        self._delta_v = np.zeros(self.params.n_satellites)
+        self._max_thrust = np.zeros((self.params.n_satellites, 2))
+        self._n_clipped = np.zeros(self.params.n_satellites, dtype=np.int64)
+        self._tolerance_time_s: float | None = None
+        self.agents = list(self.possible_agents)
+        err = spacing_errors(self.params, states)
+        self._check_tolerance(err)
+        link_err = self._agent_errors(err)
+        infos = {a: {"spacing_error_rad": link_err[i]} for i, a in enumerate(self.agents)}
+        return self._observations(), infos
+
+    def step(self, actions: dict):
+        if not self.agents:
+            raise RuntimeError(f"{ENV_NAME}: step() called after the episode ended; reset()")
+        action = self._action_array(actions)
+        clipped = np.any(np.abs(action) > 1.0, axis=1)
+        self._n_clipped += clipped
+        thrust = np.clip(action, -1.0, 1.0) * self.params.thrust_max_N
+        self._states = propagate_step(self.params, self._states, thrust, self._t_s,
+                                      self._moon_phases)
+        self._step_count += 1
+        self._t_s = self._step_count * self.params.control_step_s
+        if not np.all(np.isfinite(self._states)):
+            raise FloatingPointError(f"{ENV_NAME}: non-finite satellite state at "
+                                     f"t = {self._t_s} s")
+        self._delta_v += np.abs(thrust).sum(axis=1) * self.params.control_step_s \
+            / self.params.mass_kg
+        np.maximum(self._max_thrust, np.abs(thrust), out=self._max_thrust)
+        err = spacing_errors(self.params, self._states)
+        within = self._check_tolerance(err)
+        reward = step_rewards(self.params, err, thrust).tolist()
+        done = self._step_count >= self.max_cycles
+        agents = self.agents
+        observations = self._observations()
+        link_err = self._agent_errors(err)
+        rewards = dict(zip(agents, reward))
+        terminations = dict.fromkeys(agents, False)
+        truncations = dict.fromkeys(agents, done)
+        clipped_list = clipped.tolist()
+        n_clipped = self._n_clipped.tolist()
+        infos = {
+            a: {"thrust_N": thrust[i], "spacing_error_rad": link_err[i],
+                "action_clipped": clipped_list[i], "n_actions_clipped": n_clipped[i],
+                "all_within_tolerance": within}
+            for i, a in enumerate(agents)
+        }
+        if done:
+            for i, a in enumerate(agents):
+                infos[a].update(self._episode_metrics(err, i))
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        values = global_state(self.params, self._states, self._t_s, self._moon_phases)
+        return np.clip(values, self.state_space.low, self.state_space.high).astype(np.float32)
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(5, 5), dpi=80)
+        ax = fig.add_subplot(projection="polar")
+        draw_constellation(ax, self.params, self._states, self._t_s, self._moon_phases)
+        ax.set_title(f"t = {self._t_s / SOL_S:.1f} sol")
+        fig.canvas.draw()
+        image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        plt.close(fig)
+        return image
+
+    def close(self) -> None:
+        return None
+
+    # --- helpers ------------------------------------------------------------------------------
+    def _observations(self) -> dict:
+        obs = local_observations(self.params, self._states, self._t_s).astype(np.float32)
+        return {a: obs[self._index[a]] for a in self.agents}
+
+    def _action_array(self, actions: dict) -> np.ndarray:
+        if len(actions) != len(self.agents) or any(a not in actions for a in self.agents):
+            missing = [a for a in self.agents if a not in actions]
+            extra = [a for a in actions if a not in self.agents]
+            raise ValueError(f"{ENV_NAME}: actions must have one entry per live agent; "
+                             f"missing {missing}, unexpected {extra}")
+        try:
+            out = np.array([actions[a] for a in self.possible_agents], dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{ENV_NAME}: every action must be a length-2 array ({exc})") from exc
+        if out.shape != (self.params.n_satellites, 2):
+            raise ValueError(f"{ENV_NAME}: every action must have shape (2,), got "
+                             f"{[np.shape(actions[a]) for a in self.possible_agents]}")
+        if not np.all(np.isfinite(out)):
+            for agent, value in zip(self.possible_agents, out):
+                bad = ~np.isfinite(value)
+                if bad.any():
+                    names = [n for n, b in zip(("radial", "tangential"), bad) if b]
+                    raise ValueError(f"{ENV_NAME}: non-finite action for {agent}: components "
+                                     f"{names} = {value[bad].tolist()}")
+        return out
+
+    def _check_tolerance(self, err: np.ndarray) -> bool:
+        within = bool(np.all(np.abs(err) <= self.params.spacing_tolerance_rad))
+        if within and self._tolerance_time_s is None:
+            self._tolerance_time_s = self._t_s
+        return within
+
+    @staticmethod
+    def _agent_errors(err: np.ndarray) -> np.ndarray:
+        """Spacing errors of each agent's links [rad], rows [ahead, behind], 0 if absent."""
+        out = np.zeros((err.shape[0] + 1, 2))
+        out[1:, 0] = err
+        out[:-1, 1] = err
+        return out
+
+    def _episode_metrics(self, err: np.ndarray, i: int) -> dict:
+        tol = self._tolerance_time_s
+        return {
+            "is_success": bool(np.all(np.abs(err) <= self.params.spacing_tolerance_rad)),
+            "time_to_tolerance_sols": None if tol is None else tol / SOL_S,
+            "final_spacing_err_deg_max": float(np.degrees(np.abs(err).max())),
+            "final_closing_gap_err_deg": float(np.degrees(-err.sum())),
+            "max_thrust_N": self._max_thrust[i].copy(),
+            "delta_v_m_s": float(self._delta_v[i]),
+        }
+
+
+def draw_constellation(ax, params: AreostationaryParams, states: np.ndarray, t_s: float,
+                       moon_phases_rad: np.ndarray) -> None:
+    """Draw Mars, the moons, their orbits, the areostationary orbit and the satellites on a
+    matplotlib polar axis, radii in thousands of km (like thesis Fig. 6.6)."""
+    scale = 1e-6
+    ring = np.linspace(0.0, 2.0 * np.pi, 361)
+    ax.fill(ring, np.full_like(ring, R_MARS_M * scale), color="firebrick", zorder=1)
+    theta_moons = moon_angles(t_s, moon_phases_rad[0], moon_phases_rad[1], params.mu_m3_s2)
+    for radius, theta, size in zip((R_PHOBOS_ORBIT_M, R_DEIMOS_ORBIT_M), theta_moons, (40, 30)):
+        ax.plot(ring, np.full_like(ring, radius * scale), color="gray", lw=0.5, ls="--")
+        ax.scatter([theta], [radius * scale], s=size, color="gray", zorder=3)
+    ax.plot(ring, np.full_like(ring, params.radius_desired_m * scale), color="k", lw=0.5,
+            ls=":")
+    ax.scatter(states[:, 3], states[:, 0] * scale, s=14, c=np.arange(len(states)),
+               cmap="viridis", zorder=4)
+    ax.set_rlim(0.0, 1.1 * R_DEIMOS_ORBIT_M * scale)
+    ax.set_yticklabels([])
+
