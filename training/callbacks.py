@@ -1,0 +1,250 @@
+"""Callbacks of the training script: checkpoints that survive a killed run, evaluation on a
+step schedule with fixed seeds, and a tqdm progress bar.
+
+A checkpoint at N env steps is the set of files ``checkpoints/rl_model_N_steps.zip`` (the
+model), ``rl_model_vecnormalize_N_steps.pkl`` (VecNormalize statistics, when normalizing) and
+``rl_model_replay_buffer_N_steps.pkl`` (off-policy algorithms), SB3's CheckpointCallback
+names. Every file is written to a temporary name and renamed, the model last, so a model file
+on disk means its companions are complete: a run killed at any moment resumes from the
+newest complete checkpoint.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+from tqdm import tqdm
+
+__all__ = [
+    "CHECKPOINT_PREFIX",
+    "AtomicCheckpointCallback",
+    "Checkpoint",
+    "SaveVecNormalizeCallback",
+    "SeededEvalCallback",
+    "TqdmProgressCallback",
+    "atomic_save",
+    "latest_checkpoint",
+    "restore_eval_history",
+]
+
+CHECKPOINT_PREFIX = "rl_model"
+_MODEL_NAME = re.compile(rf"^{CHECKPOINT_PREFIX}_(\d+)_steps\.zip$")
+
+
+def atomic_save(path: str | Path, save: Callable[[str], None]) -> None:
+    """Call ``save(temporary_path)`` then rename the result to ``path`` (same directory, so
+    the rename is atomic); on any failure the temporary file is removed."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        save(str(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """The files of one checkpoint; ``num_timesteps`` is the env-step count it was taken at."""
+
+    num_timesteps: int
+    model_path: Path
+    vecnormalize_path: Path
+    replay_buffer_path: Path
+
+    @classmethod
+    def at(cls, directory: str | Path, num_timesteps: int) -> Checkpoint:
+        directory = Path(directory)
+        stem = f"{num_timesteps}_steps"
+        return cls(num_timesteps=num_timesteps,
+                   model_path=directory / f"{CHECKPOINT_PREFIX}_{stem}.zip",
+                   vecnormalize_path=directory / f"{CHECKPOINT_PREFIX}_vecnormalize_{stem}.pkl",
+                   replay_buffer_path=directory / f"{CHECKPOINT_PREFIX}_replay_buffer_{stem}.pkl")
+
+
+def latest_checkpoint(directory: str | Path, *, needs_vecnormalize: bool,
+                      needs_replay_buffer: bool) -> Checkpoint | None:
+    """The checkpoint with the most steps whose files are all present, or None."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return None
+    found = []
+    for entry in directory.iterdir():
+        match = _MODEL_NAME.match(entry.name)
+        if match is None:
+            continue
+        checkpoint = Checkpoint.at(directory, int(match.group(1)))
+        if needs_vecnormalize and not checkpoint.vecnormalize_path.is_file():
+            continue
+        if needs_replay_buffer and not checkpoint.replay_buffer_path.is_file():
+            continue
+        found.append(checkpoint)
+    return max(found, key=lambda c: c.num_timesteps, default=None)
+
+
+class AtomicCheckpointCallback(CheckpointCallback):
+    """SB3's CheckpointCallback (same file names, VecNormalize statistics and replay buffer
+    included), with three changes:
+
+    - ``save_freq`` counts env steps (``num_timesteps``), not callback calls, so the schedule
+      is the same for any number of envs and survives a resume;
+    - the checkpoint is taken at the start of the next rollout, after the policy update that
+      used the samples up to that step (and, for off-policy algorithms, once the step's
+      transition is in the replay buffer), so the saved state is consistent;
+    - files are written atomically, the model last; a final checkpoint is written at the end
+      of training.
+    """
+
+    def __init__(self, save_freq: int, save_path: str) -> None:
+        super().__init__(save_freq=save_freq, save_path=save_path, name_prefix=CHECKPOINT_PREFIX,
+                         save_replay_buffer=True, save_vecnormalize=True)
+        self._next_due: int | None = None
+        self.saved: list[int] = []
+
+    def _on_training_start(self) -> None:
+        self._next_due = self._following(self.model.num_timesteps)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_start(self) -> None:
+        if self._next_due is not None and self.model.num_timesteps >= self._next_due:
+            self.save_now()
+            self._next_due = self._following(self.model.num_timesteps)
+
+    def _on_training_end(self) -> None:
+        if not self.saved or self.saved[-1] != self.model.num_timesteps:
+            self.save_now()
+
+    def _following(self, num_timesteps: int) -> int:
+        """The first multiple of ``save_freq`` above ``num_timesteps``."""
+        return (num_timesteps // self.save_freq + 1) * self.save_freq
+
+    def save_now(self) -> Checkpoint:
+        """Write the checkpoint at the model's current ``num_timesteps``."""
+        num_timesteps = self.model.num_timesteps
+        checkpoint = Checkpoint.at(self.save_path, num_timesteps)
+        if getattr(self.model, "replay_buffer", None) is not None:
+            atomic_save(checkpoint.replay_buffer_path, self.model.save_replay_buffer)
+        vec_normalize = self.model.get_vec_normalize_env()
+        if vec_normalize is not None:
+            atomic_save(checkpoint.vecnormalize_path, vec_normalize.save)
+        atomic_save(checkpoint.model_path, self.model.save)
+        self.saved.append(num_timesteps)
+        if self.verbose >= 1:
+            print(f"checkpoint at {num_timesteps} steps: {checkpoint.model_path}")
+        return checkpoint
+
+
+class SeededEvalCallback(EvalCallback):
+    """SB3's EvalCallback (evaluations.npz, best_model.zip), run every ``eval_freq_steps``
+    env steps (a schedule that does not depend on the number of envs and survives a resume),
+    with the eval env re-seeded to ``eval_seed`` before each evaluation so that every point of
+    the learning curve is measured on the same episodes."""
+
+    def __init__(self, eval_env, *, eval_freq_steps: int, eval_seed: int, **kwargs) -> None:
+        super().__init__(eval_env, eval_freq=1, **kwargs)
+        self.eval_freq_steps = eval_freq_steps
+        self.eval_seed = eval_seed
+        self._next_due: int | None = None
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self._next_due = self._following(self.model.num_timesteps)
+
+    def _on_step(self) -> bool:
+        if self._next_due is None or self.model.num_timesteps < self._next_due:
+            return True
+        self._next_due = self._following(self.model.num_timesteps)
+        self.eval_env.seed(self.eval_seed)
+        if self.log_path is None:
+            return super()._on_step()
+        # EvalCallback writes evaluations.npz in place; write it beside and rename instead.
+        final = self.log_path
+        directory, name = os.path.split(final)
+        self.log_path = os.path.join(directory, f".{name}.{os.getpid()}.tmp")
+        try:
+            continue_training = super()._on_step()
+        finally:
+            self.log_path, written = final, self.log_path + ".npz"
+        if os.path.exists(written):
+            os.replace(written, final + ".npz")
+        return continue_training
+
+    def _following(self, num_timesteps: int) -> int:
+        return (num_timesteps // self.eval_freq_steps + 1) * self.eval_freq_steps
+
+
+class SaveVecNormalizeCallback(BaseCallback):
+    """Given to EvalCallback as ``callback_on_new_best``: saves the VecNormalize statistics
+    that go with ``best_model.zip``."""
+
+    def __init__(self, path: str | Path) -> None:
+        super().__init__()
+        self.path = Path(path)
+
+    def _on_step(self) -> bool:
+        vec_normalize = self.model.get_vec_normalize_env()
+        if vec_normalize is not None:
+            atomic_save(self.path, vec_normalize.save)
+        return True
+
+
+class TqdmProgressCallback(BaseCallback):
+    """A tqdm progress bar over the total step count (SB3's own bar needs ``rich``)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._bar: tqdm | None = None
+
+    def _on_training_start(self) -> None:
+        total = int(self.locals["total_timesteps"])
+        self._bar = tqdm(total=total, initial=self.model.num_timesteps, unit="step",
+                         dynamic_ncols=True, file=sys.stderr)
+
+    def _on_step(self) -> bool:
+        if self._bar is not None:
+            self._bar.update(self.training_env.num_envs)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def restore_eval_history(callback: EvalCallback, npz_path: str | Path,
+                         up_to_timesteps: int) -> int:
+    """Reload the learning curve of a resumed run into ``callback`` so that evaluations.npz
+    keeps growing instead of restarting. Evaluations after the checkpoint (``up_to_timesteps``)
+    belong to the part of the run that is being redone and are dropped. A curve measured with
+    another number of episodes is moved to ``evaluations_until_<steps>.npz`` instead. Returns
+    the number of evaluations kept."""
+    npz_path = Path(npz_path)
+    if not npz_path.is_file():
+        return 0
+    with np.load(npz_path) as data:
+        curve = {key: data[key] for key in data.files}
+    if curve["results"].ndim != 2 or curve["results"].shape[1] != callback.n_eval_episodes:
+        # Measured with another number of episodes: keep the old curve aside, start anew.
+        os.replace(npz_path, npz_path.with_name(f"evaluations_until_{up_to_timesteps}.npz"))
+        return 0
+    keep = curve["timesteps"] <= up_to_timesteps
+    callback.evaluations_timesteps = curve["timesteps"][keep].tolist()
+    callback.evaluations_results = curve["results"][keep].tolist()
+    callback.evaluations_length = curve["ep_lengths"][keep].tolist()
+    if "successes" in curve:
+        callback.evaluations_successes = curve["successes"][keep].tolist()
+    if callback.evaluations_results:
+        means = [float(np.mean(r)) for r in callback.evaluations_results]
+        callback.best_mean_reward = max(means)
+        callback.last_mean_reward = means[-1]
+    return len(callback.evaluations_timesteps)

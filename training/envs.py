@@ -1,0 +1,124 @@
+"""Vectorised envs and models for the training script.
+
+Single-agent ids: ``gymnasium.make(env_id, **env_kwargs)`` wrapped in SB3's ``Monitor``,
+vectorised with ``DummyVecEnv`` or ``SubprocVecEnv``. Multi-agent ids: the
+``ParallelEnvVecEnv`` adapter (one sub-environment per agent) under ``VecMonitor``. Either is
+optionally wrapped in ``VecNormalize``.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import (
+    DummyVecEnv,
+    SubprocVecEnv,
+    VecEnv,
+    VecMonitor,
+    VecNormalize,
+)
+
+from training.env_ids import make_parallel_env
+from training.hyperparameters import algorithm_class
+from training.multiagent import ParallelEnvVecEnv
+
+if TYPE_CHECKING:
+    from training.callbacks import Checkpoint
+    from training.train import RunPlan
+
+__all__ = [
+    "agents_per_copy",
+    "load_checkpoint",
+    "make_eval_env",
+    "make_monitored_vec_env",
+    "make_training_env",
+    "new_model",
+    "resume_seed",
+]
+
+
+def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
+    import sc_envs  # noqa: F401  (registers the ids, also inside SubprocVecEnv workers)
+
+    return Monitor(gym.make(env_id, **env_kwargs))
+
+
+def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], *,
+                 multi_agent: bool, vec_env: str = "dummy") -> VecEnv:
+    """``n_envs`` monitored copies of the env, seeded ``seed, seed + 1, ...`` at the first
+    reset (for a multi-agent env, copy k gets ``seed + k * n_agents``)."""
+    if multi_agent:
+        factory = partial(make_parallel_env, env_id, **env_kwargs)
+        venv: VecEnv = VecMonitor(ParallelEnvVecEnv([factory] * n_envs))
+    else:
+        factories = [partial(_make_monitored_env, env_id, env_kwargs) for _ in range(n_envs)]
+        venv = (SubprocVecEnv if vec_env == "subproc" else DummyVecEnv)(factories)
+    venv.seed(seed)
+    return venv
+
+
+def make_training_env(plan: RunPlan) -> VecEnv:
+    """The training envs (VecNormalize added by ``new_model``/``load_checkpoint``)."""
+    return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed, plan.env_kwargs,
+                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env)
+
+
+def make_eval_env(plan: RunPlan) -> VecEnv:
+    """One copy of the env for EvalCallback, seeded ``seed + EVAL_SEED_OFFSET``; with
+    normalization, a frozen VecNormalize whose statistics EvalCallback copies from training."""
+    from training.train import EVAL_SEED_OFFSET
+
+    venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET, plan.env_kwargs,
+                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env)
+    normalize = plan.hyperparams.normalize_kwargs
+    if normalize is not None:
+        venv = VecNormalize(venv, training=False, norm_reward=False,
+                            norm_obs=normalize.get("norm_obs", True),
+                            clip_obs=normalize.get("clip_obs", 10.0))
+    return venv
+
+
+def agents_per_copy(venv: VecEnv) -> int:
+    """Sub-environments per env copy: the number of agents for the multi-agent adapter."""
+    base = venv.unwrapped
+    return base.n_agents if isinstance(base, ParallelEnvVecEnv) else 1
+
+
+def new_model(plan: RunPlan, venv: VecEnv):
+    """A fresh model on ``venv`` (wrapped in VecNormalize if the entry asks for it)."""
+    hp = plan.hyperparams
+    if hp.normalize_kwargs is not None:
+        venv = VecNormalize(venv, **hp.normalize_kwargs)
+    kwargs = dict(hp.algo_kwargs)
+    if hp.noise_type is not None:
+        kwargs["action_noise"] = hp.action_noise(int(np.prod(venv.action_space.shape)))
+    return algorithm_class(plan.algo)(hp.policy, venv, seed=plan.seed, device=plan.args.device,
+                                      verbose=plan.args.verbose, **kwargs)
+
+
+def load_checkpoint(checkpoint: Checkpoint, plan: RunPlan, venv: VecEnv):
+    """The model of ``checkpoint`` on ``venv``, with its step count, VecNormalize statistics
+    (training mode) and replay buffer restored, and fresh seeds for the resumed part."""
+    if plan.hyperparams.normalize_kwargs is not None:
+        venv = VecNormalize.load(str(checkpoint.vecnormalize_path), venv)
+        venv.training = True
+    model = algorithm_class(plan.algo).load(checkpoint.model_path, env=venv,
+                                            device=plan.args.device)
+    if model.num_timesteps != checkpoint.num_timesteps:
+        raise ValueError(f"checkpoint {checkpoint.model_path} holds {model.num_timesteps} "
+                         f"steps, its name says {checkpoint.num_timesteps}")
+    if hasattr(model, "replay_buffer"):
+        model.load_replay_buffer(checkpoint.replay_buffer_path)
+    model.verbose = plan.args.verbose
+    # Without a new seed the resumed part would replay the first episodes of the run.
+    model.set_random_seed(resume_seed(plan.seed, checkpoint.num_timesteps))
+    return model
+
+
+def resume_seed(seed: int, num_timesteps: int) -> int:
+    """Seed of a run resumed at ``num_timesteps``: a deterministic function of both."""
+    return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0] >> 1)
