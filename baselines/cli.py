@@ -3,6 +3,7 @@
     sc-baselines solve slew --axis 1,1,1 --angle 60 [--nodes 30] [--omega-max 0.05]
                             [--power-max W] [--energy-max J] [--solver qoco|clarabel]
                             [--max-iterations 20] [--json]
+    sc-baselines simulate areostationary --n 10 --sols 355 --seed 0 [--plots DIR] [--json]
     sc-baselines slew-table --axes N --angles M --workers W --out FILE.csv [--resume]
                             [--principal-axes] [--fit] [--fit-dir DIR]
 
@@ -190,6 +191,67 @@ def _run_slew_table(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
 
 
+# ----------------------------------------------------------------------------- simulate
+def _add_simulate_areostationary(scenarios) -> None:
+    p = scenarios.add_parser("areostationary", help="distributed passivity-based phasing of an "
+                             "areostationary constellation (thesis Ch. 6)",
+                             description="Closed-loop phasing of N satellites under the "
+                             "passivity controller (6.10), (6.14), (6.34)-(6.36), with Phobos "
+                             "and Deimos perturbations, from the Sec. 6.5 initial conditions.")
+    p.add_argument("--n", type=_int_at_least(2), default=10, metavar="N",
+                   help="number of satellites (default 10)")
+    p.add_argument("--sols", type=_positive_float, default=355.0, metavar="S",
+                   help="simulated time [sol] (default 355)")
+    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="K",
+                   help="initial-condition seed (default 0)")
+    p.add_argument("--feedback", choices=("continuous", "sampled"), default="continuous",
+                   help="continuous: the thesis' closed loop with its gains; sampled: thrust "
+                   "held over each control step, as in the env (default continuous)")
+    p.add_argument("--control-step-s", type=_positive_float, default=600.0, metavar="S",
+                   help="integration (and hold) step [s] (default 600)")
+    p.add_argument("--no-moons", action="store_true", help="omit Phobos and Deimos")
+    p.add_argument("--plots", type=str, default=None, metavar="DIR",
+                   help="write figures like thesis Figs. 6.4-6.6 into DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(handler=_run_simulate_areostationary)
+
+
+def _run_simulate_areostationary(args: argparse.Namespace) -> int:
+    from baselines.passivity import plot_areostationary, simulate_areostationary
+
+    result = simulate_areostationary(args.n, args.sols, args.seed, moons=not args.no_moons,
+                                     control_step_s=args.control_step_s,
+                                     feedback=args.feedback)
+    history = result.pop("history")
+    plots = [str(p) for p in plot_areostationary(history, args.plots)] if args.plots else []
+    record = {"scenario": "areostationary", **result, "plots": plots}
+    if args.json:
+        print(json.dumps(record))
+    else:
+        ttt = record["time_to_tolerance_sols"]
+        print(f"Passivity-based phasing of {args.n} areostationary satellites, seed {args.seed}, "
+              f"{args.sols:g} sols ({args.feedback} feedback, moons {not args.no_moons})")
+        print("  time to 0.5 deg spacing  " + ("never" if ttt is None else f"{ttt:.2f} sols"))
+        print(f"  final spacing error      {record['final_spacing_err_deg_max']:.3f} deg (max)")
+        print(f"  peak commanded thrust    {record['max_thrust_N'] * 1e3:.1f} mN per axis")
+        dv = record["delta_v_m_s"]
+        print(f"  delta-v                  {min(dv):.0f}-{max(dv):.0f} m/s per satellite")
+        for path in plots:
+            print(f"  wrote {path}")
+    return 0 if record["time_to_tolerance_sols"] is not None else 1
+
+
+_SIMULATE_SCENARIOS: tuple[Callable, ...] = (_add_simulate_areostationary,)
+
+
+def _add_simulate(commands) -> None:
+    p = commands.add_parser("simulate", help="closed-loop simulations (tracking, passivity)")
+    scenarios = p.add_subparsers(dest="scenario", metavar="SCENARIO", required=True,
+                                 parser_class=_Parser)
+    for add in _SIMULATE_SCENARIOS:
+        add(scenarios)
+
+
 # ----------------------------------------------------------------------------- registry
 _SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew,)
 
@@ -202,7 +264,7 @@ def _add_solve(commands) -> None:
         add(problems)
 
 
-_COMMANDS: tuple[Callable, ...] = (_add_solve, _add_slew_table)
+_COMMANDS: tuple[Callable, ...] = (_add_solve, _add_simulate, _add_slew_table)
 
 
 def build_parser() -> argparse.ArgumentParser:
