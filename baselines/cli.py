@@ -168,6 +168,44 @@ def _run_solve_slew(args: argparse.Namespace) -> int:
     return 0 if scp.converged else 1
 
 
+# ----------------------------------------------------------------------------- delegated jobs
+def _delegate(module: str, function: str) -> Callable[[argparse.Namespace], int]:
+    """Handler running ``module.function(args)``; its ValueErrors are usage errors."""
+
+    def run(args: argparse.Namespace) -> int:
+        import importlib
+
+        try:
+            return getattr(importlib.import_module(module), function)(args)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+
+    return run
+
+
+def _add_delegated(subparsers, name: str, help_text: str, module: str, add: str,
+                   run: str) -> None:
+    import importlib
+
+    p = subparsers.add_parser(name, help=help_text, description=help_text)
+    getattr(importlib.import_module(module), add)(p)
+    p.set_defaults(handler=_delegate(module, run))
+
+
+def _add_solve_pointing(problems) -> None:
+    _add_delegated(problems, "pointing", "Minimum-Effort Multi-Target Pointing OCP (thesis "
+                   "Sec. 3.3) on the default Earth-observation pass, K = 601",
+                   "baselines.pointing_cli", "add_solve_pointing_arguments",
+                   "run_solve_pointing")
+
+
+def _add_simulate_pointing(scenarios) -> None:
+    _add_delegated(scenarios, "pointing", "track the planned pointing trajectory with TVLQR or "
+                   "open loop, optionally with the thesis' inertia mismatch (3.33)",
+                   "baselines.pointing_cli", "add_simulate_pointing_arguments",
+                   "run_simulate_pointing")
+
+
 # ----------------------------------------------------------------------------- slew-table
 def _add_slew_table(commands) -> None:
     from baselines.slew_table import add_slew_table_arguments
@@ -241,7 +279,8 @@ def _run_simulate_areostationary(args: argparse.Namespace) -> int:
     return 0 if record["time_to_tolerance_sols"] is not None else 1
 
 
-_SIMULATE_SCENARIOS: tuple[Callable, ...] = (_add_simulate_areostationary,)
+_SIMULATE_SCENARIOS: tuple[Callable, ...] = (_add_simulate_areostationary,
+                                             _add_simulate_pointing)
 
 
 def _add_simulate(commands) -> None:
@@ -253,7 +292,7 @@ def _add_simulate(commands) -> None:
 
 
 # ----------------------------------------------------------------------------- registry
-_SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew,)
+_SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew, _add_solve_pointing)
 
 
 def _add_solve(commands) -> None:

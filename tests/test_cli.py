@@ -17,6 +17,9 @@ from baselines.cli import main
         ["simulate", "areostationary", "--feedback", "sometimes"],
         ["slew-table", "--axes", "0", "--out", "unused.csv"],
         ["slew-table", "--resume", "--force", "--out", "unused.csv"],
+        ["solve", "pointing", "--nodes", "2"],
+        ["simulate", "pointing", "--tracker", "bogus"],
+        ["simulate", "pointing", "--tracker", "lqr", "--reference", "missing.npz"],
     ],
 )
 def test_user_errors_exit_2_with_one_line(argv, capsys, tmp_path, monkeypatch):
