@@ -27,6 +27,7 @@ from typing import Any, Protocol, runtime_checkable
 import cvxpy as cp
 import numpy as np
 
+from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from baselines.scp.discretization import foh_discretize, propagate_foh
 from baselines.scp.subproblem import ConvexSubproblem, Scaling, SubproblemVariables
 
@@ -287,7 +288,13 @@ def solve_ptr(problem: SCPProblem, settings: PTRSettings | None = None) -> SCPRe
         An ``SCPResult``. Infeasible subproblems, solver failures and non-convergence are
         reported through ``status`` and ``message``, not raised.
     """
-    settings = settings or PTRSettings()
+    # cvxpy's DPP compile of cones grows with (variables x parameters) without this fix
+    # (DESIGN.md Sec. 6); with it the compile is O(nnz). Identical problem data either way.
+    with soc_restructure_by_row_permutation():
+        return _solve_ptr(problem, settings or PTRSettings())
+
+
+def _solve_ptr(problem: SCPProblem, settings: PTRSettings) -> SCPResult:
     solver = _SOLVERS[settings.solver.upper()]
     t_start = time.perf_counter()
     if problem.nodes < 3:

@@ -55,15 +55,13 @@ Notation:
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
-import scipy.sparse as sp
-from cvxpy.reductions.solvers.conic_solvers import conic_solver as _conic_solver
 
+from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, solve_ptr
 from baselines.scp.subproblem import Scaling, SubproblemVariables
 from baselines.tracking import tracking_metrics
@@ -119,40 +117,6 @@ POINTING_SETTINGS = PTRSettings(max_iterations=20, w_vc=1e5, w_tr=1e-1, eps_vc=1
                                 solver_options={"abstol": 1e-5, "reltol": 1e-5, "max_iters": 80})
 _FORMULATIONS = ("penalty", "constraint")
 _GAMMA_ON = ("attitude", "rate")
-
-
-@contextlib.contextmanager
-def soc_restructure_by_row_permutation():
-    """Make cvxpy's DPP compile of parametrised problems with second-order cones affordable.
-
-    cvxpy (1.9) reorders the rows of each SOC block of its parameter tensor by multiplying
-    with a 0/1 "spacing" matrix, on the tensor reshaped to (rows, (n_vars+1)(n_params+1));
-    scipy's sparse product allocates work arrays of that column count, which is what made
-    K = 200 take 6 GB and K = 601 ask for 26 GiB (DESIGN.md Sec. 6). The spacing matrix of
-    an SOC block is a permutation, so the product is a row selection, O(nnz) in memory.
-    Within this context ``as_linear_operator`` turns permutation matrices into that row
-    selection (identical result, ``tests/test_pointing.py``) and leaves every other operator
-    alone. Measured at K = 121: compile 34.6 s and 6.7 GB peak without, 0.84 s and 0.16 GB
-    with it. It patches a cvxpy module attribute for the duration of the block, so it is
-    not thread-safe (the engine's subproblem cache is not either).
-    """
-    original = _conic_solver.as_linear_operator
-
-    def as_linear_operator(linear_op):
-        if sp.issparse(linear_op) and not isinstance(linear_op, _conic_solver.LinearOperator):
-            m = sp.csr_array(linear_op)
-            n = m.shape[0]
-            if (m.shape == (n, n) and m.nnz == n and np.all(np.diff(m.indptr) == 1)
-                    and np.all(m.data == 1) and np.unique(m.indices).size == n):
-                rows = m.indices.copy()
-                return _conic_solver.LinearOperator(lambda x: x[rows], m.shape)
-        return original(linear_op)
-
-    _conic_solver.as_linear_operator = as_linear_operator
-    try:
-        yield
-    finally:
-        _conic_solver.as_linear_operator = original
 
 
 def designer_scaling(vehicle: AgileImager) -> Scaling:
