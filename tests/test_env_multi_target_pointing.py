@@ -22,6 +22,7 @@ from sc_envs.envs import multi_target_pointing as mtp
 from sc_envs.envs import multi_target_pointing_core as core
 from sc_envs.envs import slew_core
 from sc_envs.envs.multi_target_pointing_vector import MultiTargetPointingVectorEnv
+from sc_envs.envs.slew_vector import SlewVectorEnv
 from sc_envs.spacecraft import AgileImager
 
 ENV_ID = "sc_envs/MultiTargetPointing-v0"
@@ -156,6 +157,22 @@ def test_invalid_constructor_option_raises_naming_it(option, value):
     if option != "render_mode":
         with pytest.raises(ValueError, match=option):
             MultiTargetPointingVectorEnv(2, **{option: value})
+
+
+@pytest.mark.parametrize("env_name, make_env", [
+    ("Slew-v0", lambda **o: gym.make("sc_envs/Slew-v0", **o)),
+    ("Slew-v0", lambda **o: SlewVectorEnv(2, **o)),
+    ("MultiTargetPointing-v0", make),
+    ("MultiTargetPointing-v0", lambda **o: MultiTargetPointingVectorEnv(2, **o)),
+])
+@pytest.mark.parametrize("option, value", [
+    ("n_substeps", 0), ("n_substeps", True), ("vehicle", "AgileImager"),
+])
+def test_shared_validators_name_the_env_they_validate(env_name, make_env, option, value):
+    """Both envs validate these options with the same ``gyrostat_core`` code; each message
+    names its own env."""
+    with pytest.raises(ValueError, match=rf"^{re.escape(env_name)}: option '{option}' must be"):
+        make_env(**{option: value})
 
 
 @pytest.mark.parametrize("options, name", [

@@ -24,6 +24,7 @@ from sc_envs.dynamics.attitude import (
 )
 from sc_envs.dynamics.integrators import propagate, rk4
 from sc_envs.dynamics.quaternion import axis_angle_to_quat, quat_canonical
+from sc_envs.envs import gyrostat_core
 from sc_envs.envs import slew as slew_module
 from sc_envs.envs import slew_core as core
 from sc_envs.envs.slew_vector import SlewVectorEnv
@@ -306,6 +307,47 @@ def test_fast_kernel_equals_gyrostat_rhs(vehicle):
     for i in range(5):
         single, energy_i = core.control_step(xs[i].tolist(), us[i].tolist(), c)
         assert np.array_equal(np.array(batched)[:, i], single) and energy[i] == energy_i
+
+
+@pytest.mark.parametrize("vehicle", [VEHICLE, TILTED_VEHICLE], ids=["table_3_1", "tilted"])
+def test_shared_kernel_with_external_torque_equals_gyrostat_rhs(vehicle):
+    """``gyrostat_core`` with τ_ext (2.71): rates and a 3-sub-step 1 s control step equal
+    ``gyrostat_rhs`` and its RK4 with ``torque_ext``; the array path equals the float path."""
+    rng = np.random.default_rng(12)
+    c = gyrostat_core.gyrostat_coefficients(vehicle, 1.0, 3)
+    for _ in range(20):
+        x = np.r_[rng.standard_normal(4), 0.2 * rng.standard_normal(3),
+                  0.3 * rng.uniform(-1, 1, 4)]
+        x[:4] /= np.linalg.norm(x[:4])
+        u = TAU_MAX * rng.uniform(-1, 1, 4)
+        torque_ext = 0.05 * rng.standard_normal(3)  # comparable to A_r τ_r
+        hw = vehicle.actuator_jacobian @ x[7:]
+        tb = vehicle.actuator_jacobian @ u - torque_ext
+        rates = gyrostat_core.gyrostat_rates(x[:7], x[:7], 0.0, hw, tb, c.inertia,
+                                             c.inertia_inv)
+        expected_rates = gyrostat_rhs(x, u, vehicle, torque_ext)[:7]
+        np.testing.assert_allclose(rates, expected_rates, rtol=1e-12, atol=1e-15)
+        expected = rk4(make_gyrostat_rhs(vehicle, torque_ext), 1.0, 3)(x, u)
+        expected[:4] /= np.linalg.norm(expected[:4])
+        got, _ = gyrostat_core.control_step(x.tolist(), u.tolist(), c,
+                                            torque_ext=torque_ext.tolist())
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
+        torque_free, _ = gyrostat_core.control_step(x.tolist(), u.tolist(), c)
+        assert np.abs(np.subtract(got, torque_free)).max() > 1e-5  # τ_ext was felt
+    xs = rng.standard_normal((5, 11)) * 0.1
+    us = TAU_MAX * rng.uniform(-1, 1, (5, 4))
+    ds = 0.05 * rng.standard_normal((5, 3))
+    batched, energy = gyrostat_core.control_step(list(xs.T), list(us.T), c,
+                                                 gyrostat_core.ARRAY_OPS,
+                                                 torque_ext=list(ds.T))
+    for i in range(5):
+        single, energy_i = gyrostat_core.control_step(xs[i].tolist(), us[i].tolist(), c,
+                                                      torque_ext=ds[i].tolist())
+        assert np.array_equal(np.array(batched)[:, i], single) and energy[i] == energy_i
+    # Zero external torque is the torque-free step bit for bit.
+    x, u = xs[0].tolist(), us[0].tolist()
+    assert (gyrostat_core.control_step(x, u, c, torque_ext=[0.0, 0.0, 0.0])
+            == gyrostat_core.control_step(x, u, c))
 
 
 @pytest.mark.parametrize("rho0, torque", [

@@ -1,13 +1,12 @@
 """Simulation core of ``sc_envs/MultiTargetPointing-v0``: parameters, tasks and the pure
 transition, observation and objective functions of multi-target pointing (thesis Sec. 3.3).
 
-The integrator is the Slew-v0 core's float-level RK4 (``slew_core.control_step``) applied to
-the *inertial* attitude: its state [q, ω, ρ_r] has q relative to an arbitrary fixed frame,
-and with the identity as that frame q is body-to-inertial. It has no external torque, so a
-disturbance runs through ``control_step`` here, the same sub-step loop with τ_ext added
-(bit-identical to the Slew core when τ_ext = 0; tested). As in the Slew core, every function
-acts on component sequences of Python floats (one env) or (n,) float64 arrays (the vector
-env), with the same arithmetic in the same order.
+The integrator is the float-level RK4 of the gyrostat shared with Slew-v0
+(``gyrostat_core.control_step``) applied to the *inertial* attitude (q body-to-inertial),
+with the disturbance as its external body torque τ_ext (2.71); with τ_ext = 0 a step is the
+Slew-v0 step bit for bit (tested). As in the Slew core, every function acts on component
+sequences of Python floats (one env) or (n,) float64 arrays (the vector env), with the same
+arithmetic in the same order.
 
 Objective (3.14) in the thesis' designer units (2.84)-(2.93): r_0 = 1 m, s_0 = 1 s, m_0 = m,
 so q and ω [rad/s] are unchanged and τ̄_r = τ_r / τ_r0, τ_r0 = m r_0² / s_0² (110 N m for
@@ -46,8 +45,15 @@ from sc_envs.dynamics.quaternion import (
     quat_multiply,
     rotation_matrix_to_quat,
 )
-from sc_envs.envs import slew_core
-from sc_envs.envs.slew_core import ARRAY_OPS, SCALAR_OPS, _actuate, _gyrostat_rates
+from sc_envs.envs import gyrostat_core
+from sc_envs.envs.gyrostat_core import (
+    ARRAY_OPS,
+    N_STATE,
+    N_WHEELS,
+    SCALAR_OPS,
+    GyrostatCoefficients,
+    is_finite_real,
+)
 from sc_envs.scenarios.earth_observation import (
     EarthObservationPass,
     PassGeometry,
@@ -85,8 +91,6 @@ __all__ = [
 ]
 
 ENV_NAME = "MultiTargetPointing-v0"
-N_WHEELS = slew_core.N_WHEELS
-N_STATE = slew_core.N_STATE
 #: Observation: e_cur (3), e_next (3), ω / ω_bound (3), ρ_r / ρ_max (4), 5 schedule scalars.
 N_OBS = 18
 #: Times to the targets are observed as min(Δt / TIME_OBS_SCALE_S, 1): gaps between
@@ -100,12 +104,8 @@ _RANDOM_TASK_ATTEMPTS = 20
 
 
 def fail(option: str, requirement: str, value) -> None:
-    raise ValueError(f"{ENV_NAME}: option '{option}' must be {requirement}, got {value!r}")
-
-
-def _finite_real(value) -> bool:
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, bool) and math.isfinite(value))
+    """``gyrostat_core.fail`` with this env's name."""
+    gyrostat_core.fail(ENV_NAME, option, requirement, value)
 
 
 def validate_task(value, option: str = "task") -> str:
@@ -115,7 +115,7 @@ def validate_task(value, option: str = "task") -> str:
 
 
 def validate_attitude_error_deg(value, option: str = "initial_attitude_error_deg") -> float:
-    if not (_finite_real(value) and 0.0 <= value <= 180.0):
+    if not (is_finite_real(value) and 0.0 <= value <= 180.0):
         fail(option, "a finite angle in [0, 180] deg", value)
     return float(value)
 
@@ -165,37 +165,25 @@ class PointingParams:
     hit_tolerance: float = 0.01
 
     def __post_init__(self) -> None:
-        v = self.vehicle
-        if not isinstance(v, AgileImager) or v.n_wheels != N_WHEELS:
-            fail("vehicle", f"an AgileImager with {N_WHEELS} wheels", v)
+        gyrostat_core.validate_vehicle(ENV_NAME, self.vehicle)
         validate_task(self.task)
-        if isinstance(self.n_substeps, bool) or not (
-                isinstance(self.n_substeps, (int, np.integer)) and self.n_substeps >= 1):
-            fail("n_substeps", "an integer >= 1", self.n_substeps)
-        object.__setattr__(self, "n_substeps", int(self.n_substeps))
+        object.__setattr__(self, "n_substeps", gyrostat_core.validate_positive_int(
+            ENV_NAME, "n_substeps", self.n_substeps))
         object.__setattr__(self, "initial_attitude_error_deg",
                            validate_attitude_error_deg(self.initial_attitude_error_deg))
-        for name, is_valid, requirement in _REAL_OPTIONS:
-            value = getattr(self, name)
-            if not (_finite_real(value) and is_valid(value)):
-                fail(name, requirement, value)
-            object.__setattr__(self, name, float(value))
+        gyrostat_core.validate_real_options(ENV_NAME, self, _REAL_OPTIONS)
         if self.gamma_on not in _GAMMA_ON:
             fail("gamma_on", f"one of {_GAMMA_ON}", self.gamma_on)
         mismatch = self.inertia_mismatch
         if mismatch is not None and mismatch != "thesis":
-            if not (_finite_real(mismatch) and 0.0 <= mismatch < self.max_inertia_mismatch):
+            if not (is_finite_real(mismatch) and 0.0 <= mismatch < self.max_inertia_mismatch):
                 fail("inertia_mismatch", f"None, 'thesis' or a relative size in "
                      f"[0, {self.max_inertia_mismatch:.4f})", mismatch)
             object.__setattr__(self, "inertia_mismatch", float(mismatch))
         if self.disturbance_torque_Nm is not None:
-            try:
-                torque = np.asarray(self.disturbance_torque_Nm, dtype=np.float64)
-            except (TypeError, ValueError):
-                torque = None
-            if torque is None or torque.shape != (3,) or not np.isfinite(torque).all():
-                fail("disturbance_torque_Nm", "None or a finite 3-vector [N m]",
-                     self.disturbance_torque_Nm)
+            torque = gyrostat_core.validate_finite_vector3(
+                ENV_NAME, "disturbance_torque_Nm", self.disturbance_torque_Nm,
+                "None or a finite 3-vector [N m]")
             object.__setattr__(self, "disturbance_torque_Nm", tuple(torque.tolist()))
 
     @property
@@ -218,18 +206,17 @@ class PointingParams:
         """τ_r0 = m r_0² / s_0² of (2.90), r_0 = 1 m, s_0 = 1 s [N m]."""
         return float(self.vehicle.mass_kg)
 
-    def coefficients(self, vehicle: AgileImager | None = None):
-        """Slew-core kernel coefficients of ``vehicle`` (default: the nominal one) for the
-        1 s step; only the integration entries are used here."""
-        return slew_core.SlewParams(
-            vehicle=vehicle or self.vehicle, control_step_s=CONTROL_STEP_S,
-            n_substeps=self.n_substeps).coefficients
+    def coefficients(self, vehicle: AgileImager | None = None) -> GyrostatCoefficients:
+        """Integration coefficients of ``vehicle`` (default: the nominal one) for the 1 s
+        control step of ``n_substeps`` RK4 sub-steps."""
+        return gyrostat_core.gyrostat_coefficients(vehicle or self.vehicle, CONTROL_STEP_S,
+                                                   self.n_substeps)
 
     @functools.cached_property
     def rate_bound_rad_s(self) -> np.ndarray:
         """Observation scale of ω per axis, as in Slew-v0: ρ_max ||row_i(J^-1 A_r)||_1 of the
         nominal vehicle (0.256, 0.256, 0.139) rad/s [rad/s]."""
-        return slew_core.SlewParams(vehicle=self.vehicle).rate_bound_rad_s
+        return gyrostat_core.wheel_rate_bound_rad_s(self.vehicle)
 
 
 def make_params(**options) -> PointingParams:
@@ -411,57 +398,21 @@ def sample_episode(rng: np.random.Generator, params: PointingParams, task: str,
 # ---- transition -----------------------------------------------------------------------------
 
 def control_step(state, torque_cmd, c, disturbance=None, ops=SCALAR_OPS):
-    """One 1 s control step with the commanded wheel torques held: ``slew_core.control_step``
-    (RK4 sub-steps of (3.3), wheel momentum saturation per sub-step, exact ADCS energy
-    (B.38)-(B.39)), with a constant body disturbance τ_ext added to the gyrostat equation,
-    J ω̇ = -(ω × (J ω + A_r ρ_r) + A_r τ_r - τ_ext) (as ``gyrostat_rhs``'s ``torque_ext``).
+    """One 1 s control step with the commanded wheel torques held and a constant body
+    disturbance τ_ext: ``gyrostat_core.control_step`` (RK4 sub-steps of (2.71), wheel
+    momentum saturation per sub-step, exact ADCS energy (B.38)-(B.39)).
 
     Args:
         state: 11 components [q, ω, ρ_r] (floats or (n,) arrays) [-, rad/s, N m s].
         torque_cmd: 4 commanded torques, |τ_c| <= τ_max [N m].
         c: ``PointingParams.coefficients()`` of the simulated (true) vehicle.
-        disturbance: 3 components of τ_ext [N m], or None (then the Slew core runs as is).
+        disturbance: 3 components of τ_ext [N m], or None for none.
         ops: ``SCALAR_OPS`` for floats, ``ARRAY_OPS`` for arrays.
 
     Returns:
         (next state components (list of 11), ADCS energy over the step [J]).
     """
-    if disturbance is None:
-        return slew_core.control_step(state, torque_cmd, c, ops)
-    # The Slew core's sub-step loop, with the body torque A_r τ_r - τ_ext in place of A_r τ_r.
-    clip = ops.clip
-    h, rho_max, a = c.substep_s, c.rho_max, c.actuator
-    j, ji = c.inertia, c.inertia_inv
-    half, sixth, inv_h = 0.5 * h, h / 6.0, 1.0 / h
-    t1, t2, t3, t4 = torque_cmd
-    d1, d2, d3 = disturbance
-    y = state[:7]
-    rho_start = rho = state[7:]
-    hw = _actuate(a, rho)
-    for _ in range(c.n_substeps):
-        r1, r2, r3, r4 = rho
-        rho = (clip(r1 + h * t1, -rho_max, rho_max), clip(r2 + h * t2, -rho_max, rho_max),
-               clip(r3 + h * t3, -rho_max, rho_max), clip(r4 + h * t4, -rho_max, rho_max))
-        hw_end = _actuate(a, rho)
-        hw_mid = (0.5 * (hw[0] + hw_end[0]), 0.5 * (hw[1] + hw_end[1]),
-                  0.5 * (hw[2] + hw_end[2]))
-        tb = ((hw_end[0] - hw[0]) * inv_h - d1, (hw_end[1] - hw[1]) * inv_h - d2,
-              (hw_end[2] - hw[2]) * inv_h - d3)
-        k1 = _gyrostat_rates(y, y, 0.0, hw, tb, j, ji)
-        k2 = _gyrostat_rates(y, k1, half, hw_mid, tb, j, ji)
-        k3 = _gyrostat_rates(y, k2, half, hw_mid, tb, j, ji)
-        k4 = _gyrostat_rates(y, k3, h, hw_end, tb, j, ji)
-        y = [s + sixth * (e1 + 2.0 * (e2 + e3) + e4)
-             for s, e1, e2, e3, e4 in zip(y, k1, k2, k3, k4)]
-        hw = hw_end
-    energy = 0.0
-    for r0, r1 in zip(rho_start, rho):
-        e0, e1 = r0 * r0, r1 * r1
-        energy = energy + (e0 + e1 - (r0 * r1 >= 0.0) * (e0 + e1 - abs(e1 - e0)))
-    q1, q2, q3, q4 = y[:4]
-    inv_norm = 1.0 / ops.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
-    return ([q1 * inv_norm, q2 * inv_norm, q3 * inv_norm, q4 * inv_norm, *y[4:], *rho],
-            energy * c.half_energy_per_rotor_inertia)
+    return gyrostat_core.control_step(state, torque_cmd, c, ops, torque_ext=disturbance)
 
 
 # ---- observation and objective terms --------------------------------------------------------

@@ -24,6 +24,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from sc_envs.envs import multi_target_pointing_core as core
+from sc_envs.envs.gyrostat_core import validate_positive_int
 from sc_envs.envs.multi_target_pointing import observation_space_bounds, parse_reset_options
 
 __all__ = ["MultiTargetPointingVectorEnv"]
@@ -39,12 +40,6 @@ _INFO_KEYS = (
 # Episode metric accumulators, as in the single env: passed, hits, Σ e_q, max e_q,
 # Σ e_ω and max e_ω at the observations, number, Σ and max of e_ω at the rate nodes.
 _N_METRICS = 9
-
-
-def _positive_int(value, option: str) -> int:
-    if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) and value >= 1):
-        core.fail(option, "an integer >= 1", value)
-    return int(value)
 
 
 class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
@@ -68,8 +63,9 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
 
     def __init__(self, num_envs: int, max_episode_steps: int = 600, render_mode=None,
                  **options) -> None:
-        self.num_envs = _positive_int(num_envs, "num_envs")
-        self.max_episode_steps = _positive_int(max_episode_steps, "max_episode_steps")
+        self.num_envs = validate_positive_int(core.ENV_NAME, "num_envs", num_envs)
+        self.max_episode_steps = validate_positive_int(core.ENV_NAME, "max_episode_steps",
+                                                       max_episode_steps)
         if render_mode is not None:
             core.fail("render_mode", "None for the vector env", render_mode)
         self.params = p = core.make_params(**options)

@@ -6,11 +6,10 @@ each component either a Python float (one environment, the fast path of ``SlewEn
 float64 array of shape (n,) (``SlewVectorEnv``). The same arithmetic runs on both, in the
 same order, so a batched rollout equals the single-environment rollout bit for bit.
 
-Why a specialised kernel: on one state, ``rk4_step`` of ``gyrostat_rhs`` cost 0.9 ms on the
-2-core development machine (numpy call overhead dominates at size 11, e.g. ``np.cross``),
-capping a single env near 1,000 steps/s; on floats a whole 2-sub-step control step costs
-about 32 µs. ``tests/test_env_slew.py`` checks that ``_gyrostat_rates`` equals
-``gyrostat_rhs`` and that ``control_step`` equals ``rk4`` of ``gyrostat_rhs`` to 1e-12.
+The integration, ``control_step``, is the float-level RK4 of the gyrostat (3.3) with wheel
+saturation of ``gyrostat_core``, shared with ``MultiTargetPointing-v0`` (on one state it is
+about 30 times faster than ``rk4_step`` of ``gyrostat_rhs``, whose numpy call overhead
+would cap a single env near 1,000 steps/s).
 
 The attitude is propagated as the error quaternion q_e = q_d^+ ⊗ q (2.65) relative to the
 constant target q_d: it obeys the same kinematics q̇_e = 1/2 q_e ⊗ [ω; 0] (2.69), and the
@@ -36,10 +35,22 @@ from typing import NamedTuple
 import numpy as np
 
 from sc_envs.dynamics.quaternion import quat_conjugate
+from sc_envs.envs import gyrostat_core
+from sc_envs.envs.gyrostat_core import (
+    ARRAY_OPS,
+    N_STATE,
+    N_WHEELS,
+    SCALAR_OPS,
+    Ops,
+    control_step,
+    fail,
+    is_finite_real,
+)
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
     "ARRAY_OPS",
+    "ENV_NAME",
     "N_OBS",
     "N_STATE",
     "N_WHEELS",
@@ -58,57 +69,29 @@ __all__ = [
     "validate_axis",
 ]
 
-N_WHEELS = 4
-N_STATE = 4 + 3 + N_WHEELS
 #: Observation: q_e (4), ω / ω_bound (3), ρ_r / ρ_max (4).
 N_OBS = 4 + 3 + N_WHEELS
-_ENV_NAME = "Slew-v0"
-
-
-class _Ops(NamedTuple):
-    """The few non-arithmetic operations, for floats or for arrays (same IEEE results)."""
-
-    clip: object
-    sqrt: object
-    atan2: object
-
-
-def _clip_float(x: float, low: float, high: float) -> float:
-    return low if x < low else high if x > high else x
-
-
-def _clip_array(x: np.ndarray, low: float, high: float) -> np.ndarray:
-    return np.minimum(np.maximum(x, low), high)
-
-
-SCALAR_OPS = _Ops(_clip_float, math.sqrt, math.atan2)
-ARRAY_OPS = _Ops(_clip_array, np.sqrt, np.arctan2)
+ENV_NAME = "Slew-v0"
+# The kernel's former name here; tests/test_env_slew.py checks it against gyrostat_rhs.
+_gyrostat_rates = gyrostat_core.gyrostat_rates
 
 
 class _Coefficients(NamedTuple):
-    """Flattened vehicle and option numbers read by the kernels (row-major matrices)."""
+    """``GyrostatCoefficients`` (first 8 fields, read by ``control_step``) and the option
+    numbers of the observation and termination kernels (row-major matrices)."""
 
     inertia: tuple  # J, 9 entries [kg m^2]
     inertia_inv: tuple  # J^-1, 9 entries [1/(kg m^2)]
     actuator: tuple  # A_r, 3 x 4 = 12 entries [-]
     rho_max: float  # [N m s]
-    rho_max_inv: float  # 1 / ρ_max [1/(N m s)]
     tau_max: float  # [N m]
     half_energy_per_rotor_inertia: float  # 1 / (2 J_r) [1/(kg m^2)]
     substep_s: float  # h [s]
     n_substeps: int
+    rho_max_inv: float  # 1 / ρ_max [1/(N m s)]
     rate_scale_inv: tuple  # 1 / ω_bound per body axis [s/rad]
     tan2_half_attitude_tol: float  # tan^2(θ_tol / 2) [-]
     rate_tol2: float  # ω_tol^2 [rad^2/s^2]
-
-
-def _fail(option: str, requirement: str, value) -> None:
-    raise ValueError(f"{_ENV_NAME}: option '{option}' must be {requirement}, got {value!r}")
-
-
-def _finite_real(value) -> bool:
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, bool) and math.isfinite(value))
 
 
 # Real-valued options: (name, validity test, requirement for the error message).
@@ -124,19 +107,15 @@ _REAL_OPTIONS = (
 def validate_axis(axis, option: str = "target_axis") -> tuple[float, float, float]:
     """Unit 3-vector from a user axis; ``ValueError`` naming ``option`` if not a nonzero
     finite 3-vector."""
-    try:
-        arr = np.asarray(axis, dtype=np.float64)
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)) or not arr.any():
-        _fail(option, "a nonzero finite 3-vector", axis)
+    arr = gyrostat_core.validate_finite_vector3(ENV_NAME, option, axis,
+                                                "a nonzero finite 3-vector", nonzero=True)
     return tuple((arr / np.linalg.norm(arr)).tolist())
 
 
 def validate_angle_deg(angle_deg, option: str = "target_angle_deg") -> float:
     """Angle in [-180, 180] deg from a user value; ``ValueError`` naming ``option`` otherwise."""
-    if not _finite_real(angle_deg) or abs(angle_deg) > 180.0:
-        _fail(option, "a finite angle in [-180, 180] deg", angle_deg)
+    if not is_finite_real(angle_deg) or abs(angle_deg) > 180.0:
+        fail(ENV_NAME, option, "a finite angle in [-180, 180] deg", angle_deg)
     return float(angle_deg)
 
 
@@ -168,41 +147,23 @@ class SlewParams:
     coefficients: _Coefficients = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.vehicle, AgileImager):
-            _fail("vehicle", "an AgileImager", self.vehicle)
-        if self.vehicle.n_wheels != N_WHEELS:
-            _fail("vehicle", f"a vehicle with {N_WHEELS} wheels", self.vehicle.n_wheels)
-        for name, is_valid, requirement in _REAL_OPTIONS:
-            value = getattr(self, name)
-            if not (_finite_real(value) and is_valid(value)):
-                _fail(name, requirement, value)
-            object.__setattr__(self, name, float(value))
-        if isinstance(self.n_substeps, bool) or not (
-            isinstance(self.n_substeps, (int, np.integer)) and self.n_substeps >= 1
-        ):
-            _fail("n_substeps", "an integer >= 1", self.n_substeps)
+        gyrostat_core.validate_vehicle(ENV_NAME, self.vehicle)
+        gyrostat_core.validate_real_options(ENV_NAME, self, _REAL_OPTIONS)
+        n_substeps = gyrostat_core.validate_positive_int(ENV_NAME, "n_substeps",
+                                                         self.n_substeps)
         if self.target_axis is not None:
             object.__setattr__(self, "target_axis", validate_axis(self.target_axis))
         if self.target_angle_deg is not None:
             object.__setattr__(self, "target_angle_deg", validate_angle_deg(self.target_angle_deg))
-        object.__setattr__(self, "n_substeps", int(self.n_substeps))
+        object.__setattr__(self, "n_substeps", n_substeps)
         object.__setattr__(self, "coefficients", self._coefficients())
 
     def _coefficients(self) -> _Coefficients:
-        v = self.vehicle
-        inertia = np.asarray(v.inertia_kg_m2, dtype=np.float64)
-        inertia_inv = np.linalg.inv(inertia)
-        actuator = np.asarray(v.actuator_jacobian, dtype=np.float64)
+        gyrostat = gyrostat_core.gyrostat_coefficients(self.vehicle, self.control_step_s,
+                                                       self.n_substeps)
         return _Coefficients(
-            inertia=tuple(inertia.ravel().tolist()),
-            inertia_inv=tuple(inertia_inv.ravel().tolist()),
-            actuator=tuple(actuator.ravel().tolist()),
-            rho_max=float(v.wheel_momentum_max_Nms),
-            rho_max_inv=1.0 / float(v.wheel_momentum_max_Nms),
-            tau_max=float(v.wheel_torque_max_Nm),
-            half_energy_per_rotor_inertia=0.5 / float(v.rotor_inertia_kg_m2),
-            substep_s=float(self.control_step_s) / self.n_substeps,
-            n_substeps=self.n_substeps,
+            **gyrostat._asdict(),
+            rho_max_inv=1.0 / gyrostat.rho_max,
             rate_scale_inv=tuple((1.0 / self.rate_bound_rad_s).tolist()),
             tan2_half_attitude_tol=math.tan(0.5 * math.radians(self.attitude_tol_deg)) ** 2,
             rate_tol2=float(self.rate_tol_rad_s) ** 2,
@@ -211,11 +172,9 @@ class SlewParams:
     @property
     def rate_bound_rad_s(self) -> np.ndarray:
         """ω_bound per body axis [rad/s]: the largest |ω_i| the wheels can hold at zero total
-        angular momentum (rest start, no external torque, so J ω = -A_r ρ_r with
-        |ρ_ri| <= ρ_max): ρ_max ||row_i(J^-1 A_r)||_1. Table 3.1: (0.256, 0.256, 0.139)."""
-        v = self.vehicle
-        inv_actuator = np.linalg.solve(v.inertia_kg_m2, v.actuator_jacobian)
-        return v.wheel_momentum_max_Nms * np.abs(inv_actuator).sum(axis=1)
+        angular momentum, which the rest start and the torque-free dynamics keep
+        (``gyrostat_core.wheel_rate_bound_rad_s``). Table 3.1: (0.256, 0.256, 0.139)."""
+        return gyrostat_core.wheel_rate_bound_rad_s(self.vehicle)
 
 
 def make_params(**options) -> SlewParams:
@@ -229,7 +188,7 @@ def make_params(**options) -> SlewParams:
     known = [name for name, f in SlewParams.__dataclass_fields__.items() if f.init]
     unknown = sorted(set(options) - set(known))
     if unknown:
-        raise ValueError(f"{_ENV_NAME}: unknown option(s) {unknown}; known: {known}")
+        raise ValueError(f"{ENV_NAME}: unknown option(s) {unknown}; known: {known}")
     return SlewParams(**options)
 
 
@@ -271,107 +230,7 @@ def initial_state(target_quaternion) -> list[float]:
     return [*quat_conjugate(target_quaternion).tolist(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 
-def _gyrostat_rates(y, k, f, hw, tb, j, ji):
-    """(q̇, ω̇) of (3.3) at the RK4 stage state y + f k, in components (floats or arrays).
-
-    ρ̇_r = τ_r is integrated exactly by the caller, which passes hw = A_r ρ_r [N m s] at the
-    stage time and tb = A_r τ_r [N m]; j, ji = J, J^-1 row-major; y, k: 7 components
-    [q (4), ω (3)]; f [s].
-    """
-    q1 = y[0] + f * k[0]
-    q2 = y[1] + f * k[1]
-    q3 = y[2] + f * k[2]
-    q4 = y[3] + f * k[3]
-    w1 = y[4] + f * k[4]
-    w2 = y[5] + f * k[5]
-    w3 = y[6] + f * k[6]
-    h1 = j[0] * w1 + j[1] * w2 + j[2] * w3 + hw[0]
-    h2 = j[3] * w1 + j[4] * w2 + j[5] * w3 + hw[1]
-    h3 = j[6] * w1 + j[7] * w2 + j[8] * w3 + hw[2]
-    # ω × (J ω + A_r ρ_r) + A_r τ_r; J ω̇ is minus this (3.6).
-    g1 = w2 * h3 - w3 * h2 + tb[0]
-    g2 = w3 * h1 - w1 * h3 + tb[1]
-    g3 = w1 * h2 - w2 * h1 + tb[2]
-    return (
-        0.5 * (q4 * w1 + q2 * w3 - q3 * w2),
-        0.5 * (q4 * w2 + q3 * w1 - q1 * w3),
-        0.5 * (q4 * w3 + q1 * w2 - q2 * w1),
-        -0.5 * (q1 * w1 + q2 * w2 + q3 * w3),
-        -(ji[0] * g1 + ji[1] * g2 + ji[2] * g3),
-        -(ji[3] * g1 + ji[4] * g2 + ji[5] * g3),
-        -(ji[6] * g1 + ji[7] * g2 + ji[8] * g3),
-    )
-
-
-def _actuate(a, v):
-    """A_r v for 4 wheel components v (A_r row-major, 12 entries)."""
-    v1, v2, v3, v4 = v
-    return (a[0] * v1 + a[1] * v2 + a[2] * v3 + a[3] * v4,
-            a[4] * v1 + a[5] * v2 + a[6] * v3 + a[7] * v4,
-            a[8] * v1 + a[9] * v2 + a[10] * v3 + a[11] * v4)
-
-
-def control_step(state, torque_cmd, c: _Coefficients, ops: _Ops = SCALAR_OPS):
-    """Advance the state by one control step Δt with the commanded wheel torques held (ZOH).
-
-    Wheel saturation rule, applied per RK4 sub-step: a wheel cannot be driven past ρ_max, so
-    its momentum at the end of the sub-step is ρ_r' = clip(ρ_r + h τ_c, -ρ_max, ρ_max) and
-    the torque it applies over the sub-step is τ_r = (ρ_r' - ρ_r) / h. A wheel at +ρ_max thus
-    accepts only τ_c <= 0 (and symmetrically), and a saturated wheel sits exactly at ±ρ_max.
-    As ρ̇_r = τ_r is constant over a sub-step, RK4 integrates ρ_r exactly; q_e and ω follow
-    RK4 of (3.3) with that τ_r. The quaternion is renormalised once per control step (the
-    exact flow stays on the unit sphere).
-
-    The ADCS energy (B.38)-(B.39) is integrated exactly: with τ_c held, each ρ_ri moves
-    monotonically, so ∫ |τ_ri ρ_ri| / J_r dt is the total variation of the wheel energy
-    ρ_ri^2 / (2 J_r) over the step: |ρ1^2 - ρ0^2| if ρ_ri keeps its sign, ρ0^2 + ρ1^2 if it
-    crosses zero (no regeneration), all over 2 J_r.
-
-    Args:
-        state: 11 components [q_e, ω, ρ_r] (floats or (n,) arrays) [-, rad/s, N m s].
-        torque_cmd: 4 commanded torques τ_c, |τ_c| <= τ_max [N m].
-        c: ``SlewParams.coefficients``.
-        ops: ``SCALAR_OPS`` for floats, ``ARRAY_OPS`` for arrays.
-
-    Returns:
-        (next state components (list of 11), ADCS energy over the step [J]).
-    """
-    clip = ops.clip
-    h, rho_max, a = c.substep_s, c.rho_max, c.actuator
-    j, ji = c.inertia, c.inertia_inv
-    half, sixth, inv_h = 0.5 * h, h / 6.0, 1.0 / h
-    t1, t2, t3, t4 = torque_cmd
-    y = state[:7]
-    rho_start = rho = state[7:]
-    hw = _actuate(a, rho)
-    for _ in range(c.n_substeps):
-        r1, r2, r3, r4 = rho
-        rho = (clip(r1 + h * t1, -rho_max, rho_max), clip(r2 + h * t2, -rho_max, rho_max),
-               clip(r3 + h * t3, -rho_max, rho_max), clip(r4 + h * t4, -rho_max, rho_max))
-        hw_end = _actuate(a, rho)
-        # A_r ρ_r is linear in time over the sub-step: its mid value and slope A_r τ_r.
-        hw_mid = (0.5 * (hw[0] + hw_end[0]), 0.5 * (hw[1] + hw_end[1]),
-                  0.5 * (hw[2] + hw_end[2]))
-        tb = ((hw_end[0] - hw[0]) * inv_h, (hw_end[1] - hw[1]) * inv_h,
-              (hw_end[2] - hw[2]) * inv_h)
-        k1 = _gyrostat_rates(y, y, 0.0, hw, tb, j, ji)
-        k2 = _gyrostat_rates(y, k1, half, hw_mid, tb, j, ji)
-        k3 = _gyrostat_rates(y, k2, half, hw_mid, tb, j, ji)
-        k4 = _gyrostat_rates(y, k3, h, hw_end, tb, j, ji)
-        y = [s + sixth * (d1 + 2.0 * (d2 + d3) + d4)
-             for s, d1, d2, d3, d4 in zip(y, k1, k2, k3, k4)]
-        hw = hw_end
-    energy = 0.0
-    for r0, r1 in zip(rho_start, rho):
-        e0, e1 = r0 * r0, r1 * r1
-        energy = energy + (e0 + e1 - (r0 * r1 >= 0.0) * (e0 + e1 - abs(e1 - e0)))
-    q1, q2, q3, q4 = y[:4]
-    inv_norm = 1.0 / ops.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
-    return ([q1 * inv_norm, q2 * inv_norm, q3 * inv_norm, q4 * inv_norm, *y[4:], *rho],
-            energy * c.half_energy_per_rotor_inertia)
-
-
-def observation_components(state, c: _Coefficients, ops: _Ops = SCALAR_OPS) -> list:
+def observation_components(state, c: _Coefficients, ops: Ops = SCALAR_OPS) -> list:
     """Observation before the float32 cast: [±q_e (4), ω / ω_bound (3), ρ_r / ρ_max (4)].
 
     The sign of q_e is fixed so that its scalar part is >= 0 (q and -q are one rotation,
@@ -392,13 +251,13 @@ def observation_components(state, c: _Coefficients, ops: _Ops = SCALAR_OPS) -> l
     ]
 
 
-def attitude_error_rad(state, ops: _Ops = SCALAR_OPS):
+def attitude_error_rad(state, ops: Ops = SCALAR_OPS):
     """Error angle θ = 2 atan2(||q_e,v||, |q_e,s|) in [0, π] [rad]."""
     q1, q2, q3, q4 = state[:4]
     return 2.0 * ops.atan2(ops.sqrt(q1 * q1 + q2 * q2 + q3 * q3), abs(q4))
 
 
-def rate_norm_rad_s(state, ops: _Ops = SCALAR_OPS):
+def rate_norm_rad_s(state, ops: Ops = SCALAR_OPS):
     """||ω|| [rad/s]."""
     w1, w2, w3 = state[4:7]
     return ops.sqrt(w1 * w1 + w2 * w2 + w3 * w3)

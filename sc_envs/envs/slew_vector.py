@@ -23,6 +23,7 @@ from gymnasium.vector.utils import batch_space
 
 from sc_envs.dynamics.quaternion import axis_angle_to_quat
 from sc_envs.envs import slew_core as core
+from sc_envs.envs.gyrostat_core import validate_positive_int
 from sc_envs.envs.slew import _parse_reset_options, observation_space_bounds
 
 __all__ = ["SlewVectorEnv"]
@@ -54,21 +55,13 @@ class SlewVectorEnv(gym.vector.VectorEnv):
 
     def __init__(self, num_envs: int, max_episode_steps: int = 240, render_mode=None,
                  **options) -> None:
-        if isinstance(num_envs, bool) or not (isinstance(num_envs, (int, np.integer))
-                                              and num_envs >= 1):
-            raise ValueError(f"Slew-v0: option 'num_envs' must be an integer >= 1, "
-                             f"got {num_envs!r}")
-        if isinstance(max_episode_steps, bool) or not (
-            isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1
-        ):
-            raise ValueError(f"Slew-v0: option 'max_episode_steps' must be an integer >= 1, "
-                             f"got {max_episode_steps!r}")
+        self.num_envs = validate_positive_int(core.ENV_NAME, "num_envs", num_envs)
+        self.max_episode_steps = validate_positive_int(core.ENV_NAME, "max_episode_steps",
+                                                       max_episode_steps)
         if render_mode is not None:
             raise ValueError(f"Slew-v0: option 'render_mode' of the vector env must be None, "
                              f"got {render_mode!r}")
         self.params = core.make_params(**options)
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = int(max_episode_steps)
         self.render_mode = None
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32)
         low, high = observation_space_bounds()
