@@ -199,6 +199,12 @@ def _add_solve_pointing(problems) -> None:
                    "run_solve_pointing")
 
 
+def _add_solve_sail(problems) -> None:
+    _add_delegated(problems, "sail", "minimum-time solar-sail rendezvous (thesis Sec. 4.3): "
+                   "1 AU circular ecliptic orbit to a 2 AU circular orbit inclined 5 deg",
+                   "baselines.sail_cli", "add_solve_sail_arguments", "run_solve_sail")
+
+
 def _add_simulate_pointing(scenarios) -> None:
     _add_delegated(scenarios, "pointing", "track the planned pointing trajectory with TVLQR or "
                    "open loop, optionally with the thesis' inertia mismatch (3.33)",
@@ -292,7 +298,7 @@ def _add_simulate(commands) -> None:
 
 
 # ----------------------------------------------------------------------------- registry
-_SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew, _add_solve_pointing)
+_SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew, _add_solve_pointing, _add_solve_sail)
 
 
 def _add_solve(commands) -> None:

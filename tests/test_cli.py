@@ -18,6 +18,8 @@ from baselines.cli import main
         ["slew-table", "--axes", "0", "--out", "unused.csv"],
         ["slew-table", "--resume", "--force", "--out", "unused.csv"],
         ["solve", "pointing", "--nodes", "2"],
+        ["solve", "sail", "--char-accel-mm-s2", "-1"],
+        ["solve", "sail", "--nodes", "x"],
         ["simulate", "pointing", "--tracker", "bogus"],
         ["simulate", "pointing", "--tracker", "lqr", "--reference", "missing.npz"],
     ],
