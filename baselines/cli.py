@@ -4,6 +4,8 @@
                             [--power-max W] [--energy-max J] [--solver qoco|clarabel]
                             [--max-iterations 20] [--json]
     sc-baselines simulate areostationary --n 10 --sols 355 --seed 0 [--plots DIR] [--json]
+    sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR [--jobs J]
+    sc-baselines bench [--quick] [--suite FILE.yaml] [--out DIR] [--resume]
     sc-baselines slew-table --axes N --angles M --workers W --out FILE.csv [--resume]
                             [--principal-axes] [--fit] [--fit-dir DIR]
 
@@ -212,6 +214,18 @@ def _add_simulate_pointing(scenarios) -> None:
                    "run_simulate_pointing")
 
 
+def _add_evaluate(commands) -> None:
+    _add_delegated(commands, "evaluate", "run a policy on an environment over seeded episodes "
+                   "(seeds S..S+N-1); writes episodes.csv, summary.json, config.json",
+                   "baselines.evaluate", "add_evaluate_arguments", "run_evaluate_command")
+
+
+def _add_bench(commands) -> None:
+    _add_delegated(commands, "bench", "the benchmark: every environment with every applicable "
+                   "reference policy and heuristic; writes evaluations, REPORT.md and plots",
+                   "baselines.bench", "add_bench_arguments", "run_bench_command")
+
+
 # ----------------------------------------------------------------------------- slew-table
 def _add_slew_table(commands) -> None:
     from baselines.slew_table import add_slew_table_arguments
@@ -309,7 +323,8 @@ def _add_solve(commands) -> None:
         add(problems)
 
 
-_COMMANDS: tuple[Callable, ...] = (_add_solve, _add_simulate, _add_slew_table)
+_COMMANDS: tuple[Callable, ...] = (_add_solve, _add_simulate, _add_evaluate, _add_bench,
+                                   _add_slew_table)
 
 
 def build_parser() -> argparse.ArgumentParser:

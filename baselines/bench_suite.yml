@@ -1,0 +1,80 @@
+# Default suite of `sc-baselines bench`: every environment with its reference policies and
+# the heuristics, on the same seeds. Per entry:
+#   env, label (directory and report section; default the env name, must be unique),
+#   episodes, seed (default: the suite's), env_kwargs,
+#   metrics (final-info keys shown in the report), main_metric (bar plot),
+#   trajectory: {x, y, log_y} (info keys of the first episode's history plotted per policy;
+#               x omitted: the step index),
+#   quick: overrides used by `--quick` (episodes, env_kwargs),
+#   policies: names, or {name, kwargs, episodes, quick: false (not run by --quick)}.
+# Policies whose planner or env module is not installed yet are listed as unavailable.
+name: default
+seed: 0
+entries:
+  - env: sc_envs/Slew-v0
+    episodes: 10
+    metrics: [final_time_s, energy_J, attitude_error_deg, rate_norm_rad_s, plan_final_time_s]
+    main_metric: final_time_s
+    trajectory: {x: final_time_s, y: attitude_error_deg, log_y: true}
+    quick: {episodes: 2}
+    policies:
+      - scp-lqr
+      - {name: scp-openloop, quick: false}
+      - eigenaxis-pd
+      - {name: random, quick: false}
+      - zero
+
+  - env: sc_envs/OrbitRaise-v0
+    episodes: 5
+    metrics: [final_time_h, propellant_kg, a_error_km, eccentricity, plan_final_time_h]
+    main_metric: final_time_h
+    trajectory: {x: time_h, y: a_error_km}
+    quick: {episodes: 1}
+    # One plan of the default 250 -> 550 km task takes 1-3 min (K ~ 730): one seed each.
+    policies:
+      - {name: scp-lqr, episodes: 1, quick: false}
+      - {name: scp-openloop, episodes: 1, quick: false}
+      - tangential-thrust
+      - {name: random, episodes: 2, quick: false}
+      - {name: zero, episodes: 2}
+
+  # The default task (the thesis' pass) starts at nadir: every seed gives the same episode,
+  # so one each. One plan of its 601-node OCP takes 20-50 s.
+  - env: sc_envs/MultiTargetPointing-v0
+    episodes: 1
+    metrics: [targets_hit, q_e_max, q_e_avg, omega_e_max_rad_s, energy_J]
+    main_metric: q_e_avg
+    trajectory: {x: time_s, y: pointing_error_deg, log_y: true}
+    quick: {episodes: 1}
+    policies:
+      - {name: scp-lqr, quick: false}
+      - {name: scp-openloop, quick: false}
+      - eigenaxis-pd
+      - zero
+
+  # The thesis' open-loop vs LQR comparison (Table 3.6): the true inertia is J~ of (3.33),
+  # the planner and the tracker know only the nominal one.
+  - env: sc_envs/MultiTargetPointing-v0
+    label: MultiTargetPointing-v0-mismatch
+    env_kwargs: {inertia_mismatch: thesis}
+    episodes: 1
+    metrics: [targets_hit, q_e_max, q_e_avg, omega_e_max_rad_s, energy_J]
+    main_metric: q_e_avg
+    trajectory: {x: time_s, y: pointing_error_deg, log_y: true}
+    quick: {episodes: 1}
+    policies:
+      - {name: scp-lqr, quick: false}
+      - {name: scp-openloop, quick: false}
+      - eigenaxis-pd
+
+  # One 355-sol episode costs ~2 min (52 526 steps of 10 agents); --quick runs 20 sols.
+  - env: areostationary_phasing_v0
+    episodes: 1
+    metrics: [final_spacing_err_deg_max, time_to_tolerance_sols, delta_v_m_s, delta_v_m_s_max,
+              max_thrust_N_absmax]
+    main_metric: final_spacing_err_deg_max
+    trajectory: {y: spacing_error_rad_absmax, log_y: true}
+    quick: {episodes: 1, env_kwargs: {episode_sols: 20.0}}
+    policies:
+      - passivity
+      - zero

@@ -1,0 +1,176 @@
+"""Registry of reference policies by name, per environment (DESIGN.md Sec. 5).
+
+    make_policy("scp-lqr", "sc_envs/Slew-v0")        -> a fresh ``Policy``
+    available_policies("sc_envs/OrbitRaise-v0")      -> ["random", "tangential-thrust", ...]
+
+Names: ``scp-openloop``, ``scp-lqr``, ``passivity``, ``eigenaxis-pd``, ``tangential-thrust``,
+``random``, ``zero`` and ``sb3:PATH`` (a saved stable-baselines3 model, any single-agent env).
+A name applies to an env when ``_FACTORIES`` has an entry for the pair and the modules the
+entry needs import; entries for environments and planners still being written list those
+modules, so they appear as soon as the modules exist. Adding a policy: write a class with
+``reset(env, seed)`` and ``predict(...)`` and add one ``_FACTORIES`` line per env.
+
+For the multi-agent ``areostationary_phasing_v0`` a policy is per agent: the evaluator makes
+one instance per agent and resets it with an ``AgentView`` of the env (``baselines.evaluate``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from baselines.policy import Policy
+
+__all__ = [
+    "ENV_IDS",
+    "MULTI_AGENT_ENV_IDS",
+    "POLICY_NAMES",
+    "available_policies",
+    "env_available",
+    "make_policy",
+    "policy_episode_info",
+    "resolve_env_id",
+]
+
+SLEW = "sc_envs/Slew-v0"
+ORBIT_RAISE = "sc_envs/OrbitRaise-v0"
+POINTING = "sc_envs/MultiTargetPointing-v0"
+PHASING = "areostationary_phasing_v0"
+ENV_IDS = (SLEW, ORBIT_RAISE, POINTING, PHASING)
+MULTI_AGENT_ENV_IDS = (PHASING,)
+POLICY_NAMES = ("scp-openloop", "scp-lqr", "passivity", "eigenaxis-pd", "tangential-thrust",
+                "random", "zero", "sb3:PATH")
+SB3_PREFIX = "sb3:"
+
+
+@dataclass(frozen=True)
+class _Factory:
+    """``target`` ("module:callable") called with ``fixed`` then the user's kwargs;
+    ``requires``: modules that must import for the entry to apply."""
+
+    target: str
+    fixed: tuple[tuple[str, Any], ...] = ()
+    requires: tuple[str, ...] = ()
+
+    def available(self) -> bool:
+        return all(importlib.util.find_spec(m) is not None for m in self.requires)
+
+    def build(self, **kwargs) -> Policy:
+        module, name = self.target.split(":")
+        factory: Callable[..., Policy] = getattr(importlib.import_module(module), name)
+        return factory(**dict(self.fixed), **kwargs)
+
+
+_H = "baselines.policies.heuristics"
+_S = "baselines.policies.scp_policies"
+_O = "baselines.policies.scp_orbit"
+_FACTORIES: dict[tuple[str, str], _Factory] = {
+    ("scp-openloop", SLEW): _Factory(f"{_S}:SlewSCPPolicy", (("track", False),)),
+    ("scp-lqr", SLEW): _Factory(f"{_S}:SlewSCPPolicy", (("track", True),)),
+    ("eigenaxis-pd", SLEW): _Factory(f"{_H}:EigenaxisPD"),
+    ("random", SLEW): _Factory(f"{_H}:RandomPolicy"),
+    ("zero", SLEW): _Factory(f"{_H}:ZeroPolicy"),
+    ("scp-openloop", ORBIT_RAISE): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", False),),
+                                            ("baselines.scp.orbit_raise",)),
+    ("scp-lqr", ORBIT_RAISE): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", True),),
+                                       ("baselines.scp.orbit_raise",)),
+    ("tangential-thrust", ORBIT_RAISE): _Factory(f"{_H}:TangentialThrust"),
+    ("random", ORBIT_RAISE): _Factory(f"{_H}:RandomPolicy"),
+    ("zero", ORBIT_RAISE): _Factory(f"{_H}:ZeroPolicy"),
+    ("scp-openloop", POINTING): _Factory(f"{_S}:PointingSCPPolicy", (("track", False),),
+                                         ("sc_envs.envs.multi_target_pointing",
+                                          "baselines.scp.pointing")),
+    ("scp-lqr", POINTING): _Factory(f"{_S}:PointingSCPPolicy", (("track", True),),
+                                    ("sc_envs.envs.multi_target_pointing",
+                                     "baselines.scp.pointing")),
+    ("eigenaxis-pd", POINTING): _Factory(f"{_H}:EigenaxisPD", (),
+                                         ("sc_envs.envs.multi_target_pointing",)),
+    ("random", POINTING): _Factory(f"{_H}:RandomPolicy", (),
+                                   ("sc_envs.envs.multi_target_pointing",)),
+    ("zero", POINTING): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.envs.multi_target_pointing",)),
+    ("passivity", PHASING): _Factory("baselines.passivity:PassivityController", (),
+                                     ("baselines.passivity", "sc_envs.areostationary_phasing_v0")),
+    ("random", PHASING): _Factory(f"{_H}:RandomPolicy", (), ("sc_envs.areostationary_phasing_v0",)),
+    ("zero", PHASING): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.areostationary_phasing_v0",)),
+}
+
+
+def resolve_env_id(env_id: str) -> str:
+    """Canonical env id: ``Slew-v0`` is accepted for ``sc_envs/Slew-v0``.
+
+    Raises:
+        ValueError: for an unknown id (one line, listing the known ones).
+    """
+    if env_id in ENV_IDS:
+        return env_id
+    for known in ENV_IDS:
+        if known.split("/")[-1] == env_id:
+            return known
+    raise ValueError(f"unknown env {env_id!r}; known: {', '.join(ENV_IDS)}")
+
+
+def env_available(env_id: str) -> bool:
+    """Whether this installation provides ``env_id`` (a registered Gymnasium id, or the
+    PettingZoo module of the multi-agent env)."""
+    env_id = resolve_env_id(env_id)
+    if env_id in MULTI_AGENT_ENV_IDS:
+        return importlib.util.find_spec("sc_envs.areostationary_phasing_v0") is not None
+    import gymnasium as gym
+
+    import sc_envs  # noqa: F401  (registers the ids)
+
+    return env_id in gym.registry
+
+
+def available_policies(env_id: str) -> list[str]:
+    """Policy names applicable to ``env_id`` now (sorted; ``sb3:PATH`` for single-agent envs);
+    empty while the env itself is not provided."""
+    env_id = resolve_env_id(env_id)
+    if not env_available(env_id):
+        return []
+    names = sorted(name for (name, env), f in _FACTORIES.items()
+                   if env == env_id and f.available())
+    if env_id not in MULTI_AGENT_ENV_IDS:
+        names.append("sb3:PATH")
+    return names
+
+
+def make_policy(name: str, env_id: str, **kwargs) -> Policy:
+    """A fresh policy ``name`` for ``env_id`` built with ``kwargs``.
+
+    Raises:
+        ValueError: unknown name, a name not applicable to the env (or whose planner or env
+            module is missing), or bad keyword arguments; one line.
+    """
+    env_id = resolve_env_id(env_id)
+    if name.startswith(SB3_PREFIX):
+        if env_id in MULTI_AGENT_ENV_IDS:
+            raise ValueError(f"policy 'sb3:PATH' does not apply to the multi-agent env {env_id}")
+        from baselines.policies.sb3 import SB3Policy
+
+        return SB3Policy(name[len(SB3_PREFIX):], **kwargs)
+    known = {n for n, _ in _FACTORIES}
+    if name not in known:
+        raise ValueError(f"unknown policy {name!r}; known: {', '.join(POLICY_NAMES)}")
+    factory = _FACTORIES.get((name, env_id))
+    if factory is None:
+        raise ValueError(f"policy {name!r} does not apply to {env_id}; available: "
+                         f"{', '.join(available_policies(env_id))}")
+    if not factory.available():
+        missing = [m for m in factory.requires if importlib.util.find_spec(m) is None]
+        raise ValueError(f"policy {name!r} on {env_id} needs module(s) {', '.join(missing)}, "
+                         f"not installed yet")
+    try:
+        return factory.build(**kwargs)
+    except TypeError as exc:  # unknown or missing keyword
+        raise ValueError(f"policy {name!r}: bad keyword arguments {sorted(kwargs)}: "
+                         f"{' '.join(str(exc).split())}") from None
+
+
+def policy_episode_info(policy: Any) -> dict:
+    """The policy's per-episode record (planning status, message, plan metrics), or {}."""
+    info = getattr(policy, "episode_info", None)
+    return dict(info) if isinstance(info, dict) else {}
