@@ -201,6 +201,20 @@ def _add_solve_pointing(problems) -> None:
                    "run_solve_pointing")
 
 
+def _add_solve_orbit_raise(problems) -> None:
+    _add_delegated(problems, "orbit-raise", "minimum-time low-thrust orbit raise and "
+                   "circularization (thesis Sec. 4.2), with or without J2 and drag",
+                   "baselines.orbits_cli", "add_solve_orbit_raise_arguments",
+                   "run_solve_orbit_raise")
+
+
+def _add_solve_leo_phasing(problems) -> None:
+    _add_delegated(problems, "leo-phasing", "minimum-time phasing of N satellites to equal "
+                   "spacing on a 600 km circular orbit (thesis Sec. 5.2)",
+                   "baselines.orbits_cli", "add_solve_leo_phasing_arguments",
+                   "run_solve_leo_phasing")
+
+
 def _add_solve_sail(problems) -> None:
     _add_delegated(problems, "sail", "minimum-time solar-sail rendezvous (thesis Sec. 4.3): "
                    "1 AU circular ecliptic orbit to a 2 AU circular orbit inclined 5 deg",
@@ -312,7 +326,9 @@ def _add_simulate(commands) -> None:
 
 
 # ----------------------------------------------------------------------------- registry
-_SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew, _add_solve_pointing, _add_solve_sail)
+_SOLVE_PROBLEMS: tuple[Callable, ...] = (_add_solve_slew, _add_solve_pointing,
+                                         _add_solve_orbit_raise, _add_solve_leo_phasing,
+                                         _add_solve_sail)
 
 
 def _add_solve(commands) -> None:
