@@ -23,7 +23,10 @@ Notation:
 
 from __future__ import annotations
 
+import itertools
+import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -32,6 +35,14 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from sc_envs.constants import SOL_S
+from sc_envs.dynamics.planar_chain import (
+    SCALAR_MAX_SATELLITES,
+    moon_accel_columns,
+    moon_accel_scalar,
+    planar_rhs_columns,
+    rk4_columns,
+    rk4_held_scalar,
+)
 from sc_envs.envs.areostationary_core import (
     OBS_HAS_AHEAD,
     OBS_HAS_BEHIND,
@@ -42,7 +53,6 @@ from sc_envs.envs.areostationary_core import (
     OBS_SPACING_BEHIND,
     OBS_TIME_FRACTION,
     AreostationaryParams,
-    propagate_step,
     sample_initial_conditions,
     spacing_errors,
 )
@@ -53,6 +63,8 @@ __all__ = [
     "PassivityController",
     "PassivityGains",
     "PassivityTeam",
+    "closed_loop_rhs",
+    "closed_loop_step_scalar",
     "coordination_gain",
     "plot_areostationary",
     "simulate_areostationary",
@@ -179,6 +191,166 @@ def thrust_from_states(
     return thrust
 
 
+def closed_loop_rhs(
+    params: AreostationaryParams, gains: PassivityGains, moon_phases_rad: np.ndarray, *,
+    saturate: bool = True,
+) -> tuple[Callable[[np.ndarray, float, np.ndarray], np.ndarray], dict]:
+    """Fused right-hand side of the closed loop: (6.7) with the thrust (6.10) at every call.
+
+    The arithmetic and its order are those of ``thrust_from_states`` (``math.exp`` for the
+    scalar k_c(t) of (6.35)) followed by ``planar.planar_rhs``; the terms r ω^2, μ/r^2 and
+    2 v ω, common to both, are computed once. State in column form (4, N), rows [r, v, ω, θ]
+    ordered along the chain, as in ``sc_envs.dynamics.planar_chain``.
+
+    Args:
+        params: task model (m, μ, r_d, ω_d, θ_d, thrust bound; ``moons`` and
+            ``moon_force_per_stage`` select the moon force).
+        gains: controller gains.
+        moon_phases_rad: (2,) moon angles at t = 0 [rad].
+        saturate: clip the thrust to the per-axis bound before it enters (6.7).
+
+    Returns:
+        (rhs, io): ``rhs(X, t_s, out) -> out`` writes dX/dt (4, N) into ``out``; ``io`` is a
+        dict: set ``io["held_force"]`` to the moon force (a_r, a_θ) [m/s^2] held over a step
+        (if moons and not per stage), read ``io["thrust"]``, the commanded (τ_r, τ_θ) [N]
+        before saturation of the last call.
+    """
+    m = params.mass_kg
+    mu = params.mu_m3_s2
+    r_d, omega_d = params.radius_desired_m, params.omega_desired_rad_s
+    theta_d = params.spacing_desired_rad
+    k_r, k_v, k_omega = gains.k_r, gains.k_v, gains.k_omega
+    span = gains.k_c_initial - gains.k_c_final
+    k_c_final, c_decay, t_f = gains.k_c_final, gains.c_decay, gains.formation_time_s
+    tau_max = params.thrust_max_N
+    per_stage_moons = params.moons and params.moon_force_per_stage
+    padded_err = np.zeros(params.n_satellites + 1)  # [0, e_1 .. e_M, 0], (6.34)
+    err, err_ahead, err_behind = padded_err[1:-1], padded_err[:-1], padded_err[1:]
+    io: dict = {"held_force": None, "thrust": None}
+
+    def rhs(columns: np.ndarray, t_s: float, out: np.ndarray) -> np.ndarray:
+        radius, speed, rate, theta = columns
+        np.subtract(theta[:-1], theta[1:], out=err)
+        np.subtract(err, theta_d, out=err)
+        u = err_ahead - err_behind  # (6.14) for the chain (6.9)
+        k_c = span * math.exp(-c_decay * t_s / t_f) + k_c_final
+        gravity = mu / (radius * radius)
+        centripetal = radius * (rate * rate)
+        coriolis = 2.0 * speed * rate
+        thrust_r = m * (gravity - centripetal) - k_v * speed - k_r * (radius - r_d)
+        thrust_t = m * (coriolis - k_omega * (rate - omega_d) + radius * u / k_c)
+        io["thrust"] = (thrust_r, thrust_t)
+        if saturate:
+            thrust_r = np.minimum(np.maximum(thrust_r, -tau_max), tau_max)
+            thrust_t = np.minimum(np.maximum(thrust_t, -tau_max), tau_max)
+        if per_stage_moons:
+            force = moon_accel_columns(radius, theta, t_s, moon_phases_rad, mu=mu)
+        else:
+            force = io["held_force"]
+        accel_r = thrust_r / m
+        accel_t = thrust_t / m
+        if force is not None:
+            accel_r = accel_r + force[0]
+            accel_t = accel_t + force[1]
+        out[0] = speed
+        np.add(centripetal - gravity, accel_r, out=out[1])
+        np.divide(accel_t - coriolis, radius, out=out[2])
+        out[3] = rate
+        return out
+
+    return rhs, io
+
+
+def closed_loop_step_scalar(
+    params: AreostationaryParams, gains: PassivityGains, rows: list, t_s: float,
+    held_force: list | None, *, saturate: bool = True,
+) -> tuple[list, list]:
+    """One RK4 control step of ``closed_loop_rhs`` on lists of floats, for short chains.
+
+    The arithmetic of ``closed_loop_rhs`` and ``planar_chain.rk4_columns`` in the same order,
+    per satellite in floats (see ``planar_chain.SCALAR_MAX_SATELLITES``), so equal to the
+    column path bit for bit. The moon force is held over the step.
+
+    Args:
+        params, gains: task model and gains (``params.n_substeps`` RK4 sub-steps).
+        rows: [[r, v, ω, θ]] per satellite at t_s, ordered along the chain.
+        t_s: time at the start of the step [s].
+        held_force: [(a_r, a_θ)] per satellite [m/s^2], or None (no moons).
+        saturate: clip the thrust to the per-axis bound.
+
+    Returns:
+        (rows at t_s + h, [(τ_r, τ_θ)] commanded at (rows, t_s) before saturation [N]).
+    """
+    m = params.mass_kg
+    mu = params.mu_m3_s2
+    r_d, omega_d = params.radius_desired_m, params.omega_desired_rad_s
+    theta_d = params.spacing_desired_rad
+    k_r, k_v, k_omega = gains.k_r, gains.k_v, gains.k_omega
+    span = gains.k_c_initial - gains.k_c_final
+    k_c_final, c_decay, t_f = gains.k_c_final, gains.c_decay, gains.formation_time_s
+    tau_max = params.thrust_max_N
+    force = held_force if held_force is not None else [(0.0, 0.0)] * len(rows)
+    moons = held_force is not None
+
+    def derivatives(radii, speeds, rates, thetas, t):
+        err = [0.0, *[a - b - theta_d for a, b in itertools.pairwise(thetas)], 0.0]
+        k_c = span * math.exp(-c_decay * t / t_f) + k_c_final
+        d_speed, d_rate, thrust = [], [], []
+        for r, v, w, (f_r, f_t), err_ahead, err_behind in zip(
+                radii, speeds, rates, force, err, err[1:]):
+            u = err_ahead - err_behind  # (6.14)
+            gravity = mu / (r * r)
+            centripetal = r * (w * w)
+            coriolis = 2.0 * v * w
+            tau_r = m * (gravity - centripetal) - k_v * v - k_r * (r - r_d)
+            tau_t = m * (coriolis - k_omega * (w - omega_d) + r * u / k_c)
+            thrust.append((tau_r, tau_t))
+            if saturate:  # = min(max(τ, -τ_max), τ_max), without the two calls
+                tau_r = tau_max if tau_r > tau_max else -tau_max if tau_r < -tau_max else tau_r
+                tau_t = tau_max if tau_t > tau_max else -tau_max if tau_t < -tau_max else tau_t
+            if moons:
+                accel_r, accel_t = tau_r / m + f_r, tau_t / m + f_t
+            else:
+                accel_r, accel_t = tau_r / m, tau_t / m
+            d_speed.append(centripetal - gravity + accel_r)
+            d_rate.append((accel_t - coriolis) / r)
+        return d_speed, d_rate, thrust
+
+    h = params.control_step_s / params.n_substeps
+    half = 0.5 * h
+    sixth = h / 6.0
+    radii, speeds, rates, thetas = (list(column) for column in zip(*rows))
+    t = t_s
+    commanded = None
+    for _ in range(params.n_substeps):
+        dv_1, dw_1, thrust = derivatives(radii, speeds, rates, thetas, t)
+        commanded = thrust if commanded is None else commanded
+        stage_2 = ([r + half * v for r, v in zip(radii, speeds)],
+                   [v + half * a for v, a in zip(speeds, dv_1)],
+                   [w + half * a for w, a in zip(rates, dw_1)],
+                   [q + half * w for q, w in zip(thetas, rates)])
+        dv_2, dw_2, _ = derivatives(*stage_2, t + half)
+        stage_3 = ([r + half * v for r, v in zip(radii, stage_2[1])],
+                   [v + half * a for v, a in zip(speeds, dv_2)],
+                   [w + half * a for w, a in zip(rates, dw_2)],
+                   [q + half * w for q, w in zip(thetas, stage_2[2])])
+        dv_3, dw_3, _ = derivatives(*stage_3, t + half)
+        stage_4 = ([r + h * v for r, v in zip(radii, stage_3[1])],
+                   [v + h * a for v, a in zip(speeds, dv_3)],
+                   [w + h * a for w, a in zip(rates, dw_3)],
+                   [q + h * w for q, w in zip(thetas, stage_3[2])])
+        dv_4, dw_4, _ = derivatives(*stage_4, t + h)
+        # X + (h/6) (k1 + 2 (k2 + k3) + k4) with k = [v, dv/dt, dω/dt, ω] of each stage
+        radii, speeds, rates, thetas = (
+            [x + sixth * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(*rows_k)]
+            for rows_k in ((radii, speeds, stage_2[1], stage_3[1], stage_4[1]),
+                           (speeds, dv_1, dv_2, dv_3, dv_4),
+                           (rates, dw_1, dw_2, dw_3, dw_4),
+                           (thetas, rates, stage_2[2], stage_3[2], stage_4[2])))
+        t = t + h
+    return [list(row) for row in zip(radii, speeds, rates, thetas)], commanded
+
+
 def storage_function(
     states: np.ndarray, t_s, params: AreostationaryParams, gains: PassivityGains
 ) -> np.ndarray:
@@ -273,11 +445,87 @@ class PassivityTeam:
             raise RuntimeError("PassivityTeam.predict called before reset(env)")
         agents = list(observations)
         thrust = thrust_from_observation(
-            np.stack([observations[a] for a in agents]), self.problem, self.gains
+            np.array([observations[a] for a in agents]), self.problem, self.gains
         )
         self.peak_command_N = np.maximum(self.peak_command_N, np.abs(thrust).max(axis=0))
-        actions = np.clip(thrust / self.problem.thrust_max_N, -1.0, 1.0).astype(np.float32)
+        # = np.clip(thrust / τ_max, -1, 1), without its Python-level dispatch
+        actions = np.minimum(np.maximum(thrust / self.problem.thrust_max_N, -1.0), 1.0)
+        actions = actions.astype(np.float32)
         return dict(zip(agents, actions)), state
+
+
+def _run_columns(params, gains, states, phases, feedback, saturate):
+    """The closed loop of ``simulate_areostationary`` on the column-form kernels.
+
+    Returns (states (K + 1, N, 4), commanded thrust (K + 1, N, 2)) for K = params.n_steps.
+    """
+    n, n_steps, dt = params.n_satellites, params.n_steps, params.control_step_s
+    tau_max = params.thrust_max_N
+    mu = params.mu_m3_s2
+    rhs, io = closed_loop_rhs(params, gains, phases, saturate=saturate)
+    held_moons = params.moons and not params.moon_force_per_stage
+    # column form (4, N) and (2, N) per step in the loop, transposed once at the end
+    x_cols = np.empty((n_steps + 1, 4, n))
+    thrust_cols = np.empty((n_steps + 1, 2, n))
+    k1 = np.empty((4, n))
+    columns = states.T.copy()
+    x_cols[0] = columns
+    for k in range(n_steps):
+        t = k * dt  # = t_hist[k], as a Python float
+        if held_moons:  # held over the step, as propagate_step does
+            io["held_force"] = moon_accel_columns(columns[0], columns[3], t, phases, mu=mu)
+        rhs(columns, t, k1)  # the commanded thrust at the step start, and the first RK4 stage
+        thrust_r, thrust_t = io["thrust"]
+        thrust_cols[k, 0] = thrust_r
+        thrust_cols[k, 1] = thrust_t
+        if feedback == "continuous":
+            step_rhs = rhs
+        else:
+            held = (thrust_r, thrust_t)
+            if saturate:
+                held = tuple(np.minimum(np.maximum(a, -tau_max), tau_max) for a in held)
+            force = io["held_force"]
+            accel_r, accel_t = held[0] / params.mass_kg, held[1] / params.mass_kg
+            if force is not None:
+                accel_r, accel_t = accel_r + force[0], accel_t + force[1]
+
+            def step_rhs(x, time_s, out, accel_r=accel_r, accel_t=accel_t):
+                return planar_rhs_columns(x, accel_r, accel_t, mu=mu, out=out)
+
+        columns = rk4_columns(step_rhs, columns, t, dt, params.n_substeps, k1=k1)
+        x_cols[k + 1] = columns
+    rhs(columns, n_steps * dt, k1)
+    thrust_cols[n_steps] = io["thrust"]
+    return x_cols.transpose(0, 2, 1).copy(), thrust_cols.transpose(0, 2, 1).copy()
+
+
+def _run_scalar(params, gains, states, phases, feedback, saturate):
+    """``_run_columns`` per satellite in floats (short chains, moon force held per step)."""
+    n, n_steps, dt = params.n_satellites, params.n_steps, params.control_step_s
+    tau_max, mass, mu = params.thrust_max_N, params.mass_kg, params.mu_m3_s2
+    x_hist = np.empty((n_steps + 1, n, 4))
+    thrust_hist = np.empty((n_steps + 1, n, 2))
+    x_hist[0] = states
+    rows = states.tolist()
+    force = None
+    for k in range(n_steps):
+        t = k * dt
+        if params.moons:
+            force = moon_accel_scalar([row[0] for row in rows], [row[3] for row in rows], t,
+                                      phases, mu=mu)
+        if feedback == "continuous":
+            rows, commanded = closed_loop_step_scalar(params, gains, rows, t, force,
+                                                      saturate=saturate)
+        else:
+            commanded = thrust_from_states(np.array(rows), t, params, gains)
+            held = np.clip(commanded, -tau_max, tau_max) if saturate else commanded
+            accel = held / mass if force is None else held / mass + np.array(force)
+            rows = [rk4_held_scalar(row, a_r, a_t, dt, params.n_substeps, mu=mu)
+                    for row, (a_r, a_t) in zip(rows, accel.tolist())]
+        thrust_hist[k] = commanded
+        x_hist[k + 1] = rows
+    thrust_hist[n_steps] = thrust_from_states(x_hist[n_steps], n_steps * dt, params, gains)
+    return x_hist, thrust_hist
 
 
 def simulate_areostationary(
@@ -331,27 +579,12 @@ def simulate_areostationary(
     states, phases = sample_initial_conditions(params, rng)
     tau_max = params.thrust_max_N
     dt = params.control_step_s
-
-    def command(x: np.ndarray, t: float) -> np.ndarray:
-        return thrust_from_states(x, t, params, gains)
-
-    def applied(x: np.ndarray, t: float) -> np.ndarray:
-        thrust = command(x, t)
-        return np.clip(thrust, -tau_max, tau_max) if saturate else thrust
-
     n_steps = params.n_steps
     t_hist = np.arange(n_steps + 1) * dt
-    x_hist = np.empty((n_steps + 1, n, 4))
-    thrust_hist = np.empty((n_steps + 1, n, 2))
-    x_hist[0] = states
     started = time.perf_counter()
-    for k in range(n_steps):
-        thrust_hist[k] = command(states, t_hist[k])
-        law = applied if feedback == "continuous" else (
-            np.clip(thrust_hist[k], -tau_max, tau_max) if saturate else thrust_hist[k])
-        states = propagate_step(params, states, law, t_hist[k], phases)
-        x_hist[k + 1] = states
-    thrust_hist[n_steps] = command(states, t_hist[n_steps])
+    run = (_run_scalar if n <= SCALAR_MAX_SATELLITES and not params.moon_force_per_stage
+           else _run_columns)
+    x_hist, thrust_hist = run(params, gains, states, phases, feedback, saturate)
     wall = time.perf_counter() - started
     err = spacing_errors(params, x_hist)
     within = np.flatnonzero(np.all(np.abs(err) <= params.spacing_tolerance_rad, axis=-1))

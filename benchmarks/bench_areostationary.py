@@ -31,6 +31,8 @@ from baselines.passivity import PassivityTeam, simulate_areostationary
 from sc_envs import areostationary_phasing_v0
 
 STEPS_PER_SAMPLE = 500
+TARGET_STEPS_PER_S = 5000
+TARGET_EPISODE_S = 20.0
 
 
 def env_steps_per_second(moons: bool, repeats: int) -> dict:
@@ -44,8 +46,14 @@ def env_steps_per_second(moons: bool, repeats: int) -> dict:
         for act in actions:
             env.step(act)
 
+    block()  # warm-up
+    cpu_start = time.process_time()
     timing = time_call(block, repeats=repeats)
+    cpu_s = (time.process_time() - cpu_start) / repeats
     timing["joint_steps_per_s"] = STEPS_PER_SAMPLE / timing["median_s"]
+    # process CPU time: what the env costs without waiting for a core on a shared machine
+    timing["cpu_joint_steps_per_s"] = STEPS_PER_SAMPLE / cpu_s
+    timing["target_joint_steps_per_s"] = TARGET_STEPS_PER_S
     return timing
 
 
@@ -53,6 +61,7 @@ def env_passivity_episode(seed: int) -> dict:
     env = areostationary_phasing_v0.parallel_env(n_satellites=10)
     team = PassivityTeam()
     started = time.perf_counter()
+    cpu_start = time.process_time()
     observations, _ = env.reset(seed=seed)
     team.reset(env)
     infos = {}
@@ -60,8 +69,10 @@ def env_passivity_episode(seed: int) -> dict:
         actions, _ = team.predict(observations)
         observations, _, _, _, infos = env.step(actions)
     wall = time.perf_counter() - started
+    cpu = time.process_time() - cpu_start
     info = infos["satellite_0"]
-    return {"wall_time_s": wall, "time_to_tolerance_sols": info["time_to_tolerance_sols"],
+    return {"wall_time_s": wall, "cpu_time_s": cpu,
+            "time_to_tolerance_sols": info["time_to_tolerance_sols"],
             "final_spacing_err_deg_max": info["final_spacing_err_deg_max"],
             "peak_command_N": team.peak_command_N.tolist()}
 
@@ -70,31 +81,45 @@ def summary(result: dict) -> dict:
     return {k: v for k, v in result.items() if k != "history"}
 
 
+def timed_simulation(*args, **kwargs) -> dict:
+    """``simulate_areostationary`` summary with the process CPU time of the whole call [s]
+    (its ``wall_time_s`` covers the integration loop only)."""
+    cpu_start = time.process_time()
+    result = summary(simulate_areostationary(*args, **kwargs))
+    result["cpu_time_s"] = time.process_time() - cpu_start
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=0,
                         help="also run the thesis closed loop over seeds 0..K-1")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bench_areostationary.json")
     args = parser.parse_args(argv)
 
     record: dict = {"what": "areostationary_phasing_v0 (N=10, h=600 s) and passivity control",
                     "machine": machine_info(),
                     # other jobs on a shared machine slow every figure below; say how busy it was
-                    "load_average_1min_start": os.getloadavg()[0]}
+                    "load_average_1min_start": os.getloadavg()[0],
+                    "load_average_1_5_15_min_start": list(os.getloadavg()),
+                    "target_episode_wall_s": TARGET_EPISODE_S}
     record["env_random_actions_moons"] = env_steps_per_second(True, args.repeats)
     record["env_random_actions_no_moons"] = env_steps_per_second(False, args.repeats)
-    print(f"env steps/s: {record['env_random_actions_moons']['joint_steps_per_s']:.0f} "
-          f"(no moons {record['env_random_actions_no_moons']['joint_steps_per_s']:.0f})")
-    record["passivity_episode_continuous"] = summary(simulate_areostationary(10, 355.0, 0))
-    record["passivity_episode_sampled_core"] = summary(
-        simulate_areostationary(10, 355.0, 0, feedback="sampled"))
+    for key in ("moons", "no_moons"):
+        entry = record[f"env_random_actions_{key}"]
+        print(f"env steps/s ({key}): {entry['joint_steps_per_s']:.0f} wall, "
+              f"{entry['cpu_joint_steps_per_s']:.0f} CPU time")
+    record["passivity_episode_continuous"] = timed_simulation(10, 355.0, 0)
+    record["passivity_episode_sampled_core"] = timed_simulation(10, 355.0, 0, feedback="sampled")
     record["passivity_episode_env_team"] = env_passivity_episode(0)
     for key in ("continuous", "sampled_core", "env_team"):
         entry = record[f"passivity_episode_{key}"]
-        print(f"passivity episode ({key}): {entry['wall_time_s']:.1f} s, "
+        print(f"passivity episode ({key}): {entry['wall_time_s']:.1f} s wall, "
+              f"{entry['cpu_time_s']:.1f} s CPU, "
               f"time to tolerance {entry['time_to_tolerance_sols']} sols")
     if args.seeds > 0:
-        runs = [summary(simulate_areostationary(10, 355.0, s)) for s in range(args.seeds)]
+        runs = [timed_simulation(10, 355.0, s) for s in range(args.seeds)]
         times = [r["time_to_tolerance_sols"] for r in runs]
         reached = [t for t in times if t is not None]
         record["thesis_closed_loop_seeds"] = {
@@ -109,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
         }
         print(f"time to tolerance over {args.seeds} seeds: {times}")
     record["load_average_1min_end"] = os.getloadavg()[0]
-    path = write_json_atomic(RESULTS_DIR / "bench_areostationary.json", record)
+    record["load_average_1_5_15_min_end"] = list(os.getloadavg())
+    path = write_json_atomic(args.out, record)
     print(f"wrote {path}")
     return 0
 

@@ -19,7 +19,7 @@ from sc_envs.constants import (
     SOL_S,
 )
 from sc_envs.dynamics.integrators import propagate
-from sc_envs.dynamics.planar import areostationary_state, planar_rhs
+from sc_envs.dynamics.planar import areostationary_state, moon_perturbation_accel, planar_rhs
 from sc_envs.envs.areostationary_core import (
     OBS_HAS_AHEAD,
     OBS_HAS_BEHIND,
@@ -266,3 +266,118 @@ def test_invalid_params_raise_naming_the_field():
         AreostationaryParams(control_step_s=0.0)
     with pytest.raises(ValueError, match="render_mode"):
         areostationary_phasing_v0.parallel_env(render_mode="human")
+
+
+def _reference_propagate_step(params, states, thrust, t_s, phases):
+    """The step on the batched reference kernels: planar_rhs + moon_perturbation_accel."""
+    h = params.control_step_s / params.n_substeps
+
+    def force(x, t):
+        if not params.moons:
+            return None
+        return moon_perturbation_accel(x[:, 0], x[:, 3], t, theta0_phobos_rad=phases[0],
+                                       theta0_deimos_rad=phases[1], mu=params.mu_m3_s2)
+
+    held = force(states, t_s)
+
+    def rhs(x, t):
+        tau = thrust(x, t) if callable(thrust) else thrust
+        pert = force(x, t) if params.moon_force_per_stage else held
+        return planar_rhs(x, tau, mass_kg=params.mass_kg, mu=params.mu_m3_s2, accel_pert=pert)
+
+    x, t = states, t_s
+    for _ in range(params.n_substeps):
+        k1 = rhs(x, t)
+        k2 = rhs(x + (0.5 * h) * k1, t + 0.5 * h)
+        k3 = rhs(x + (0.5 * h) * k2, t + 0.5 * h)
+        k4 = rhs(x + h * k3, t + h)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        t = t + h
+    return x
+
+
+@pytest.mark.parametrize("options", [
+    {}, {"moons": False}, {"moon_force_per_stage": True}, {"n_substeps": 3},
+    {"n_satellites": 2, "moon_force_per_stage": True, "n_substeps": 2},
+    {"n_satellites": 30},  # above SCALAR_MAX_SATELLITES: the numpy column path
+])
+@pytest.mark.parametrize("law", [False, True])
+def test_fused_step_equals_reference_kernels_over_a_sol(options, law):
+    """The fused plant (planar_chain: float loop for short chains with held thrust and moon
+    force, numpy columns otherwise) reproduces the batched kernels to round-off, with the
+    thrust held or evaluated per stage, over 144 steps of 600 s."""
+    params = AreostationaryParams(**options)
+    rng = np.random.default_rng(11)
+    states, phases = sample_initial_conditions(params, rng)
+    n = params.n_satellites
+    gain = rng.uniform(-1.0, 1.0, (n, 4)) * np.array([1e-5, 1e-2, 1e2, 1e-2])
+
+    def feedback(x, t):  # a smooth state- and time-dependent thrust [N]
+        return np.tanh((x - states) * gain)[:, :2] * 0.1 * math.cos(t / 5e4)
+
+    x_fused = x_ref = states
+    for k in range(144):
+        t = k * 600.0
+        thrust = feedback if law else feedback(x_ref, t)
+        x_fused = propagate_step(params, x_fused, thrust, t, phases)
+        x_ref = _reference_propagate_step(params, x_ref, thrust, t, phases)
+        assert x_fused.shape == (n, 4) and x_fused.flags.c_contiguous
+    scale = np.array([R_AREOSTATIONARY_M, 1.0, 1e-4, 1.0])
+    assert np.abs((x_fused - x_ref) / scale).max() < 1e-12
+
+
+def test_fused_moon_specific_force_equals_batched_kernel():
+    params = AreostationaryParams()
+    states, phases = sample_initial_conditions(params, np.random.default_rng(5))
+    states[:, 3] = np.random.default_rng(6).uniform(0, 2 * np.pi, 10)
+    reference = moon_perturbation_accel(states[:, 0], states[:, 3], 4321.0,
+                                        theta0_phobos_rad=phases[0],
+                                        theta0_deimos_rad=phases[1])
+    force = moon_specific_force(params, states, 4321.0, phases)
+    assert np.abs(force - reference).max() <= 1e-13 * np.abs(reference).max()
+
+
+def test_env_rollout_equals_reference_plant_and_bookkeeping():
+    """The env's states, observations and rewards follow the reference plant to round-off,
+    and its delta-v and peak-thrust metrics the per-step definitions."""
+    env = _short_env(n_satellites=6, episode_sols=0.2)
+    obs, _ = env.reset(seed=3)
+    params = env.params
+    x_ref, phases = env.unwrapped._states.copy(), env.unwrapped._moon_phases
+    rng = np.random.default_rng(9)
+    delta_v, peak = np.zeros(6), np.zeros((6, 2))
+    for k in range(env.params.n_steps):
+        actions = {a: rng.uniform(-1.3, 1.3, 2).astype(np.float32) for a in env.agents}
+        obs, rewards, _, _, infos = env.step(actions)
+        thrust = np.clip(np.array([actions[a] for a in env.possible_agents], dtype=np.float64),
+                         -1.0, 1.0) * params.thrust_max_N
+        x_ref = _reference_propagate_step(params, x_ref, thrust, k * 600.0, phases)
+        delta_v += np.abs(thrust).sum(axis=1) * 600.0 / params.mass_kg
+        peak = np.maximum(peak, np.abs(thrust))
+        t = (k + 1) * 600.0
+        expected_obs = local_observations(params, x_ref, t).astype(np.float32)
+        err = spacing_errors(params, x_ref)
+        np.testing.assert_allclose(np.stack(list(obs.values())), expected_obs, rtol=1e-6,
+                                   atol=1e-6)
+        np.testing.assert_allclose(list(rewards.values()), step_rewards(params, err, thrust),
+                                   rtol=1e-9)
+        for i, a in enumerate(env.possible_agents):
+            np.testing.assert_array_equal(infos[a]["thrust_N"], thrust[i])
+            assert infos[a]["action_clipped"] == bool(np.any(np.abs(actions[a]) > 1.0))
+    np.testing.assert_allclose(env.unwrapped._states, x_ref, rtol=1e-13)
+    for i, a in enumerate(env.possible_agents):
+        assert infos[a]["delta_v_m_s"] == pytest.approx(delta_v[i], rel=1e-12)
+        np.testing.assert_array_equal(infos[a]["max_thrust_N"], peak[i])
+
+
+def test_observations_given_spacing_errors_and_fresh_per_agent_arrays():
+    params = AreostationaryParams(n_satellites=5)
+    states, _ = sample_initial_conditions(params, np.random.default_rng(2))
+    err = spacing_errors(params, states)
+    np.testing.assert_array_equal(local_observations(params, states, 60.0, spacing_err_rad=err),
+                                  local_observations(params, states, 60.0))
+    env = _short_env(n_satellites=4)
+    obs, _ = env.reset(seed=0)
+    obs[env.agents[0]][:] = 99.0  # a caller writing into one agent's array touches no other
+    assert all(np.all(obs[a] != 99.0) for a in env.agents[1:])
+    assert np.all(env.reset(seed=0)[0][env.agents[0]] != 99.0)

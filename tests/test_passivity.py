@@ -11,6 +11,8 @@ from baselines.passivity import (
     PassivityController,
     PassivityGains,
     PassivityTeam,
+    closed_loop_rhs,
+    closed_loop_step_scalar,
     coordination_gain,
     plot_areostationary,
     simulate_areostationary,
@@ -22,7 +24,8 @@ from baselines.passivity import (
 from baselines.policy import Policy
 from sc_envs import areostationary_phasing_v0
 from sc_envs.constants import SOL_S
-from sc_envs.dynamics.planar import areostationary_state, planar_rhs
+from sc_envs.dynamics.planar import areostationary_state, moon_perturbation_accel, planar_rhs
+from sc_envs.dynamics.planar_chain import rk4_columns
 from sc_envs.envs.areostationary_core import (
     AreostationaryParams,
     local_observations,
@@ -175,9 +178,107 @@ def test_simulation_outputs_and_plots(tmp_path):
 @pytest.mark.slow
 def test_thesis_closed_loop_reaches_tolerance_near_303_sols():
     """Sec. 6.6: every spacing within 0.5 deg of 36 deg before 355 sols, in 303.06 sols.
-    One seed (~30-50 s); the 10-seed distribution is ``bench_areostationary.py --seeds 10``."""
+    One seed (~10 s); the 10-seed distribution is ``bench_areostationary.py --seeds 10``."""
     result = simulate_areostationary(10, 355.0, 1, history_stride=1000)
     assert result["time_to_tolerance_sols"] is not None
     assert result["time_to_tolerance_sols"] == pytest.approx(303.06, rel=0.15)
     assert result["final_spacing_err_deg_max"] < 0.5
     assert result["max_thrust_N"] < 0.1  # seed 1 stays within 100 mN (seed 0 does not)
+
+
+@pytest.mark.parametrize("saturate", [True, False])
+@pytest.mark.parametrize("per_stage", [False, True])
+def test_fused_closed_loop_rhs_equals_law_and_reference_plant(saturate, per_stage):
+    """closed_loop_rhs = planar_rhs(x, clip(thrust_from_states(x, t))) + moon force (6.32)."""
+    params = AreostationaryParams(moon_force_per_stage=per_stage)
+    phases = np.array([0.4, 2.9])
+    rhs, io = closed_loop_rhs(params, THESIS_GAINS, phases, saturate=saturate)
+    for seed in range(3):
+        states = _random_states(seed)
+        t = (seed + 0.5) * 40.0 * SOL_S
+        force = moon_perturbation_accel(states[:, 0], states[:, 3], t,
+                                        theta0_phobos_rad=phases[0],
+                                        theta0_deimos_rad=phases[1])
+        if not per_stage:
+            io["held_force"] = (force[:, 0], force[:, 1])
+        command = thrust_from_states(states, t, PARAMS, THESIS_GAINS)
+        applied = np.clip(command, -0.1, 0.1) if saturate else command
+        assert np.any(np.abs(command) > 0.1)  # the bound is exercised
+        reference = planar_rhs(states, applied, mass_kg=100.0, accel_pert=force)
+        fused = rhs(np.ascontiguousarray(states.T), t, np.empty((4, 10))).T
+        np.testing.assert_allclose(np.column_stack(io["thrust"]), command, rtol=1e-13,
+                                   atol=1e-13 * np.abs(command).max())
+        np.testing.assert_allclose(fused, reference, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("feedback", ["continuous", "sampled"])
+def test_fused_simulation_equals_reference_loop_over_a_sol(feedback):
+    """simulate_areostationary reproduces the loop on the reference pieces (thrust_from_states,
+    planar_rhs, moon_perturbation_accel, RK4 with the moon force held per step)."""
+    result = simulate_areostationary(10, 1.0, 2, feedback=feedback, history_stride=1)
+    params, phases = result["history"]["params"], result["history"]["moon_phases_rad"]
+    gains = THESIS_GAINS if feedback == "continuous" else SAMPLED_DATA_GAINS
+    x = result["history"]["states"][0]
+    h = params.control_step_s
+
+    def law(y, t):
+        return np.clip(thrust_from_states(y, t, params, gains), -0.1, 0.1)
+
+    for k in range(params.n_steps):
+        t = k * h
+        pert = moon_perturbation_accel(x[:, 0], x[:, 3], t, theta0_phobos_rad=phases[0],
+                                       theta0_deimos_rad=phases[1])
+        held = law(x, t)
+        np.testing.assert_allclose(result["history"]["thrust_N"][k],
+                                   thrust_from_states(x, t, params, gains), rtol=1e-9,
+                                   atol=1e-12)
+
+        def f(y, time_s, held=held, pert=pert):
+            thrust = law(y, time_s) if feedback == "continuous" else held
+            return planar_rhs(y, thrust, mass_kg=100.0, accel_pert=pert)
+
+        k1 = f(x, t)
+        k2 = f(x + (0.5 * h) * k1, t + 0.5 * h)
+        k3 = f(x + (0.5 * h) * k2, t + 0.5 * h)
+        k4 = f(x + h * k3, t + h)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    final = result["history"]["states"][-1]
+    np.testing.assert_allclose(final[:, 0], x[:, 0], rtol=1e-13)
+    np.testing.assert_allclose(final[:, 3], x[:, 3], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(final[:, 2], x[:, 2], rtol=1e-12)
+
+
+@pytest.mark.parametrize("saturate", [True, False])
+def test_scalar_closed_loop_step_equals_column_step_bit_for_bit(saturate):
+    params = AreostationaryParams(n_substeps=2)
+    phases = np.array([1.1, 5.0])
+    rhs, io = closed_loop_rhs(params, THESIS_GAINS, phases, saturate=saturate)
+    for seed in range(3):
+        states = _random_states(seed)
+        t = 3.0 * SOL_S * seed
+        force = moon_perturbation_accel(states[:, 0], states[:, 3], t,
+                                        theta0_phobos_rad=phases[0],
+                                        theta0_deimos_rad=phases[1])
+        io["held_force"] = (force[:, 0], force[:, 1])
+        columns = rk4_columns(rhs, np.ascontiguousarray(states.T), t, 600.0, 2).T
+        rows, commanded = closed_loop_step_scalar(params, THESIS_GAINS, states.tolist(), t,
+                                                  force.tolist(), saturate=saturate)
+        np.testing.assert_array_equal(np.array(rows), columns)
+        rhs(np.ascontiguousarray(states.T), t, np.empty((4, 10)))
+        np.testing.assert_array_equal(np.array(commanded), np.column_stack(io["thrust"]))
+
+
+@pytest.mark.parametrize("feedback", ["continuous", "sampled"])
+def test_simulation_paths_agree_for_long_and_short_chains(feedback, monkeypatch):
+    """N = 10 runs on the float loop, N > SCALAR_MAX_SATELLITES on numpy columns; a chain of
+    10 forced onto the column path gives the same run to round-off."""
+    import baselines.passivity as passivity
+
+    short = simulate_areostationary(10, 0.5, 4, feedback=feedback, history_stride=1)
+    monkeypatch.setattr(passivity, "SCALAR_MAX_SATELLITES", 0)
+    columns = simulate_areostationary(10, 0.5, 4, feedback=feedback, history_stride=1)
+    np.testing.assert_allclose(short["history"]["states"], columns["history"]["states"],
+                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(short["history"]["thrust_N"], columns["history"]["thrust_N"],
+                               rtol=1e-9, atol=1e-15)
+    assert short["delta_v_m_s"] == pytest.approx(columns["delta_v_m_s"], rel=1e-9)

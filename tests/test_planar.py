@@ -33,6 +33,13 @@ from sc_envs.dynamics.planar import (
     point_mass_perturbation_jacobian,
     reduced_planar_rhs,
 )
+from sc_envs.dynamics.planar_chain import (
+    moon_accel_columns,
+    moon_accel_scalar,
+    planar_rhs_columns,
+    rk4_columns,
+    rk4_held_scalar,
+)
 
 MASS_KG = 100.0
 R_D, W_D = R_AREOSTATIONARY_M, OMEGA_AREOSTATIONARY_RAD_S
@@ -308,3 +315,91 @@ def test_invalid_inputs_raise():
         planar_rhs(np.zeros(3), np.zeros(2), mass_kg=MASS_KG)
     with pytest.raises(ValueError, match="n_satellites"):
         chain_incidence_matrix(1)
+
+
+# --- Fused chain kernels (planar_chain) against the batched reference kernels -------------
+
+
+def _reference_rk4(x, thrust, accel_pert, step_s, n_substeps):
+    """RK4 of the batched planar_rhs with held thrust and perturbation, (N, 4) layout."""
+    h = step_s / n_substeps
+    f = partial(planar_rhs, thrust_N=thrust, mass_kg=MASS_KG, accel_pert=accel_pert)
+    for _ in range(n_substeps):
+        k1 = f(x)
+        k2 = f(x + (0.5 * h) * k1)
+        k3 = f(x + (0.5 * h) * k2)
+        k4 = f(x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    return x
+
+
+@pytest.mark.parametrize("include_indirect", [False, True])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fused_moon_force_equals_batched_kernel(seed, include_indirect):
+    rng = np.random.default_rng(seed)
+    x, _ = _random_states(rng, 10)
+    t = rng.uniform(0.0, 355 * SOL_S)
+    phases = rng.uniform(0.0, 2 * np.pi, 2)
+    reference = moon_perturbation_accel(
+        x[:, 0], x[:, 3], t, theta0_phobos_rad=phases[0], theta0_deimos_rad=phases[1],
+        include_indirect=include_indirect)
+    accel_r, accel_t = moon_accel_columns(x[:, 0], x[:, 3], t, phases,
+                                          include_indirect=include_indirect)
+    fused = np.column_stack([accel_r, accel_t])
+    # relative to the size of the force: components can cancel between the two moons
+    assert np.abs(fused - reference).max() <= 1e-13 * np.abs(reference).max()
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fused_rhs_and_rk4_step_equal_batched_reference(seed):
+    rng = np.random.default_rng(seed)
+    x, thrust = _random_states(rng, 10)
+    t = rng.uniform(0.0, 100 * SOL_S)
+    phases = rng.uniform(0.0, 2 * np.pi, 2)
+    pert = moon_perturbation_accel(x[:, 0], x[:, 3], t, theta0_phobos_rad=phases[0],
+                                   theta0_deimos_rad=phases[1])
+    reference = planar_rhs(x, thrust, mass_kg=MASS_KG, accel_pert=pert)
+    accel_r = thrust[:, 0] / MASS_KG + pert[:, 0]
+    accel_t = thrust[:, 1] / MASS_KG + pert[:, 1]
+    fused = planar_rhs_columns(np.ascontiguousarray(x.T), accel_r, accel_t).T
+    np.testing.assert_allclose(fused, reference, rtol=1e-13, atol=0)
+
+    def rhs(columns, time_s, out):
+        return planar_rhs_columns(columns, accel_r, accel_t, out=out)
+
+    for n_substeps in (1, 3):
+        stepped = rk4_columns(rhs, np.ascontiguousarray(x.T), t, 600.0, n_substeps).T
+        expected = _reference_rk4(x, thrust, pert, 600.0, n_substeps)
+        np.testing.assert_allclose(stepped, expected, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("include_indirect", [False, True])
+def test_scalar_moon_force_equals_batched_kernel(include_indirect):
+    rng = np.random.default_rng(4)
+    x, _ = _random_states(rng, 12)
+    t, phases = 3.3e6, [1.9, -0.4]
+    reference = moon_perturbation_accel(
+        x[:, 0], x[:, 3], t, theta0_phobos_rad=phases[0], theta0_deimos_rad=phases[1],
+        include_indirect=include_indirect)
+    scalar = np.array(moon_accel_scalar(x[:, 0].tolist(), x[:, 3].tolist(), t, phases,
+                                        include_indirect=include_indirect))
+    assert np.abs(scalar - reference).max() <= 1e-13 * np.abs(reference).max()
+
+
+@pytest.mark.parametrize("n_substeps", [1, 4])
+def test_scalar_rk4_equals_column_rk4_bit_for_bit(n_substeps):
+    """Same IEEE operations in the same order: the float loop and the numpy columns agree
+    exactly, and both agree with the batched reference to round-off."""
+    rng = np.random.default_rng(8)
+    x, thrust = _random_states(rng, 10)
+    accel_r, accel_t = thrust[:, 0] / MASS_KG, thrust[:, 1] / MASS_KG
+
+    def rhs(columns, time_s, out):
+        return planar_rhs_columns(columns, accel_r, accel_t, out=out)
+
+    columns = rk4_columns(rhs, np.ascontiguousarray(x.T), 0.0, 600.0, n_substeps).T
+    scalar = np.array([rk4_held_scalar(row, a_r, a_t, 600.0, n_substeps)
+                       for row, a_r, a_t in zip(x.tolist(), accel_r, accel_t)])
+    np.testing.assert_array_equal(scalar, columns)
+    np.testing.assert_allclose(scalar, _reference_rk4(x, thrust, None, 600.0, n_substeps),
+                               rtol=1e-13, atol=0)

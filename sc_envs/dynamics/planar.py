@@ -5,7 +5,8 @@ Implements the simulation model (6.7), the control-design model (6.8), their ana
 Jacobians, the moons' point-mass perturbation (6.32)-(6.33) on circular equatorial orbits
 (Sec. 6.5) and the relative angles of the links of the incidence matrix (6.9), (6.13a).
 All kernels are pure functions on float64 arrays, batched over leading axes (e.g. (..., N, 4)
-for N satellites).
+for N satellites). ``planar_chain`` has fused versions for one chain of N satellites at one
+time (the env's and the closed-loop simulation's hot path); these kernels are its reference.
 
 Frame: Mars-centred "inertial" (thesis Sec. 6.5), planar; θ measured from a fixed reference
 line in the equatorial plane, prograde positive.

@@ -6,6 +6,8 @@ and the per-agent reward. Pure functions on float64 arrays; the PettingZoo shell
 The plant is the planar simulation model (6.7) of ``sc_envs.dynamics.planar`` with the
 Phobos and Deimos point-mass forces (6.32)-(6.33) on circular equatorial orbits (Sec. 6.5),
 integrated with classical RK4 while the thrust is held over a control step (zero-order hold).
+The step runs on the fused kernels of ``sc_envs.dynamics.planar_chain`` (the state in column
+form (4, N) inside the step), which equal the batched kernels of ``planar`` to round-off.
 
 Notation:
     N, M = N - 1            satellites and links of the open chain (6.9)
@@ -27,20 +29,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sc_envs.constants import (
-    MU_DEIMOS_M3_S2,
     MU_MARS_M3_S2,
-    MU_PHOBOS_M3_S2,
     R_AREOSTATIONARY_M,
-    R_DEIMOS_ORBIT_M,
-    R_PHOBOS_ORBIT_M,
     SOL_S,
 )
-from sc_envs.dynamics.planar import (
-    chain_incidence_matrix,
-    link_angles,
-    moon_angles,
-    planar_rhs,
-    point_mass_perturbation_accel,
+from sc_envs.dynamics.planar import chain_incidence_matrix, link_angles, moon_angles
+from sc_envs.dynamics.planar_chain import (
+    SCALAR_MAX_SATELLITES,
+    moon_accel_columns,
+    moon_accel_scalar,
+    planar_rhs_columns,
+    rk4_columns,
+    rk4_held_scalar,
 )
 from sc_envs.spacecraft import AreostationarySmallsat
 
@@ -55,9 +55,11 @@ __all__ = [
     "OBS_SPACING_BEHIND",
     "OBS_TIME_FRACTION",
     "AreostationaryParams",
+    "ColumnThrustLaw",
     "global_state",
     "local_observations",
     "moon_specific_force",
+    "propagate_columns",
     "propagate_step",
     "sample_initial_conditions",
     "spacing_errors",
@@ -75,9 +77,6 @@ OBS_HAS_AHEAD = 5  # 1 if that link exists (0 for the leading end of the chain)
 OBS_HAS_BEHIND = 6  # 1 if that link exists (0 for the trailing end)
 OBS_TIME_FRACTION = 7  # t / episode_duration_s
 OBS_DIM = 8
-
-_MOON_RADII_M = np.array([[R_PHOBOS_ORBIT_M], [R_DEIMOS_ORBIT_M]])  # (2, 1)
-_MOON_MU_M3_S2 = np.array([[[MU_PHOBOS_M3_S2]], [[MU_DEIMOS_M3_S2]]])  # (2, 1, 1)
 
 
 @dataclass(frozen=True)
@@ -97,7 +96,9 @@ class AreostationaryParams:
         moons: include the Phobos and Deimos forces (6.32).
         moon_force_per_stage: evaluate the moon force at every RK4 stage; False holds it over
             the control step like the thrust (it changes by < 15 % of its ~1e-8 m/s^2 size in
-            600 s, i.e. < 2e-6 of the thrust authority), which halves the cost of a step.
+            600 s, i.e. < 2e-6 of the thrust authority); with held thrust too the satellites
+            are uncoupled over a step and a short chain steps per satellite in floats, about a
+            quarter of the cost of a step with the force per stage (N = 10).
         theta0_phobos_rad, theta0_deimos_rad: moon angles at t = 0 [rad]; the thesis does not
             state them; ``None`` draws each uniformly on [0, 2π) from the episode's generator.
         r0_mean_m, r0_halfwidth_m: initial radius, (20 428.0 ± 0.1) km.
@@ -238,7 +239,8 @@ def moon_specific_force(
 ) -> np.ndarray:
     """Phobos + Deimos specific force (6.32) on each satellite, (e_r, e_θ) components [m/s^2].
 
-    Both moons go through one batched call of the kernel (the moons on a leading axis).
+    The fused kernel ``planar_chain.moon_accel_columns`` (equal to the batched
+    ``planar.moon_perturbation_accel`` to round-off).
 
     Args:
         params: task parameters (μ for the moons' mean motion).
@@ -248,17 +250,17 @@ def moon_specific_force(
     Returns:
         (N, 2) [m/s^2].
     """
-    theta_phobos, theta_deimos = moon_angles(
-        t_s, moon_phases_rad[0], moon_phases_rad[1], params.mu_m3_s2
-    )
-    theta_moons = np.array([[theta_phobos], [theta_deimos]])
-    accel = point_mass_perturbation_accel(
-        states[:, 0], states[:, 3], _MOON_RADII_M, theta_moons, _MOON_MU_M3_S2
-    )
-    return accel[0] + accel[1]
+    accel_r, accel_t = moon_accel_columns(states[:, 0], states[:, 3], t_s, moon_phases_rad,
+                                          mu=params.mu_m3_s2)
+    out = np.empty((states.shape[0], 2))
+    out[:, 0] = accel_r
+    out[:, 1] = accel_t
+    return out
 
 
 ThrustLaw = Callable[[np.ndarray, float], np.ndarray]
+#: ``thrust(X, t) -> (τ_r, τ_θ)``: thrust [N], each (N,), from the column-form state (4, N).
+ColumnThrustLaw = Callable[[np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
 
 def propagate_step(
@@ -282,31 +284,94 @@ def propagate_step(
     Returns:
         (N, 4) states at t_s + h.
     """
-    h = params.control_step_s / params.n_substeps
+    states = np.asarray(states, dtype=np.float64)
+    if (not callable(thrust_N) and not params.moon_force_per_stage
+            and states.shape[0] <= SCALAR_MAX_SATELLITES):
+        return _propagate_held_scalar(params, states, thrust_N, t_s, moon_phases_rad)
+    columns = states.T.copy()
+    if callable(thrust_N):
+        law = thrust_N
+
+        def column_law(x: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+            thrust = law(x.T, t)
+            return thrust[:, 0], thrust[:, 1]
+
+        thrust: tuple[np.ndarray, np.ndarray] | ColumnThrustLaw = column_law
+    else:
+        held = np.asarray(thrust_N, dtype=np.float64)
+        thrust = (held[:, 0], held[:, 1])
+    return propagate_columns(params, columns, thrust, t_s, moon_phases_rad).T.copy()
+
+
+def _propagate_held_scalar(params, states, thrust_N, t_s, moon_phases_rad) -> np.ndarray:
+    """``propagate_step`` with held thrust and moon force, per satellite in floats (the
+    satellites are uncoupled over the step); bit for bit equal to the column path."""
     mass = params.mass_kg
     mu = params.mu_m3_s2
+    rows = states.tolist()
+    thrust = np.asarray(thrust_N, dtype=np.float64).tolist()
+    if params.moons:
+        force = moon_accel_scalar([row[0] for row in rows], [row[3] for row in rows], t_s,
+                                  moon_phases_rad, mu=mu)
+        accel = [(tau_r / mass + f_r, tau_t / mass + f_t)
+                 for (tau_r, tau_t), (f_r, f_t) in zip(thrust, force)]
+    else:
+        accel = [(tau_r / mass, tau_t / mass) for tau_r, tau_t in thrust]
+    step_s, n_substeps = params.control_step_s, params.n_substeps
+    return np.array([rk4_held_scalar(row, accel_r, accel_t, step_s, n_substeps, mu=mu)
+                     for row, (accel_r, accel_t) in zip(rows, accel)])
+
+
+def propagate_columns(
+    params: AreostationaryParams,
+    columns: np.ndarray,
+    thrust_N: tuple[np.ndarray, np.ndarray] | ColumnThrustLaw,
+    t_s: float,
+    moon_phases_rad: np.ndarray,
+) -> np.ndarray:
+    """``propagate_step`` on the column-form state (4, N), rows [r, v, ω, θ], the fast path.
+
+    Args:
+        params: task parameters.
+        columns: (4, N) at t_s [m; m/s; rad/s; rad] (not modified).
+        thrust_N: (τ_r, τ_θ) [N], each (N,), held over the step, or a ``ColumnThrustLaw``
+            evaluated at every RK4 stage.
+        t_s: time at the start of the step [s].
+        moon_phases_rad: (2,) moon angles at t = 0 [rad].
+
+    Returns:
+        (4, N) at t_s + h.
+    """
+    mass = params.mass_kg
+    mu = params.mu_m3_s2
+    per_stage_moons = params.moons and params.moon_force_per_stage
     held_force = None
     if params.moons and not params.moon_force_per_stage:
-        held_force = moon_specific_force(params, states, t_s, moon_phases_rad)
+        held_force = moon_accel_columns(columns[0], columns[3], t_s, moon_phases_rad, mu=mu)
 
-    def rhs(x: np.ndarray, t: float) -> np.ndarray:
-        thrust = thrust_N(x, t) if callable(thrust_N) else thrust_N
-        if held_force is not None or not params.moons:
-            force = held_force
-        else:
-            force = moon_specific_force(params, x, t, moon_phases_rad)
-        return planar_rhs(x, thrust, mass_kg=mass, mu=mu, accel_pert=force)
+    def specific_force(thrust_r, thrust_t, force):
+        # thrust / m + perturbation, the order of planar.planar_rhs
+        if force is None:
+            return thrust_r / mass, thrust_t / mass
+        return thrust_r / mass + force[0], thrust_t / mass + force[1]
 
-    x = states
-    t = t_s
-    for _ in range(params.n_substeps):
-        k1 = rhs(x, t)
-        k2 = rhs(x + (0.5 * h) * k1, t + 0.5 * h)
-        k3 = rhs(x + (0.5 * h) * k2, t + 0.5 * h)
-        k4 = rhs(x + h * k3, t + h)
-        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        t = t + h
-    return x
+    if callable(thrust_N) or per_stage_moons:
+        law = thrust_N if callable(thrust_N) else None
+        held_thrust = None if callable(thrust_N) else thrust_N
+
+        def rhs(x: np.ndarray, t: float, out: np.ndarray) -> np.ndarray:
+            thrust_r, thrust_t = law(x, t) if law is not None else held_thrust
+            force = (moon_accel_columns(x[0], x[3], t, moon_phases_rad, mu=mu)
+                     if per_stage_moons else held_force)
+            accel_r, accel_t = specific_force(thrust_r, thrust_t, force)
+            return planar_rhs_columns(x, accel_r, accel_t, mu=mu, out=out)
+    else:
+        accel_r, accel_t = specific_force(*thrust_N, held_force)
+
+        def rhs(x: np.ndarray, t: float, out: np.ndarray) -> np.ndarray:
+            return planar_rhs_columns(x, accel_r, accel_t, mu=mu, out=out)
+
+    return rk4_columns(rhs, columns, t_s, params.control_step_s, params.n_substeps)
 
 
 def spacing_errors(params: AreostationaryParams, states: np.ndarray) -> np.ndarray:
@@ -315,7 +380,8 @@ def spacing_errors(params: AreostationaryParams, states: np.ndarray) -> np.ndarr
 
 
 def local_observations(
-    params: AreostationaryParams, states: np.ndarray, t_s: float, *, clip: bool = True
+    params: AreostationaryParams, states: np.ndarray, t_s: float, *, clip: bool = True,
+    spacing_err_rad: np.ndarray | None = None,
 ) -> np.ndarray:
     """Every agent's local observation, one row per agent (layout ``OBS_*``), float64.
 
@@ -326,20 +392,36 @@ def local_observations(
     Args:
         params: task parameters; states: (N, 4); t_s: time [s].
         clip: clip to the observation Box (the env does; a continuous-time simulation may not).
+        spacing_err_rad: ``spacing_errors(params, states)`` if already computed, (M,) [rad].
 
     Returns:
         (N, OBS_DIM).
     """
-    layout = _observation_layout(params)
-    err = spacing_errors(params, states)
+    layout = _layout(params)
+    err = spacing_errors(params, states) if spacing_err_rad is None else spacing_err_rad
     obs = layout["template"].copy()
     obs[:, :3] = (states[:, :3] - layout["offset"]) * layout["inverse_scale"]
     obs[1:, OBS_SPACING_AHEAD] = err
     obs[:-1, OBS_SPACING_BEHIND] = err
     obs[:, OBS_TIME_FRACTION] = t_s / params.episode_duration_s
     if clip:
-        np.clip(obs, layout["low"], layout["high"], out=obs)
+        # = np.clip(obs, low, high, out=obs), without its Python-level dispatch
+        np.minimum(np.maximum(obs, layout["low"], out=obs), layout["high"], out=obs)
     return obs
+
+
+_last_layout: tuple = (None, None)  # (params, layout): an env asks for one params every step
+
+
+def _layout(params: AreostationaryParams) -> dict:
+    """``_observation_layout(params)`` without hashing the dataclass when params repeats."""
+    global _last_layout
+    last = _last_layout  # one read: another thread may replace the pair, never half of it
+    if last[0] is params:
+        return last[1]
+    layout = _observation_layout(params)
+    _last_layout = (params, layout)
+    return layout
 
 
 @functools.lru_cache(maxsize=32)
@@ -356,13 +438,19 @@ def _observation_layout(params: AreostationaryParams) -> dict:
     low[[OBS_HAS_AHEAD, OBS_HAS_BEHIND, OBS_TIME_FRACTION]] = 0.0
     links_per_agent = np.full(n, 2.0)
     links_per_agent[[0, -1]] = 1.0
-    return {
+    layout = {
         "template": template, "low": low, "high": high,
         "offset": np.array([params.radius_desired_m, 0.0, params.omega_desired_rad_s]),
         "inverse_scale": 1.0 / np.array([params.radius_scale_m, params.radial_speed_scale_m_s,
                                          params.rate_scale_rad_s]),
         "links_per_agent": links_per_agent,
+        # 1 / links is exact (links are 1 or 2), so multiplying equals dividing
+        "inverse_links_per_agent": 1.0 / links_per_agent,
+        "zero": np.zeros(1),
     }
+    for value in layout.values():
+        value.flags.writeable = False  # shared between calls
+    return layout
 
 
 def state_dim(params: AreostationaryParams) -> int:
@@ -403,7 +491,9 @@ def step_rewards(
     Returns:
         (N,) rewards.
     """
-    padded = np.abs(np.concatenate(([0.0], spacing_err_rad, [0.0])))
-    mean_err = (padded[:-1] + padded[1:]) / _observation_layout(params)["links_per_agent"]
+    layout = _layout(params)
+    zero = layout["zero"]
+    padded = np.abs(np.concatenate((zero, spacing_err_rad, zero)))
+    mean_err = (padded[:-1] + padded[1:]) * layout["inverse_links_per_agent"]
     delta_v = np.abs(thrust_N).sum(axis=-1) * (params.control_step_s / params.mass_kg)
     return mean_err * (-params.control_step_s / SOL_S) - params.delta_v_weight_per_m_s * delta_v

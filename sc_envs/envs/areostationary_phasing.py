@@ -107,7 +107,7 @@ class AreostationaryPhasingEnv(ParallelEnv):
         n = self.params.n_satellites
         self.possible_agents = [f"satellite_{i}" for i in range(n)]
         self.agents: list[str] = []
-        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._agent_set = frozenset(self.possible_agents)
         bound = np.full(OBS_DIM, self.params.state_bound, dtype=np.float32)
         bound[3:5] = 2.0 * math.pi
         low = -bound
@@ -164,9 +164,9 @@ class AreostationaryPhasingEnv(ParallelEnv):
         self._states, self._moon_phases = states, phases
         self._t_s = 0.0
         self._step_count = 0
-        self._delta_v = np.zeros(self.params.n_satellites)
+        self._abs_thrust_sum = np.zeros((self.params.n_satellites, 2))  # Σ |τ| [N]
         self._max_thrust = np.zeros((self.params.n_satellites, 2))
-        self._n_clipped = np.zeros(self.params.n_satellites, dtype=np.int64)
+        self._n_clipped = [0] * self.params.n_satellites
         self._tolerance_time_s: float | None = None
         self.agents = list(self.possible_agents)
         err = spacing_errors(self.params, states)
@@ -178,37 +178,37 @@ class AreostationaryPhasingEnv(ParallelEnv):
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError(f"{ENV_NAME}: step() called after the episode ended; reset()")
-        action = self._action_array(actions)
-        clipped = np.any(np.abs(action) > 1.0, axis=1)
-        self._n_clipped += clipped
-        thrust = np.clip(action, -1.0, 1.0) * self.params.thrust_max_N
-        self._states = propagate_step(self.params, self._states, thrust, self._t_s,
-                                      self._moon_phases)
+        action, clipped = self._action_array(actions)
+        params = self.params
+        # clipping only when needed: a within-bounds action is used as is (same values)
+        scaled = np.minimum(np.maximum(action, -1.0), 1.0) if any(clipped) else action
+        thrust = scaled * params.thrust_max_N
+        self._n_clipped = [n + c for n, c in zip(self._n_clipped, clipped)]
+        states = propagate_step(params, self._states, thrust, self._t_s, self._moon_phases)
         self._step_count += 1
-        self._t_s = self._step_count * self.params.control_step_s
-        if not np.all(np.isfinite(self._states)):
+        self._t_s = self._step_count * params.control_step_s
+        # a sum is finite iff every entry is, short of overflow, which the exact check catches
+        if not math.isfinite(states.sum()) and not np.isfinite(states).all():
             raise FloatingPointError(f"{ENV_NAME}: non-finite satellite state at "
                                      f"t = {self._t_s} s")
-        self._delta_v += np.abs(thrust).sum(axis=1) * self.params.control_step_s \
-            / self.params.mass_kg
-        np.maximum(self._max_thrust, np.abs(thrust), out=self._max_thrust)
-        err = spacing_errors(self.params, self._states)
+        self._states = states
+        abs_thrust = np.abs(thrust)
+        self._abs_thrust_sum += abs_thrust
+        np.maximum(self._max_thrust, abs_thrust, out=self._max_thrust)
+        err = spacing_errors(params, states)
         within = self._check_tolerance(err)
-        reward = step_rewards(self.params, err, thrust).tolist()
+        reward = step_rewards(params, err, thrust).tolist()
         done = self._step_count >= self.max_cycles
         agents = self.agents
-        observations = self._observations()
-        link_err = self._agent_errors(err)
+        observations = self._observations(err)
         rewards = dict(zip(agents, reward))
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, done)
-        clipped_list = clipped.tolist()
-        n_clipped = self._n_clipped.tolist()
         infos = {
-            a: {"thrust_N": thrust[i], "spacing_error_rad": link_err[i],
-                "action_clipped": clipped_list[i], "n_actions_clipped": n_clipped[i],
-                "all_within_tolerance": within}
-            for i, a in enumerate(agents)
+            a: {"thrust_N": thrust_i, "spacing_error_rad": link_err_i, "action_clipped": c,
+                "n_actions_clipped": n, "all_within_tolerance": within}
+            for a, thrust_i, link_err_i, c, n in zip(
+                agents, thrust, self._agent_errors(err), clipped, self._n_clipped)
         }
         if done:
             for i, a in enumerate(agents):
@@ -241,12 +241,15 @@ class AreostationaryPhasingEnv(ParallelEnv):
         return None
 
     # --- helpers ------------------------------------------------------------------------------
-    def _observations(self) -> dict:
-        obs = local_observations(self.params, self._states, self._t_s).astype(np.float32)
-        return {a: obs[self._index[a]] for a in self.agents}
+    def _observations(self, err: np.ndarray | None = None) -> dict:
+        obs = local_observations(self.params, self._states, self._t_s,
+                                 spacing_err_rad=err).astype(np.float32)
+        # agents are always all possible agents in order while the episode runs
+        return dict(zip(self.agents, obs))
 
-    def _action_array(self, actions: dict) -> np.ndarray:
-        if len(actions) != len(self.agents) or any(a not in actions for a in self.agents):
+    def _action_array(self, actions: dict) -> tuple[np.ndarray, list[bool]]:
+        """(N, 2) float64 actions in agent order and, per agent, whether |a| > 1 anywhere."""
+        if actions.keys() != self._agent_set:
             missing = [a for a in self.agents if a not in actions]
             extra = [a for a in actions if a not in self.agents]
             raise ValueError(f"{ENV_NAME}: actions must have one entry per live agent; "
@@ -258,17 +261,20 @@ class AreostationaryPhasingEnv(ParallelEnv):
         if out.shape != (self.params.n_satellites, 2):
             raise ValueError(f"{ENV_NAME}: every action must have shape (2,), got "
                              f"{[np.shape(actions[a]) for a in self.possible_agents]}")
-        if not np.all(np.isfinite(out)):
+        # the row maximum of |a| is NaN or inf iff the row has a non-finite entry
+        peak = np.abs(out).max(axis=1).tolist()
+        if not math.isfinite(sum(peak)):
             for agent, value in zip(self.possible_agents, out):
                 bad = ~np.isfinite(value)
                 if bad.any():
                     names = [n for n, b in zip(("radial", "tangential"), bad) if b]
                     raise ValueError(f"{ENV_NAME}: non-finite action for {agent}: components "
                                      f"{names} = {value[bad].tolist()}")
-        return out
+        return out, [p > 1.0 for p in peak]
 
     def _check_tolerance(self, err: np.ndarray) -> bool:
-        within = bool(np.all(np.abs(err) <= self.params.spacing_tolerance_rad))
+        # NaN compares False, as in np.all(|e| <= tol)
+        within = bool(np.abs(err).max() <= self.params.spacing_tolerance_rad)
         if within and self._tolerance_time_s is None:
             self._tolerance_time_s = self._t_s
         return within
@@ -289,7 +295,9 @@ class AreostationaryPhasingEnv(ParallelEnv):
             "final_spacing_err_deg_max": float(np.degrees(np.abs(err).max())),
             "final_closing_gap_err_deg": float(np.degrees(-err.sum())),
             "max_thrust_N": self._max_thrust[i].copy(),
-            "delta_v_m_s": float(self._delta_v[i]),
+            # Δv = Σ (|τ_r| + |τ_θ|) h / m over the episode
+            "delta_v_m_s": float(self._abs_thrust_sum[i].sum() * self.params.control_step_s
+                                 / self.params.mass_kg),
         }
 
 
