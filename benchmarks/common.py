@@ -48,6 +48,8 @@ def machine_info() -> dict:
         "processor": platform.processor() or platform.machine(),
         "cpu_count": os.cpu_count(),
         "python": platform.python_version(),
+        # The machines are shared: the load says how far wall times are from an idle run.
+        "loadavg_1_5_15": list(os.getloadavg()),
         "versions": versions,
         "timestamp_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
