@@ -6,6 +6,7 @@
     sc-baselines simulate areostationary --n 10 --sols 355 --seed 0 [--plots DIR] [--json]
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR [--jobs J]
     sc-baselines bench [--quick] [--suite FILE.yaml] [--out DIR] [--resume]
+    sc-baselines report --runs DIR... --out DIR [--training-runs DIR...]
     sc-baselines slew-table --axes N --angles M --workers W --out FILE.csv [--resume]
                             [--principal-axes] [--fit] [--fit-dir DIR]
 
@@ -240,6 +241,13 @@ def _add_bench(commands) -> None:
                    "baselines.bench", "add_bench_arguments", "run_bench_command")
 
 
+def _add_report(commands) -> None:
+    _add_delegated(commands, "report", "comparison reports from evaluate/bench outputs: per-env "
+                   "tables with IQM and 95 % stratified-bootstrap intervals, ratios to the best "
+                   "reference policy, learning curves", "baselines.rl_report",
+                   "add_report_arguments", "run_report_command")
+
+
 # ----------------------------------------------------------------------------- slew-table
 def _add_slew_table(commands) -> None:
     from baselines.slew_table import add_slew_table_arguments
@@ -340,7 +348,7 @@ def _add_solve(commands) -> None:
 
 
 _COMMANDS: tuple[Callable, ...] = (_add_solve, _add_simulate, _add_evaluate, _add_bench,
-                                   _add_slew_table)
+                                   _add_report, _add_slew_table)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from baselines.evaluate import write_atomic
 
-__all__ = ["format_mean_std", "write_report"]
+__all__ = ["format_mean_std", "new_figure", "read_rows", "trajectory_plot", "write_report"]
 
 _PLANNING_OK = ("", "converged", "trivial")
 
@@ -46,7 +46,7 @@ def _read_json(path: Path) -> dict | None:
         return None
 
 
-def _read_rows(path: Path) -> list[dict]:
+def read_rows(path: Path) -> list[dict]:
     try:
         with path.open(newline="") as stream:
             return list(csv.DictReader(stream))
@@ -55,11 +55,11 @@ def _read_rows(path: Path) -> list[dict]:
 
 
 def _planning_failures(run_dir: Path) -> int:
-    rows = _read_rows(run_dir / "episodes.csv")
+    rows = read_rows(run_dir / "episodes.csv")
     return sum(r.get("planning_status", "") not in _PLANNING_OK for r in rows)
 
 
-def _figure(width: float = 6.4, height: float = 3.6):
+def new_figure(width: float = 6.4, height: float = 3.6):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -69,7 +69,7 @@ def _figure(width: float = 6.4, height: float = 3.6):
 
 
 def _bar_plot(path: Path, env: str, metric: str, bars: list[tuple[str, dict]]) -> None:
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     names = [name for name, _ in bars]
     means = [stats["mean"] for _, stats in bars]
@@ -89,9 +89,9 @@ def _float(text: str) -> float:
         return math.nan
 
 
-def _trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, list]]) -> bool:
+def trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, list]]) -> bool:
     y_key, x_key = spec.get("y"), spec.get("x")
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     drawn = False
     for name, rows in curves:
@@ -146,7 +146,7 @@ def _env_section(bench_dir: Path, entry: dict) -> list[str]:
         table.append("| " + " | ".join(cells) + " |")
         if entry["main_metric"] in stats:
             bars.append((run["policy"], stats[entry["main_metric"]]))
-        curves.append((run["policy"], _read_rows(run_dir / "trajectory.csv")))
+        curves.append((run["policy"], read_rows(run_dir / "trajectory.csv")))
     if len(table) == 2:
         table = ["No policy ran on this environment."]
     lines += [*table, ""]
@@ -156,7 +156,7 @@ def _env_section(bench_dir: Path, entry: dict) -> list[str]:
         lines += [f"![{entry['main_metric']} per policy]({name})", ""]
     if entry.get("trajectory") and curves:
         name = f"{slug}_trajectory.png"
-        if _trajectory_plot(bench_dir / name, title, entry["trajectory"], curves):
+        if trajectory_plot(bench_dir / name, title, entry["trajectory"], curves):
             lines += [f"![first episode per policy]({name})", ""]
     if notes:
         lines += ["Not in the table:", "", *notes, ""]

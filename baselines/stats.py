@@ -1,0 +1,133 @@
+"""Aggregate statistics for comparing policies: interquartile mean and stratified bootstrap.
+
+Follows the recommendations of Agarwal et al. (2021), "Deep reinforcement learning at the
+edge of the statistical precipice" (the rliable library): report the interquartile mean of
+the pooled scores with a percentile confidence interval from a stratified bootstrap.
+
+Notation:
+    x_ij   score of episode j of run i (a run is a training seed of an agent, or one episode
+           seed of a deterministic reference policy; i = 1..N, j = 1..M_i)
+    IQM    mean of the middle 50 % of the pooled scores {x_ij}: ``scipy.stats.trim_mean(x,
+           0.25)``, which sorts the n scores and drops g = floor(0.25 n) from each end
+           (n = 1..3: nothing dropped; n = 8: the 3rd..6th)
+    B      number of bootstrap resamples; alpha = 1 - confidence
+
+Bootstrap (two-stage, stratified by run): a resample draws N runs with replacement, then,
+within each drawn run i, M_i episodes with replacement; the statistic is taken over the
+pooled draw. The interval is the [alpha/2, 1 - alpha/2] percentile of the B statistics.
+Randomness comes only from ``numpy.random.default_rng(seed)``: the same inputs and seed give
+the same interval.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["DEFAULT_RESAMPLES", "IntervalEstimate", "iqm", "stratified_bootstrap_ci",
+           "trimmed_mean_rows"]
+
+DEFAULT_RESAMPLES = 2000
+_TRIM = {"iqm": 0.25, "mean": 0.0}
+
+
+@dataclass(frozen=True)
+class IntervalEstimate:
+    """A point estimate with its bootstrap percentile interval (same unit as the scores)."""
+
+    point: float
+    low: float
+    high: float
+    n_runs: int
+    n_scores: int
+
+    def format(self, digits: int = 4) -> str:
+        """'point [low, high]' with ``digits`` significant digits; '–' when undefined."""
+        if not math.isfinite(self.point):
+            return "–"
+        if self.high - self.low <= 1e-12 * max(abs(self.point), 1e-300):
+            return f"{self.point:.{digits}g}"
+        return f"{self.point:.{digits}g} [{self.low:.{digits}g}, {self.high:.{digits}g}]"
+
+
+def iqm(scores) -> float:
+    """Interquartile mean of ``scores`` (any shape, pooled; NaN dropped), as
+    ``scipy.stats.trim_mean(scores, 0.25)``; NaN when no finite score."""
+    x = np.asarray(scores, dtype=float).ravel()
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan
+    return float(trimmed_mean_rows(x[None, :], 0.25)[0])
+
+
+def trimmed_mean_rows(samples: np.ndarray, proportion: float) -> np.ndarray:
+    """Trimmed mean of each row of ``samples`` (shape (B, n)), NaN entries meaning "absent".
+
+    Per row with k finite values, drops floor(proportion k) from each end of the sorted
+    values and averages the rest (scipy.stats.trim_mean's rule); NaN for a row with none.
+    """
+    if not 0.0 <= proportion < 0.5:
+        raise ValueError(f"trim proportion must be in [0, 0.5), got {proportion}")
+    ordered = np.sort(np.asarray(samples, dtype=float), axis=1)  # NaN sort last
+    count = np.isfinite(ordered).sum(axis=1)
+    cut = np.floor(proportion * count).astype(int)
+    cumulative = np.concatenate([np.zeros((ordered.shape[0], 1)),
+                                 np.cumsum(np.nan_to_num(ordered, nan=0.0), axis=1)], axis=1)
+    rows = np.arange(ordered.shape[0])
+    kept = count - 2 * cut
+    total = cumulative[rows, count - cut] - cumulative[rows, cut]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(kept > 0, total / np.maximum(kept, 1), np.nan)
+
+
+def stratified_bootstrap_ci(runs: Sequence, statistic: str = "iqm",
+                            n_resamples: int = DEFAULT_RESAMPLES, confidence: float = 0.95,
+                            seed: int = 0) -> IntervalEstimate:
+    """Point estimate and percentile bootstrap interval of ``statistic`` over pooled runs.
+
+    Args:
+        runs: one 1-D array of scores per run (NaN entries dropped; runs left empty are
+            dropped). Scores in any unit; the result has the same unit.
+        statistic: "iqm" (interquartile mean) or "mean".
+        n_resamples: B >= 1 bootstrap resamples.
+        confidence: interval coverage in (0, 1), e.g. 0.95.
+        seed: seed of the resampling generator.
+
+    Returns:
+        The estimate on the observed pooled scores and the interval. One run: episodes are
+        still resampled; one score in all: the interval is the point. No score: all NaN.
+    """
+    if statistic not in _TRIM:
+        raise ValueError(f"statistic must be one of {sorted(_TRIM)}, got {statistic!r}")
+    if int(n_resamples) != n_resamples or n_resamples < 1:
+        raise ValueError(f"n_resamples must be an integer >= 1, got {n_resamples!r}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    cleaned = [np.asarray(r, dtype=float).ravel() for r in runs]
+    cleaned = [r[np.isfinite(r)] for r in cleaned]
+    cleaned = [r for r in cleaned if r.size]
+    n_scores = sum(r.size for r in cleaned)
+    if not cleaned:
+        return IntervalEstimate(math.nan, math.nan, math.nan, 0, 0)
+    proportion = _TRIM[statistic]
+    pooled = np.concatenate(cleaned)
+    point = float(trimmed_mean_rows(pooled[None, :], proportion)[0])
+    rng = np.random.default_rng(seed)
+    n_runs, widest = len(cleaned), max(r.size for r in cleaned)
+    padded = np.full((n_runs, widest), np.nan)
+    for i, r in enumerate(cleaned):
+        padded[i, : r.size] = r
+    sizes = np.array([r.size for r in cleaned])
+    picked = rng.integers(0, n_runs, size=(n_resamples, n_runs))           # (B, N)
+    draws = rng.random((n_resamples, n_runs, widest))                       # (B, N, W)
+    episode = np.floor(draws * sizes[picked][..., None]).astype(int)       # < M_picked
+    values = padded[picked[..., None], episode]                            # (B, N, W)
+    # A drawn run of M_i episodes contributes exactly M_i scores: blank the padding slots.
+    values[np.arange(widest)[None, None, :] >= sizes[picked][..., None]] = np.nan
+    resampled = trimmed_mean_rows(values.reshape(n_resamples, -1), proportion)
+    alpha = 1.0 - confidence
+    low, high = np.percentile(resampled, [100 * alpha / 2, 100 * (1 - alpha / 2)])
+    return IntervalEstimate(point, float(low), float(high), n_runs, n_scores)
