@@ -3,9 +3,15 @@
 
 The one-time build (cvxpy problem construction and DPP compile) is timed separately; then the
 slew is solved ``--repeats`` times on the cached subproblem, with and without the open-loop
-solve_ivp defect check. Writes ``results/benchmarks/bench_scp.json`` atomically.
+solve_ivp defect check. A second figure is the throughput of the slew-table runner
+(``baselines.slew_table.run_slew_table``) on a small grid with ``--workers`` processes,
+everything included (process start, per-process build, defect checks, CSV writing), and its
+extrapolation to the 8,800-instance grid. Writes ``results/benchmarks/bench_scp.json``
+atomically. The machine's load average is recorded: other processes on the machine slow
+every figure.
 
-    python benchmarks/bench_scp.py [--repeats 15] [--out results/benchmarks/bench_scp.json]
+    python benchmarks/bench_scp.py [--repeats 15] [--grid-axes 10 --grid-angles 8 --workers 2]
+        [--out results/benchmarks/bench_scp.json]
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ AXIS = np.ones(3) / np.sqrt(3.0)
 ANGLE_DEG = 60.0
 NODES = 30
 TARGET_S = 0.25
+FULL_GRID_INSTANCES = 8800  # slew-table grid of the project issue: 100 axes x 88 angles
+TARGET_FULL_GRID_MIN = 30.0  # with 2 workers
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "results" / "benchmarks" / "bench_scp.json"
 
 
@@ -52,41 +60,82 @@ def _machine() -> dict:
             else None}
 
 
-def _series(repeats: int, settings: PTRSettings) -> dict:
-    wall, iterations, disc, sub, defect, final_times = [], [], [], [], [], []
+def _series(repeats: int, settings_by_name: dict[str, PTRSettings]) -> dict[str, dict]:
+    """Time ``repeats`` solves per settings, interleaved so that a change in machine load
+    affects all series alike."""
+    samples = {name: {k: [] for k in ("wall", "iterations", "disc", "sub", "defect", "t_f")}
+               for name in settings_by_name}
     for _ in range(repeats):
+        for name, settings in settings_by_name.items():
+            t0 = time.perf_counter()
+            result = solve_min_time_slew(AXIS, ANGLE_DEG, nodes=NODES, settings=settings)
+            wall = time.perf_counter() - t0
+            if not result.converged:
+                raise RuntimeError(f"bench_scp: slew did not converge: {result.scp.message}")
+            history, rec = result.scp.history, samples[name]
+            rec["wall"].append(wall)
+            rec["iterations"].append(result.scp.iterations)
+            rec["disc"].append(sum(h.discretize_s for h in history))
+            rec["sub"].append(sum(h.solve_s for h in history))
+            rec["defect"].append(result.scp.defect_s)
+            rec["t_f"].append(result.final_time_s)
+    out = {}
+    for name, rec in samples.items():
+        iterations = np.asarray(rec["iterations"])
+        out[name] = {
+            "wall_s": _spread(rec["wall"]),
+            "iterations": _spread(iterations),
+            "discretization_s_total": _spread(rec["disc"]),
+            "subproblem_s_total": _spread(rec["sub"]),
+            "discretization_s_per_iteration": _spread(np.asarray(rec["disc"]) / iterations),
+            "subproblem_s_per_iteration": _spread(np.asarray(rec["sub"]) / iterations),
+            "defect_check_s": _spread(rec["defect"]),
+            "final_time_s": _spread(rec["t_f"]),
+        }
+    return out
+
+
+def _load() -> list | None:
+    return list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+
+
+def _grid_throughput(n_axes: int, n_angles: int, workers: int) -> dict:
+    """Instances per second of ``run_slew_table`` on an n_axes x n_angles grid [1/s]."""
+    from baselines.slew_table import read_slew_csv, run_slew_table
+
+    load_before = _load()
+    with tempfile.TemporaryDirectory(prefix="bench_scp_grid_") as tmp:
+        out_csv = Path(tmp) / "slew_table.csv"
         t0 = time.perf_counter()
-        result = solve_min_time_slew(AXIS, ANGLE_DEG, nodes=NODES, settings=settings)
-        wall.append(time.perf_counter() - t0)
-        if not result.converged:
-            raise RuntimeError(f"bench_scp: slew did not converge: {result.scp.message}")
-        history = result.scp.history
-        iterations.append(result.scp.iterations)
-        disc.append(sum(h.discretize_s for h in history))
-        sub.append(sum(h.solve_s for h in history))
-        defect.append(result.scp.defect_s)
-        final_times.append(result.final_time_s)
-    per_iter_disc = np.asarray(disc) / np.asarray(iterations)
-    per_iter_sub = np.asarray(sub) / np.asarray(iterations)
+        summary = run_slew_table(out_csv, n_axes, n_angles, workers=workers, progress=False)
+        wall = time.perf_counter() - t0
+        rows = read_slew_csv(out_csv)
+    rate = summary.n_solved / wall
+    iterations = [row["iterations"] for row in rows]
     return {
-        "wall_s": _spread(wall),
+        "grid": f"{n_axes} axes x {n_angles} angles (baselines.slew_grid.slew_grid)",
+        "instances": summary.n_solved, "workers": workers, "wall_s": wall,
+        "instances_per_s": rate,
+        "extrapolated_full_grid_min": FULL_GRID_INSTANCES / rate / 60.0,
+        "full_grid_instances": FULL_GRID_INSTANCES, "target_full_grid_min": TARGET_FULL_GRID_MIN,
+        "converged": sum(bool(row["converged"]) for row in rows),
+        "at_max_iterations": sum(row["status"] == "max_iterations" for row in rows),
         "iterations": _spread(iterations),
-        "discretization_s_total": _spread(disc),
-        "subproblem_s_total": _spread(sub),
-        "discretization_s_per_iteration": _spread(per_iter_disc),
-        "subproblem_s_per_iteration": _spread(per_iter_sub),
-        "defect_check_s": _spread(defect),
-        "final_time_s": _spread(final_times),
+        "ptr_solve_s_per_instance": _spread([row["solve_time_s"] for row in rows]),
+        "load_average_before": load_before, "load_average_after": _load(),
     }
 
 
-def run(repeats: int) -> dict:
+def run(repeats: int, grid_axes: int = 10, grid_angles: int = 8, workers: int = 2) -> dict:
     clear_subproblem_cache()
     t0 = time.perf_counter()
     first = solve_min_time_slew(AXIS, ANGLE_DEG, nodes=NODES)
     first_wall = time.perf_counter() - t0
-    full = _series(repeats, PTRSettings())
-    no_defect = _series(repeats, PTRSettings(compute_defect=False))
+    series = _series(repeats, {"with": PTRSettings(),
+                               "without": PTRSettings(compute_defect=False)})
+    full, no_defect = series["with"], series["without"]
+    load_after_series = _load()
+    throughput = _grid_throughput(grid_axes, grid_angles, workers) if grid_axes > 0 else None
     return {
         "what": "PTR minimum-time slew, 60 deg about (1,1,1)/sqrt(3), K=30, QOCO, Table 3.3",
         "timestamp_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -98,6 +147,8 @@ def run(repeats: int) -> dict:
                   "peak_power_W": first.peak_power_W},
         "with_defect_check": full,
         "without_defect_check": no_defect,
+        "load_average_after_single_slew_series": load_after_series,
+        "slew_table_throughput": throughput,
         "thesis_reference": {"final_time_s_arbitrary_axis": 21.2, "iterations": 10,
                              "solve_s": 20.3},
         "machine": _machine(),
@@ -120,17 +171,30 @@ def write_json_atomically(record: dict, out: Path) -> None:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=15, help="timed solves (>= 10)")
+    parser.add_argument("--grid-axes", type=int, default=10,
+                        help="axes of the throughput grid (0 skips the throughput figure)")
+    parser.add_argument("--grid-angles", type=int, default=8, help="angles of that grid")
+    parser.add_argument("--workers", type=int, default=2, help="processes of that run")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output JSON path")
     args = parser.parse_args(argv)
     if args.repeats < 10:
         parser.error("--repeats must be >= 10")
-    record = run(args.repeats)
+    if args.grid_axes < 0 or args.grid_angles < 1 or args.workers < 1:
+        parser.error("--grid-axes must be >= 0, --grid-angles and --workers >= 1")
+    record = run(args.repeats, args.grid_axes, args.grid_angles, args.workers)
     write_json_atomically(record, args.out)
     full, bare = record["with_defect_check"], record["without_defect_check"]
     print(f"build {record['build']['compile_s']:.3f} s; per slew median "
           f"{full['wall_s']['median']:.3f} s (IQR {full['wall_s']['iqr']:.3f}) with defect "
           f"check, {bare['wall_s']['median']:.3f} s without; "
-          f"{full['iterations']['median']:.0f} iterations; wrote {args.out}")
+          f"{full['iterations']['median']:.0f} iterations; load "
+          f"{record['machine']['load_average_1_5_15_min']}")
+    grid = record["slew_table_throughput"]
+    if grid is not None:
+        print(f"slew table: {grid['instances']} instances, {grid['workers']} workers, "
+              f"{grid['instances_per_s']:.2f} /s -> {grid['extrapolated_full_grid_min']:.1f} min "
+              f"for {FULL_GRID_INSTANCES} ({grid['at_max_iterations']} at N_max); "
+              f"wrote {args.out}")
     return 0
 
 

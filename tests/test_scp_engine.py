@@ -222,3 +222,28 @@ def test_max_iterations_status():
 def test_settings_validation(field, value):
     with pytest.raises(ValueError, match=field):
         PTRSettings(**{field: value})
+
+
+class _CountingDefectDynamics(DoubleIntegrator):
+    """DoubleIntegrator whose single-state defect right-hand side counts its calls."""
+
+    def __init__(self, distance):
+        super().__init__(distance)
+        self.defect_calls = 0
+
+    def defect_dynamics(self, x, u):
+        self.defect_calls += 1
+        return np.array([x[1], u[0]])
+
+
+def test_engine_propagates_the_defect_through_defect_dynamics_when_given():
+    settings = PTRSettings(w_tr=1e-2)
+    problem = _CountingDefectDynamics(4.0)
+    result = solve_ptr(problem, settings)
+    assert result.converged, result.message
+    assert problem.defect_calls > 0
+    # The same propagation as through the batched ``dynamics`` (the fallback).
+    reference = propagate_foh(problem.dynamics, result.x[0], result.u, result.t_f,
+                              rtol=settings.defect_rtol, atol=1e-2 * settings.defect_rtol)
+    assert np.max(np.abs(result.x_propagated - reference)) < 1e-12
+    assert result.max_defect < 1e-6

@@ -13,12 +13,50 @@ from baselines.scp.slew import (
     principal_axis_min_time_s,
     solve_min_time_slew,
 )
-from sc_envs.dynamics.quaternion import attitude_error_angle_rad, axis_angle_to_quat
+from sc_envs.dynamics.attitude import gyrostat_jacobians, gyrostat_rhs
+from sc_envs.dynamics.quaternion import (
+    attitude_error_angle_rad,
+    axis_angle_to_quat,
+    random_quaternion,
+)
 from sc_envs.spacecraft import AgileImager
 
 VEHICLE = AgileImager()
 RHO_MAX, TAU_MAX = VEHICLE.wheel_momentum_max_Nms, VEHICLE.wheel_torque_max_Nm
 RANDOM_AXES = np.random.default_rng(2021).standard_normal((2, 3))
+
+
+def _random_states(rng, n):
+    """n gyrostat states with unit q, |ω| ~ 0.1 rad/s, |ρ_r| <= ρ_max, and torques."""
+    x = np.concatenate([random_quaternion(rng, (n,)), 0.1 * rng.standard_normal((n, 3)),
+                        rng.uniform(-RHO_MAX, RHO_MAX, (n, 4))], axis=1)
+    return x, rng.uniform(-TAU_MAX, TAU_MAX, (n, 4))
+
+
+def _relative_error(value, reference):
+    return np.max(np.abs(value - reference)) / np.max(np.abs(reference))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fast_right_hand_sides_equal_gyrostat_rhs_and_jacobians(seed):
+    """The problem's own kernels (single-state float ``defect_dynamics`` and the batched
+    ``dynamics`` / ``jacobians`` used by the discretisation) equal the reference kernels."""
+    rng = np.random.default_rng(seed)
+    problem = MinTimeSlewProblem(VEHICLE, np.array([0.0, 0.0, 0.0, 1.0]))
+    x, u = _random_states(rng, 200)
+    reference = gyrostat_rhs(x, u, VEHICLE)
+    single = np.stack([problem.defect_dynamics(xk, uk) for xk, uk in zip(x, u)])
+    assert _relative_error(single, reference) < 1e-12
+    for xk, uk, rk in zip(x[:20], u[:20], reference[:20]):  # per state, not only overall
+        assert _relative_error(problem.defect_dynamics(xk, uk), rk) < 1e-12
+    assert _relative_error(problem.dynamics(x, u), reference) < 1e-12
+    a, b = problem.jacobians(x, u)
+    a_ref, b_ref = gyrostat_jacobians(x, u, VEHICLE)
+    assert _relative_error(a, a_ref) < 1e-12 and _relative_error(b, b_ref) < 1e-12
+    # Broadcast leading axes, as the reference kernels allow.
+    grid = x[:6].reshape(2, 3, 11)
+    assert _relative_error(problem.dynamics(grid, u[0]), gyrostat_rhs(grid, u[0], VEHICLE)) < 1e-12
+    assert problem.jacobians(x[0], u[:5])[0].shape == (5, 11, 11)
 
 
 def test_principal_axis_closed_form_values():

@@ -61,7 +61,8 @@ class PTRSettings:
             no optimal solution (QOCO has no infeasibility detection; Clarabel then tells an
             infeasible subproblem from a numerical failure); None to disable.
         solver_options: extra keyword arguments for the solver (through cvxpy).
-        compute_defect: propagate the final input open loop with solve_ivp (``max_defect``).
+        compute_defect: propagate the final input open loop with solve_ivp (``max_defect``),
+            through ``problem.defect_dynamics`` if the problem has it, else ``dynamics``.
         defect_rtol: relative tolerance of that propagation.
     """
 
@@ -144,6 +145,12 @@ class SCPProblem(Protocol):
 
     def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(∂f/∂x (..., nx, nx), ∂f/∂u (..., nx, nu)), batched."""
+
+    # Optional, looked up with getattr (not part of the runtime protocol check):
+    #   defect_dynamics(x (nx,), u (nu,)) -> ẋ (nx,): f for one state, equal to ``dynamics``
+    #       to rounding but cheap per call; the open-loop defect propagation calls it ~10^3
+    #       times per solve. Falls back to ``dynamics``.
+    #   defect(x_prop (K, nx), x_plan (K, nx)) -> (K,): the defect measure of ``max_defect``.
 
     def cache_key(self) -> tuple:
         """Hashable key: problems with equal keys share one compiled subproblem, so it must
@@ -363,7 +370,8 @@ def _solve_ptr(problem: SCPProblem, settings: PTRSettings) -> SCPResult:
         if settings.compute_defect and ref.t_f > 0:
             t0 = time.perf_counter()
             try:
-                x_prop = propagate_foh(problem.dynamics, ref.x[0], ref.u, ref.t_f,
+                rhs = getattr(problem, "defect_dynamics", None) or problem.dynamics
+                x_prop = propagate_foh(rhs, ref.x[0], ref.u, ref.t_f,
                                        rtol=settings.defect_rtol, atol=1e-2 * settings.defect_rtol)
                 result.x_propagated = x_prop
                 result.max_defect = _defect(problem, x_prop, ref.x)

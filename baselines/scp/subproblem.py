@@ -199,16 +199,19 @@ class ConvexSubproblem:
         sigma_bar = model.Sigma * inv_sx * scaling.time_scale_s
         xi_bar = (model.xi + model.A @ cx + (model.B_minus + model.B_plus) @ cu - cx) * inv_sx
         nx, nu = self.nx, self.nu
+        # project_and_assign skips the ``.value`` setter's attribute check (~70 µs a parameter,
+        # 2 ms an iteration at K = 30): these parameters have no attributes and the slices
+        # have their shapes by construction.
         for chunk in self.chunks:
             ks = slice(chunk.start, chunk.stop)
             cols = chunk.columns
             for j in range(nx):
-                cols[j].value = a_bar[ks, :, j]
+                cols[j].project_and_assign(a_bar[ks, :, j])
             for j in range(nu):
-                cols[nx + j].value = bm_bar[ks, :, j]
-                cols[nx + nu + j].value = bp_bar[ks, :, j]
-            cols[-2].value = sigma_bar[ks]
-            cols[-1].value = xi_bar[ks]
+                cols[nx + j].project_and_assign(bm_bar[ks, :, j])
+                cols[nx + nu + j].project_and_assign(bp_bar[ks, :, j])
+            cols[-2].project_and_assign(sigma_bar[ks])
+            cols[-1].project_and_assign(xi_bar[ks])
 
     def set_reference(self, x_bar: np.ndarray, u_bar: np.ndarray, tf_bar: float) -> None:
         """Set the trust-region reference (scaled)."""
