@@ -199,3 +199,17 @@ def test_half_turn_converges(axis):
     assert attitude_error_angle_rad(q_target, result.scp.x[-1, :4]) < 1e-6
     assert result.scp.max_defect < 1e-4
     assert result.final_time_s <= eigenaxis_time_s(VEHICLE, axis, np.pi) * 1.001
+
+
+def test_trust_region_retry_breaks_the_two_cycle_of_a_large_non_principal_slew():
+    # Slew-v0's seed-9 target: with Table 3.3's w_tr = 0.1 alone, PTR alternates between two
+    # iterates until N_max and the last one is not dynamically feasible.
+    axis, angle = (-0.43242071, 0.13080281, -0.89213393), 139.95613492563217
+    single = solve_min_time_slew(axis, angle, trust_region_retries=())
+    assert single.status == "max_iterations" and single.max_defect > 1e-4
+    retried = solve_min_time_slew(axis, angle)
+    assert retried.converged and retried.max_defect < 1e-4
+    assert retried.iterations > single.iterations  # both attempts are counted
+    assert "re-solved with w_tr" in retried.scp.message
+    # A minimum-time slew is never slower than the fastest eigenaxis manoeuvre.
+    assert retried.final_time_s <= retried.eigenaxis_time_s

@@ -448,6 +448,26 @@ class SlewResult:
         return self.scp.max_defect
 
 
+#: Trust-region weights w_tr re-tried, in order, when PTR stops at N_max with Table 3.3's
+#: w_tr = 0.1. On some large non-principal slews the iterates settle into a 2-cycle
+#: (J_tr stuck near 3e-2, defects up to 2e-2) that a stiffer trust region breaks: on 40
+#: random instances 35 converged with 0.1 alone, all 40 with these retries.
+TRUST_REGION_RETRIES: tuple[float, ...] = (1.0, 10.0)
+
+
+def _combine(first: SCPResult, retry: SCPResult, w_tr: float) -> SCPResult:
+    """The retry's trajectory, with the whole cost of both attempts on the books."""
+    return dataclasses.replace(
+        retry,
+        message=f"{retry.message} (re-solved with w_tr = {w_tr:g} after: {first.message})",
+        iterations=first.iterations + retry.iterations,
+        history=list(first.history) + list(retry.history),
+        compile_s=first.compile_s + retry.compile_s,
+        total_s=first.total_s + retry.total_s,
+        defect_s=first.defect_s + retry.defect_s,
+    )
+
+
 def solve_min_time_slew(
     axis,
     angle_deg: float,
@@ -459,6 +479,7 @@ def solve_min_time_slew(
     energy_max_J: float | None = None,
     settings: PTRSettings | None = None,
     solver: str | None = None,
+    trust_region_retries: tuple[float, ...] = TRUST_REGION_RETRIES,
 ) -> SlewResult:
     """Solve the rest-to-rest Minimum-Time Slew OCP from the identity to (axis, angle).
 
@@ -473,6 +494,9 @@ def solve_min_time_slew(
         energy_max_J: optional ADCS energy bound (3.28) [J].
         settings: ``PTRSettings``; default Table 3.3.
         solver: "QOCO" or "CLARABEL"; overrides ``settings.solver`` when given.
+        trust_region_retries: w_tr values to re-solve with, in order, while the result
+            stopped at N_max (``TRUST_REGION_RETRIES``); ``()`` for a single attempt.
+            Iterations and times of all attempts are summed in the result.
 
     Returns:
         A ``SlewResult``; check ``converged`` / ``status``.
@@ -502,6 +526,11 @@ def solve_min_time_slew(
                                  omega_max_rad_s, t_guess, power_max_W=power_max_W,
                                  energy_max_J=energy_max_J)
     result = solve_ptr(problem, settings)
+    for w_tr in trust_region_retries:
+        if result.status != "max_iterations":
+            break
+        retry = solve_ptr(problem, dataclasses.replace(settings, w_tr=float(w_tr)))
+        result = _combine(result, retry, float(w_tr))
     energy = peak = float("nan")
     if result.x is not None:
         rho, tau = result.x[:, RHO_START:], result.u
