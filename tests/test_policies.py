@@ -269,3 +269,19 @@ def test_sb3_policy_detects_the_algorithm_and_applies_vecnormalize(tmp_path):
     assert detect_algorithm(tmp_path / "sac" / "model.zip") == "SAC"
     sac_policy = make_policy(f"sb3:{tmp_path / 'sac' / 'model.zip'}", SLEW)
     np.testing.assert_allclose(sac_policy.predict(obs)[0], sac.predict(obs, deterministic=True)[0])
+
+
+def test_scp_lqr_lands_near_the_unmargined_minimum_time_on_a_momentum_limited_slew():
+    # Slew-v0 seed 9: 140 deg about a non-principal axis, wheels at their momentum bound.
+    # The acceptance compares with the SCP minimum time at the vehicle's true bound, not
+    # with the policy's own (2 % margined) plan.
+    from baselines.scp.slew import solve_min_time_slew
+
+    env = gym.make(SLEW)
+    policy = SlewSCPPolicy(track=True)
+    info, _, terminated = rollout(env, policy, 9)
+    problem = env.unwrapped.reference_problem()
+    minimum = solve_min_time_slew(problem.target_axis, math.degrees(problem.target_angle_rad))
+    assert minimum.converged
+    assert terminated and info["is_success"]
+    assert info["final_time_s"] <= 1.03 * minimum.final_time_s + 0.5

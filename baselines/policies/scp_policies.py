@@ -32,6 +32,7 @@ Notation:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any
@@ -213,11 +214,23 @@ class SlewSCPPolicy(_AttitudePlanPolicy):
         hold_steps: steps of the held final reference (target at rest) after the plan.
         fallback: "zero" or "heuristic" after a planning failure.
         weights: ``baselines.lqr.TVLQRWeights`` (None: its defaults).
+        momentum_margin: plan with the wheel momentum bound reduced by this fraction. The
+            planner bounds momentum only at its nodes (between them the FOH plan exceeds
+            it by up to ~1.6 %), while the env saturates a wheel exactly at the bound; on a
+            momentum-limited slew an unmargined plan drives wheels into saturation and the
+            tracker loses seconds (Slew-v0 seed 9: 37.5 s against a 32.19 s plan; with the
+            default 2 % margin 33.0 s). Measured on seeds 0-9: 1 % leaves seed 9 outside
+            3 % + one step of the unmargined minimum time, 2 % brings all ten inside.
     """
 
     def __init__(self, track: bool = False, nodes: int = 30, solver: str | None = None,
-                 hold_steps: int = 20, fallback: str = "zero", weights=None) -> None:
+                 hold_steps: int = 20, fallback: str = "zero", weights=None,
+                 momentum_margin: float = 0.02) -> None:
         super().__init__(track, fallback, weights, solver)
+        if not 0.0 <= momentum_margin < 1.0:
+            raise ValueError(f"scp policy: momentum_margin must be in [0, 1), "
+                             f"got {momentum_margin!r}")
+        self.momentum_margin = float(momentum_margin)
         if int(nodes) != nodes or nodes < 3:
             raise ValueError(f"scp policy: nodes must be an integer >= 3, got {nodes!r}")
         if int(hold_steps) != hold_steps or hold_steps < 1:
@@ -230,8 +243,11 @@ class SlewSCPPolicy(_AttitudePlanPolicy):
 
         if problem.target_angle_rad <= problem.attitude_tol_rad:
             return "trivial", "target within the attitude tolerance: no slew", None, 0.0
+        bound = self.vehicle.wheel_momentum_max_Nms * (1.0 - self.momentum_margin)
+        planning_vehicle = dataclasses.replace(self.vehicle, wheel_momentum_max_Nms=bound)
         result = solve_min_time_slew(problem.target_axis, math.degrees(problem.target_angle_rad),
-                                     vehicle=self.vehicle, nodes=self.nodes, solver=self.solver)
+                                     vehicle=planning_vehicle, nodes=self.nodes,
+                                     solver=self.solver)
         scp = result.scp
         plan = (np.asarray(scp.t), np.asarray(scp.x), np.asarray(scp.u)) \
             if scp.converged and scp.x is not None else None
