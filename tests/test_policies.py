@@ -285,3 +285,31 @@ def test_scp_lqr_lands_near_the_unmargined_minimum_time_on_a_momentum_limited_sl
     assert minimum.converged
     assert terminated and info["is_success"]
     assert info["final_time_s"] <= 1.03 * minimum.final_time_s + 0.5
+
+
+@pytest.fixture(scope="module")
+def pointing_episodes():
+    """scp-openloop with the nominal inertia; scp-openloop and scp-lqr with J~ (3.33)."""
+    env_id = "sc_envs/MultiTargetPointing-v0"
+    runs = {}
+    for label, policy_name, kwargs in (("nominal", "scp-openloop", {}),
+                                       ("mismatch-open", "scp-openloop",
+                                        {"inertia_mismatch": "thesis"}),
+                                       ("mismatch-lqr", "scp-lqr",
+                                        {"inertia_mismatch": "thesis"})):
+        env = gym.make(env_id, **kwargs)
+        runs[label] = rollout(env, make_policy(policy_name, env_id), 0)[0]
+    return runs
+
+
+@pytest.mark.slow
+def test_scp_openloop_hits_the_pointing_schedule_with_the_nominal_inertia(pointing_episodes):
+    info = pointing_episodes["nominal"]
+    assert info["targets_hit"] >= 0.95 * info["targets_total"]
+
+
+@pytest.mark.slow
+def test_scp_lqr_cuts_the_pointing_error_under_the_thesis_inertia_mismatch(pointing_episodes):
+    # acceptance: q_e^max of scp-lqr at least 5x lower than scp-openloop's with J~ (3.33)
+    open_loop, lqr = pointing_episodes["mismatch-open"], pointing_episodes["mismatch-lqr"]
+    assert lqr["q_e_max"] * 5.0 <= open_loop["q_e_max"]
