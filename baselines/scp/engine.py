@@ -38,6 +38,7 @@ __all__ = [
     "Reference",
     "SCPProblem",
     "SCPResult",
+    "SCPResultView",
     "clear_subproblem_cache",
     "solve_ptr",
 ]
@@ -282,6 +283,37 @@ def _defect(problem: SCPProblem, x_prop: np.ndarray, x_plan: np.ndarray) -> floa
         return float(np.max(custom(x_prop, x_plan)))
     s = problem.scaling
     return float(np.max(np.abs(s.scale_x(x_prop) - s.scale_x(x_plan))))
+
+
+class SCPResultView:
+    """Shortcuts to the ``SCPResult`` held as ``self.scp`` by a problem's result object."""
+
+    scp: SCPResult
+
+    @property
+    def converged(self) -> bool:
+        return self.scp.converged
+
+    @property
+    def status(self) -> str:
+        return self.scp.status
+
+    @property
+    def iterations(self) -> int:
+        return self.scp.iterations
+
+    @property
+    def solve_time_s(self) -> float:
+        """Wall time of the PTR iterations, without compile and defect check [s]."""
+        return self.scp.solve_s
+
+    @property
+    def compile_time_s(self) -> float:
+        return self.scp.compile_s
+
+    @property
+    def max_defect(self) -> float:
+        return self.scp.max_defect
 
 
 def solve_ptr(problem: SCPProblem, settings: PTRSettings | None = None) -> SCPResult:

@@ -61,6 +61,7 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
+from baselines.scp.adcs_power import update_wheel_power, wheel_power_constraints
 from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, solve_ptr
 from baselines.scp.subproblem import Scaling, SubproblemVariables
@@ -347,15 +348,8 @@ class PointingProblem:
         at a converged solution (zero trust-region step) b̃ = τ ρ. The energy is the
         trapezoid sum (t_f / (K-1)) Σ_k w_k Σ_i p_ki, linear because t_f is fixed.
         """
-        n_nodes, n_r = self.nodes, self.nu
-        coef_rho = cp.Parameter((n_nodes, n_r), name="power_coef_rho")   # τ̄ s_ρ / J_r
-        coef_tau = cp.Parameter((n_nodes, n_r), name="power_coef_tau")   # ρ̄ s_τ / J_r
-        offset = cp.Parameter((n_nodes, n_r), name="power_offset")       # τ̄ ρ̄ / J_r [W]
-        wheel_power = cp.Variable((n_nodes, n_r), name="wheel_power_W")
-        linear = cp.multiply(coef_rho, v.x[:, RHO_START:]) + cp.multiply(coef_tau, v.u) - offset
-        constraints = [wheel_power >= linear, wheel_power >= -linear]
-        node_power = cp.sum(wheel_power, axis=1)
-        handles.update(coef_rho=coef_rho, coef_tau=coef_tau, offset=offset)
+        n_nodes = self.nodes
+        constraints, node_power = wheel_power_constraints(v, n_nodes, self.nu, handles)
         if self.power_max_W is not None:
             handles["power_max"] = cp.Parameter(nonneg=True, name="power_max_W")
             constraints.append(node_power <= handles["power_max"])                     # (3.27)
@@ -379,11 +373,8 @@ class PointingProblem:
             w_gain.value = np.repeat(w_mask[a:b], 3, axis=1)
             w_off.value = w_mask[a:b] * tg.omega_desired[a:b]
         if "coef_rho" in handles:
-            j_r = self.vehicle.rotor_inertia_kg_m2
-            rho, tau = reference.x[:, RHO_START:], reference.u
-            handles["coef_rho"].value = tau * self.scaling.x_scale[RHO_START:] / j_r
-            handles["coef_tau"].value = rho * self.scaling.u_scale / j_r
-            handles["offset"].value = tau * rho / j_r
+            update_wheel_power(handles, reference, self.scaling,
+                               self.vehicle.rotor_inertia_kg_m2)
         if "power_max" in handles:
             handles["power_max"].value = self.power_max_W
         if "energy_max" in handles:

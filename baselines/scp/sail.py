@@ -58,7 +58,7 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
-from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, solve_ptr
+from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, SCPResultView, solve_ptr
 from baselines.scp.sail_model import (
     DEFAULT_POSITION_TOL_M,
     DEFAULT_VELOCITY_TOL_M_S,
@@ -253,7 +253,7 @@ class SailRendezvousProblem:
 
 
 @dataclass
-class SailResult:
+class SailResult(SCPResultView):
     """A solved sail rendezvous: the engine's ``SCPResult`` and rendezvous metrics.
 
     Attributes:
@@ -286,22 +286,6 @@ class SailResult:
     velocity_tol_m_s: float
     polish_iterations: int
 
-    @property
-    def converged(self) -> bool:
-        return self.scp.converged
-
-    @property
-    def status(self) -> str:
-        return self.scp.status
-
-    @property
-    def iterations(self) -> int:
-        return self.scp.iterations
-
-    @property
-    def solve_time_s(self) -> float:
-        """Wall time of the PTR iterations of both stages, without compile and defect check [s]."""
-        return self.scp.solve_s
 
     @property
     def final_time_days(self) -> float:

@@ -38,7 +38,15 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import linprog
 
-from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, solve_ptr
+from baselines.scp.adcs_power import update_wheel_power, wheel_power_constraints
+from baselines.scp.engine import (
+    Guess,
+    PTRSettings,
+    Reference,
+    SCPResult,
+    SCPResultView,
+    solve_ptr,
+)
 from baselines.scp.subproblem import Scaling, SubproblemVariables
 from sc_envs.dynamics.attitude import (
     OMEGA_SLICE,
@@ -337,16 +345,8 @@ class MinTimeSlewProblem:
         reference; at a converged solution (zero trust-region step) b̃ = τ ρ. The energy
         t_f ∫_0^1 P dτ uses the trapezoid rule (2.123) and the expansion of t_f · S about (t̄_f, S̄).
         """
-        n_nodes, n_r = self.nodes, self.nu
-        coef_rho = cp.Parameter((n_nodes, n_r), name="power_coef_rho")   # τ̄ s_ρ / J_r
-        coef_tau = cp.Parameter((n_nodes, n_r), name="power_coef_tau")   # ρ̄ s_τ / J_r
-        offset = cp.Parameter((n_nodes, n_r), name="power_offset")       # τ̄ ρ̄ / J_r [W]
-        wheel_power = cp.Variable((n_nodes, n_r), name="wheel_power_W")
-        linear = (cp.multiply(coef_rho, v.x[:, RHO_START:]) + cp.multiply(coef_tau, v.u)
-                  - offset)
-        constraints = [wheel_power >= linear, wheel_power >= -linear]
-        node_power = cp.sum(wheel_power, axis=1)
-        handles.update(coef_rho=coef_rho, coef_tau=coef_tau, offset=offset)
+        n_nodes = self.nodes
+        constraints, node_power = wheel_power_constraints(v, n_nodes, self.nu, handles)
         if self.power_max_W is not None:
             power_max = cp.Parameter(nonneg=True, name="power_max_W")
             constraints.append(node_power <= power_max)                            # (3.27)
@@ -374,14 +374,12 @@ class MinTimeSlewProblem:
         handles["tf_min"].value = _TF_MIN_FRACTION * self.t_f_guess_s / self.scaling.time_scale_s
         if "coef_rho" in handles:
             j_r = self.vehicle.rotor_inertia_kg_m2
-            rho, tau = reference.x[:, RHO_START:], reference.u
-            handles["coef_rho"].value = tau * self.scaling.x_scale[RHO_START:] / j_r
-            handles["coef_tau"].value = rho * self.scaling.u_scale / j_r
-            handles["offset"].value = tau * rho / j_r
+            update_wheel_power(handles, reference, self.scaling, j_r)
         if "power_max" in handles:
             handles["power_max"].value = self.power_max_W
         if "tf_ref" in handles:
             handles["energy_max"].value = self.energy_max_J
+            rho, tau = reference.x[:, RHO_START:], reference.u
             mean_ref = float(handles["weights"] @ adcs_power_W(rho, tau, j_r))
             handles["tf_ref"].value = reference.t_f
             handles["mean_ref"].value = mean_ref
@@ -401,7 +399,7 @@ class MinTimeSlewProblem:
 
 
 @dataclass
-class SlewResult:
+class SlewResult(SCPResultView):
     """A solved min-time slew: the engine's ``SCPResult`` and slew metrics.
 
     Attributes:
@@ -422,30 +420,6 @@ class SlewResult:
     peak_power_W: float
     eigenaxis_time_s: float
 
-    @property
-    def converged(self) -> bool:
-        return self.scp.converged
-
-    @property
-    def status(self) -> str:
-        return self.scp.status
-
-    @property
-    def iterations(self) -> int:
-        return self.scp.iterations
-
-    @property
-    def solve_time_s(self) -> float:
-        """Wall time of the PTR iterations, without compile and defect check [s]."""
-        return self.scp.solve_s
-
-    @property
-    def compile_time_s(self) -> float:
-        return self.scp.compile_s
-
-    @property
-    def max_defect(self) -> float:
-        return self.scp.max_defect
 
 
 #: Trust-region weights w_tr re-tried, in order, when PTR stops at N_max with Table 3.3's
