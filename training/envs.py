@@ -41,38 +41,52 @@ __all__ = [
 ]
 
 
-def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
+def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any], wrappers: tuple = ()
+                        ) -> gym.Env:
     import sc_envs  # noqa: F401  (registers the ids, also inside SubprocVecEnv workers)
 
-    return Monitor(gym.make(env_id, **env_kwargs))
+    # Monitor inside the wrappers: it logs the env's own return, not a shaped one.
+    env: gym.Env = Monitor(gym.make(env_id, **env_kwargs))
+    for wrapper, kwargs in wrappers:
+        env = wrapper(env, **kwargs)
+    return env
 
 
 def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], *,
-                 multi_agent: bool, vec_env: str = "dummy") -> VecEnv:
+                 multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = ()) -> VecEnv:
     """``n_envs`` monitored copies of the env, seeded ``seed, seed + 1, ...`` at the first
-    reset (for a multi-agent env, copy k gets ``seed + k * n_agents``)."""
+    reset (for a multi-agent env, copy k gets ``seed + k * n_agents``), each wrapped in
+    ``wrappers`` ((class, kwargs), innermost first; single-agent envs only)."""
     if multi_agent:
+        if wrappers:
+            raise ValueError("env_wrapper is not available for multi-agent envs")
         factory = partial(make_parallel_env, env_id, **env_kwargs)
         venv: VecEnv = VecMonitor(ParallelEnvVecEnv([factory] * n_envs))
     else:
-        factories = [partial(_make_monitored_env, env_id, env_kwargs) for _ in range(n_envs)]
+        factories = [partial(_make_monitored_env, env_id, env_kwargs, wrappers)
+                     for _ in range(n_envs)]
         venv = (SubprocVecEnv if vec_env == "subproc" else DummyVecEnv)(factories)
     venv.seed(seed)
     return venv
 
 
 def make_training_env(plan: RunPlan) -> VecEnv:
-    """The training envs (VecNormalize added by ``new_model``/``load_checkpoint``)."""
+    """The training envs, with the entry's ``env_wrapper`` (VecNormalize added by
+    ``new_model``/``load_checkpoint``)."""
     return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed, plan.env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env)
+                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env,
+                        wrappers=plan.hyperparams.env_wrappers)
 
 
 def make_eval_env(plan: RunPlan) -> VecEnv:
-    """One copy of the env for EvalCallback, seeded ``seed + EVAL_SEED_OFFSET``; with
-    normalization, a frozen VecNormalize whose statistics EvalCallback copies from training."""
+    """One copy of the env for EvalCallback, seeded ``seed + EVAL_SEED_OFFSET``, made with
+    ``eval_env_kwargs`` and without the training wrappers (its returns are the benchmark's);
+    with normalization, a frozen VecNormalize whose statistics EvalCallback copies from
+    training."""
     from training.train import EVAL_SEED_OFFSET
 
-    venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET, plan.env_kwargs,
+    venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
+                                  plan.eval_env_kwargs,
                         multi_agent=plan.multi_agent, vec_env=plan.args.vec_env)
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:

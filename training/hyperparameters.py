@@ -15,6 +15,10 @@ signature):
   exploration noise for off-policy algorithms, as a fraction of the [-1, 1] action range.
 - ``learning_rate``, ``clip_range``, ``clip_range_vf``: a number or ``lin_<value>``, which
   decays linearly from ``value`` at the start (progress remaining 1) to 0 at the end.
+- ``env_wrapper``: Gymnasium wrappers of the *training* envs (zoo's layout: a dotted class
+  name, a one-item mapping ``{name: kwargs}``, or a list of these, innermost first), applied
+  outside ``Monitor``; e.g. ``training.wrappers.SlewTimeToGoShaping``. A wrapper whose
+  constructor takes ``gamma`` gets the algorithm's ``gamma`` unless the entry gives one.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ __all__ = [
     "algorithm_class",
     "default_hyperparams_path",
     "load_entry",
+    "parse_env_wrappers",
     "parse_literal",
     "parse_policy_kwargs",
     "parse_schedule",
@@ -50,7 +55,7 @@ HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 
 _SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
 _CONTROL_KEYS = ("n_envs", "n_timesteps", "policy", "policy_kwargs", "normalize", "noise_type",
-                 "noise_std")
+                 "noise_std", "env_wrapper")
 # Constructor arguments that the training script sets itself.
 _SCRIPT_KEYS = ("env", "action_noise", "seed", "verbose", "device", "_init_setup_model")
 _NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
@@ -79,6 +84,8 @@ class Hyperparams:
         n_timesteps: intended budget [env steps], or None if the entry gives none.
         normalize_kwargs: keyword arguments of ``VecNormalize``, or None for no normalization.
         noise_type, noise_std: exploration noise (None if the entry has none).
+        env_wrappers: (wrapper class, keyword arguments) of the training envs, innermost
+            first.
     """
 
     policy: str
@@ -88,6 +95,7 @@ class Hyperparams:
     normalize_kwargs: dict[str, Any] | None = None
     noise_type: str | None = None
     noise_std: float | None = None
+    env_wrappers: tuple = ()
     raw: dict[str, Any] = field(default_factory=dict)
 
     def action_noise(self, n_actions: int):
@@ -195,10 +203,55 @@ def resolve_hyperparams(raw: Mapping[str, Any], algo: str) -> Hyperparams:
             raise HyperparamsError(f"noise_type must be one of {_NOISE_TYPES}, got {noise_type!r}")
         if not isinstance(noise_std, (int, float)) or not noise_std > 0:
             raise HyperparamsError(f"noise_std must be a positive number, got {noise_std!r}")
+    env_wrappers = parse_env_wrappers(entry.get("env_wrapper"), algo_kwargs.get("gamma"))
     return Hyperparams(policy=policy, algo_kwargs=algo_kwargs, n_envs=n_envs,
                        n_timesteps=n_timesteps, normalize_kwargs=normalize_kwargs,
                        noise_type=noise_type, noise_std=None if noise_std is None
-                       else float(noise_std), raw=dict(raw))
+                       else float(noise_std), env_wrappers=env_wrappers, raw=dict(raw))
+
+
+def parse_env_wrappers(value: Any, gamma: float | None = None) -> tuple:
+    """``env_wrapper`` as ((class, kwargs), ...), innermost first; () for None.
+
+    Each item is a dotted name of a ``gymnasium.Wrapper`` subclass or a one-item mapping
+    from such a name to its keyword arguments. Raises HyperparamsError naming the item."""
+    import importlib
+
+    import gymnasium as gym
+
+    if value is None:
+        return ()
+    items = value if isinstance(value, list) else [value]
+    wrappers = []
+    for item in items:
+        if isinstance(item, str):
+            name, kwargs = item, {}
+        elif isinstance(item, Mapping) and len(item) == 1:
+            name, kwargs = next(iter(item.items()))
+            kwargs = {} if kwargs is None else kwargs
+        else:
+            raise HyperparamsError(f"env_wrapper items must be a dotted class name or "
+                                   f"{{name: kwargs}}, got {item!r}")
+        if not isinstance(name, str) or "." not in name or not isinstance(kwargs, Mapping):
+            raise HyperparamsError(f"env_wrapper item {item!r}: expected 'module.Class' "
+                                   f"with a mapping of keyword arguments")
+        module_name, _, class_name = name.rpartition(".")
+        try:
+            cls = getattr(importlib.import_module(module_name), class_name)
+        except (ImportError, AttributeError) as exc:
+            raise HyperparamsError(f"env_wrapper {name!r} cannot be imported: {exc}") from None
+        if not (isinstance(cls, type) and issubclass(cls, gym.Wrapper)):
+            raise HyperparamsError(f"env_wrapper {name!r} is not a gymnasium.Wrapper class")
+        kwargs = {key: _coerce_number(v) for key, v in kwargs.items()}
+        parameters = inspect.signature(cls.__init__).parameters
+        unknown = sorted(set(kwargs) - set(parameters))
+        if unknown:
+            raise HyperparamsError(f"env_wrapper {name!r} has no argument "
+                                   f"{', '.join(map(repr, unknown))}")
+        if gamma is not None and "gamma" in parameters and "gamma" not in kwargs:
+            kwargs["gamma"] = float(gamma)
+        wrappers.append((cls, kwargs))
+    return tuple(wrappers)
 
 
 def parse_schedule(value: Any, key: str = "learning_rate"):

@@ -96,6 +96,7 @@ def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
         "seed": plan.seed,
         "total_timesteps": plan.total_timesteps,
         "env_kwargs": plan.env_kwargs,
+        "eval_env_kwargs": plan.eval_env_kwargs,
         "hyperparams_file": plan.hyperparams_file,
         "hyperparams_key": plan.hyperparams_key,
         "hyperparams": plan.raw_hyperparams,
@@ -106,6 +107,8 @@ def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
             "normalize": hp.normalize_kwargs,
             "noise": None if hp.noise_type is None else {"type": hp.noise_type,
                                                          "std": hp.noise_std},
+            "env_wrapper": [[f"{cls.__module__}.{cls.__qualname__}", kwargs]
+                            for cls, kwargs in hp.env_wrappers],
         }),
         "args": {
             "eval_freq": args.eval_freq,

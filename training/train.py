@@ -125,6 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="checkpoint every C env steps")
     parser.add_argument("--env-kwargs", type=_json_object, default=None,
                         help='JSON object of env arguments, e.g. \'{"n_satellites": 4}\'')
+    parser.add_argument("--eval-env-kwargs", type=_json_object, default=None,
+                        help="JSON object of the eval env's arguments (default: --env-kwargs)")
     parser.add_argument("--device", default="auto", help="torch device (default auto)")
     parser.add_argument("--torch-threads", type=_positive_int, default=1,
                         help="torch CPU threads (small MLPs run fastest on one)")
@@ -144,6 +146,7 @@ class RunPlan:
     seed: int
     out_dir: Path
     env_kwargs: dict[str, Any]
+    eval_env_kwargs: dict[str, Any]
     hyperparams_file: str
     hyperparams_key: str
     raw_hyperparams: dict[str, Any]
@@ -190,13 +193,21 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
             raise UsageError(f"--resume: the run in {args.out} has --env-kwargs "
                              f"{json.dumps(previous['env_kwargs'])}")
         seed, env_kwargs = previous["seed"], dict(previous["env_kwargs"])
+    eval_env_kwargs = env_kwargs if args.eval_env_kwargs is None else dict(args.eval_env_kwargs)
+    if previous is not None:
+        saved = previous.get("eval_env_kwargs", previous["env_kwargs"])
+        if args.eval_env_kwargs is not None and eval_env_kwargs != saved:
+            raise UsageError(f"--resume: the run in {args.out} has --eval-env-kwargs "
+                             f"{json.dumps(saved)}")
+        eval_env_kwargs = dict(saved)
     total = args.timesteps or (previous or {}).get("total_timesteps") or hyperparams.n_timesteps
     if total is None:
         raise UsageError(f"no --timesteps given and entry {key!r} has no n_timesteps")
 
     plan = RunPlan(env_id=args.env, algo=args.algo, multi_agent=multi_agent,
                    total_timesteps=int(total), seed=seed, out_dir=args.out,
-                   env_kwargs=env_kwargs, hyperparams_file=str(path), hyperparams_key=key,
+                   env_kwargs=env_kwargs, eval_env_kwargs=eval_env_kwargs,
+                   hyperparams_file=str(path), hyperparams_key=key,
                    raw_hyperparams=raw, hyperparams=hyperparams, args=args, argv=argv,
                    previous_config=previous)
     if args.resume:

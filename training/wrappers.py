@@ -1,0 +1,82 @@
+"""Training-only reward wrappers, named by a hyperparameter entry's ``env_wrapper`` key.
+
+They change what the learner is paid, never what it observes or how the env evolves, and
+the training script applies them to the training envs only: ``Monitor`` (inside them) logs
+the benchmark env's own returns, and ``EvalCallback`` measures the unwrapped env, so the
+learning curves are directly comparable with the reference policies' returns.
+
+Potential-based shaping (Ng, Harada & Russell 1999): r' = r + γ Φ(s') - Φ(s), with Φ(s') := 0
+when the episode terminates (absorbing goal state) and the learner's own discount γ. For
+every γ this leaves the set of optimal policies of the discounted problem unchanged; with
+γ = 1 the shaped return of an episode that reaches the goal is the env's return minus Φ(s_0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+
+__all__ = ["SlewTimeToGoShaping", "slew_time_to_go_s"]
+
+# Table 3.4 analog for the x and y axes (results/slew/slew_models.md): t_f = a sqrt(θ).
+SLEW_MODEL_A_S_PER_SQRT_RAD = 14.4366
+
+
+def slew_time_to_go_s(attitude_error_rad: float, rate_norm_rad_s: float,
+                      a_s_per_sqrt_rad: float = SLEW_MODEL_A_S_PER_SQRT_RAD) -> float:
+    """Estimated time to go of a rest-to-rest slew [s].
+
+    The bang-bang eigenaxis time from rest, a sqrt(θ) (the Table 3.4 model, θ [rad]), plus
+    the time to null the body rate at the same angular acceleration α = 4 / a^2 [rad/s^2]:
+    ||ω|| / α = a^2 ||ω|| / 4 (ω [rad/s]). Zero at the goal, increasing in both errors.
+    """
+    if attitude_error_rad < 0 or rate_norm_rad_s < 0:
+        raise ValueError("attitude error and rate norm must be non-negative, got "
+                         f"{attitude_error_rad!r} rad and {rate_norm_rad_s!r} rad/s")
+    a = a_s_per_sqrt_rad
+    return a * math.sqrt(attitude_error_rad) + 0.25 * a * a * rate_norm_rad_s
+
+
+class SlewTimeToGoShaping(gym.Wrapper):
+    """Potential-based shaping of ``sc_envs/Slew-v0`` with Φ = -(estimated time to go) [s].
+
+    Φ is ``slew_time_to_go_s`` of the ``attitude_error_deg`` and ``rate_norm_rad_s`` that
+    the env reports in ``info`` after every reset and step. The env's reward (minus the slew
+    time and the priced energy, in seconds) is otherwise sparse: every step costs the same
+    until the 0.1 deg / 1e-3 rad/s goal is hit, which a random policy never does.
+
+    Args:
+        env: a Slew-v0 env (any env whose ``info`` has those two keys).
+        gamma: the learner's discount (set it to the algorithm's ``gamma``), in (0, 1].
+        a_s_per_sqrt_rad: the slew-time model coefficient a [s / sqrt(rad)], > 0.
+    """
+
+    def __init__(self, env: gym.Env, gamma: float = 0.99,
+                 a_s_per_sqrt_rad: float = SLEW_MODEL_A_S_PER_SQRT_RAD) -> None:
+        super().__init__(env)
+        if not (isinstance(gamma, (int, float)) and 0.0 < gamma <= 1.0):
+            raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
+        if not (isinstance(a_s_per_sqrt_rad, (int, float)) and a_s_per_sqrt_rad > 0
+                and math.isfinite(a_s_per_sqrt_rad)):
+            raise ValueError(f"a_s_per_sqrt_rad must be a positive number, "
+                             f"got {a_s_per_sqrt_rad!r}")
+        self.gamma = float(gamma)
+        self.a_s_per_sqrt_rad = float(a_s_per_sqrt_rad)
+        self._potential = 0.0
+
+    def _potential_of(self, info: dict) -> float:
+        return -slew_time_to_go_s(math.radians(info["attitude_error_deg"]),
+                                  info["rate_norm_rad_s"], self.a_s_per_sqrt_rad)
+
+    def reset(self, **kwargs):
+        observation, info = self.env.reset(**kwargs)
+        self._potential = self._potential_of(info)
+        return observation, info
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        after = 0.0 if terminated else self._potential_of(info)
+        shaped = float(reward) + self.gamma * after - self._potential
+        self._potential = after
+        return observation, shaped, terminated, truncated, info
