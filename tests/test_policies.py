@@ -54,9 +54,9 @@ def test_pointing_and_phasing_policies_follow_their_envs():
     else:  # not registered (yet): nothing applies, and evaluate says so in one line
         assert pointing == []
     assert set(available_policies("areostationary_phasing_v0")) == {"passivity", "random",
-                                                                    "zero"}
-    with pytest.raises(ValueError, match="multi-agent"):
-        make_policy("sb3:model.zip", "areostationary_phasing_v0")
+                                                                    "zero", "sb3:PATH"}
+    with pytest.raises(ValueError, match="no model file"):  # shared policy: a model path
+        make_policy("sb3:no-such-model.zip", "areostationary_phasing_v0")
 
 
 @pytest.mark.parametrize("name, env_id, fragment", [

@@ -3,6 +3,7 @@ multi-agent adapter and the CLI's usage errors. Tiny budgets and networks keep i
 
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 import sys
@@ -22,6 +23,8 @@ pytest.importorskip("torch")
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from baselines.evaluate import evaluate
+from baselines.policies.sb3 import SB3Policy
 from training import train
 from training.callbacks import Checkpoint, latest_checkpoint
 from training.envs import load_checkpoint
@@ -319,6 +322,21 @@ def test_multi_agent_training_on_areostationary_phasing(tmp_path):
     batch = np.stack([observations[a] for a in env.agents])
     actions, _ = model.predict(batch, deterministic=True)
     assert actions.shape == (3, 2) and np.all(np.abs(actions) <= 1.0)
+
+    # The evaluator runs the shared policy per agent on its own observation.
+    evaluation = evaluate("areostationary_phasing_v0", f"sb3:{out / 'model.zip'}", 1, 4,
+                          tmp_path / "eval", env_kwargs=env_kwargs, progress=False)
+    shared = SB3Policy(out / "model.zip")
+    observations, _ = env.reset(seed=4)
+    total = 0.0
+    while env.agents:
+        observations, rewards, _, _, _ = env.step(
+            {a: shared.predict(observations[a])[0] for a in env.agents})
+        total += sum(rewards.values())
+    rows = list(csv.DictReader((tmp_path / "eval" / "episodes.csv").open()))
+    assert len(rows) == 1 and rows[0]["error"] == ""
+    assert float(rows[0]["return"]) == pytest.approx(total, rel=1e-9)
+    assert evaluation is not None
 
 
 # --- hyperparameters ----------------------------------------------------------------------------

@@ -4,7 +4,9 @@
     available_policies("sc_envs/OrbitRaise-v0")      -> ["random", "tangential-thrust", ...]
 
 Names: ``scp-openloop``, ``scp-lqr``, ``passivity``, ``eigenaxis-pd``, ``tangential-thrust``,
-``random``, ``zero`` and ``sb3:PATH`` (a saved stable-baselines3 model, any single-agent env).
+``random``, ``zero`` and ``sb3:PATH`` (a saved stable-baselines3 model, any env; on the
+multi-agent env every agent runs the same model on its own observation, the parameter
+sharing it was trained with).
 A name applies to an env when ``_FACTORIES`` has an entry for the pair and the modules the
 entry needs import; entries for environments and planners still being written list those
 modules, so they appear as soon as the modules exist. Adding a policy: write a class with
@@ -126,15 +128,14 @@ def env_available(env_id: str) -> bool:
 
 
 def available_policies(env_id: str) -> list[str]:
-    """Policy names applicable to ``env_id`` now (sorted; ``sb3:PATH`` for single-agent envs);
-    empty while the env itself is not provided."""
+    """Policy names applicable to ``env_id`` now (sorted, then ``sb3:PATH``); empty while the
+    env itself is not provided."""
     env_id = resolve_env_id(env_id)
     if not env_available(env_id):
         return []
     names = sorted(name for (name, env), f in _FACTORIES.items()
                    if env == env_id and f.available())
-    if env_id not in MULTI_AGENT_ENV_IDS:
-        names.append("sb3:PATH")
+    names.append("sb3:PATH")
     return names
 
 
@@ -147,8 +148,6 @@ def make_policy(name: str, env_id: str, **kwargs) -> Policy:
     """
     env_id = resolve_env_id(env_id)
     if name.startswith(SB3_PREFIX):
-        if env_id in MULTI_AGENT_ENV_IDS:
-            raise ValueError(f"policy 'sb3:PATH' does not apply to the multi-agent env {env_id}")
         from baselines.policies.sb3 import SB3Policy
 
         return SB3Policy(name[len(SB3_PREFIX):], **kwargs)
