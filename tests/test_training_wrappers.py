@@ -13,7 +13,12 @@ import sc_envs  # noqa: F401  (registers the ids)
 from baselines.policies import make_policy
 from training.envs import make_monitored_vec_env
 from training.hyperparameters import HyperparamsError, parse_env_wrappers, resolve_hyperparams
-from training.wrappers import SLEW_MODEL_A_S_PER_SQRT_RAD, SlewTimeToGoShaping, slew_time_to_go_s
+from training.wrappers import (
+    SLEW_MODEL_A_S_PER_SQRT_RAD,
+    PointingErrorShaping,
+    SlewTimeToGoShaping,
+    slew_time_to_go_s,
+)
 
 A = SLEW_MODEL_A_S_PER_SQRT_RAD
 
@@ -136,3 +141,19 @@ def test_wrapped_training_env_shapes_while_monitor_logs_the_env_return():
     with pytest.raises(ValueError, match="multi-agent"):
         make_monitored_vec_env("areostationary_phasing_v0", 1, 0, {}, multi_agent=True,
                                wrappers=wrappers)
+
+
+def test_pointing_shaping_telescopes_with_the_upcoming_target_error():
+    raw = _rollout(gym.make("sc_envs/MultiTargetPointing-v0"), steps=600)
+    shaped = _rollout(PointingErrorShaping(gym.make("sc_envs/MultiTargetPointing-v0"),
+                                           gamma=1.0, weight=2.0), steps=600)
+    np.testing.assert_array_equal(shaped[0], raw[0])
+
+    def phi(info):
+        return -2.0 * 2.0 * math.sin(math.radians(info["pointing_error_deg"]) / 4.0)
+
+    assert abs(phi(raw[2][-1]) - phi(raw[2][0])) > 0.1  # the targets move past a still body
+    assert shaped[1].sum() == pytest.approx(raw[1].sum() + phi(raw[2][-1]) - phi(raw[2][0]),
+                                            rel=1e-12)
+    with pytest.raises(ValueError, match="weight"):
+        PointingErrorShaping(gym.make("sc_envs/MultiTargetPointing-v0"), weight=0.0)
