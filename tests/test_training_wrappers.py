@@ -23,19 +23,37 @@ from training.wrappers import (
 A = SLEW_MODEL_A_S_PER_SQRT_RAD
 
 
-@pytest.mark.parametrize("theta, omega, expected", [
-    (0.0, 0.0, 0.0),
-    (1.0, 0.0, A),                          # the Table 3.4 model at 1 rad from rest
-    (0.25, 0.0, 0.5 * A),
-    (0.0, 0.01, 0.25 * A * A * 0.01),        # nulling 0.01 rad/s at alpha = 4 / a^2
+ALPHA = 4.0 / A**2  # [rad/s^2]
+
+
+def _about_x(theta, rate_x, rate_y=0.0):
+    return [math.sin(theta / 2), 0.0, 0.0], math.cos(theta / 2), [rate_x, rate_y, 0.0]
+
+
+@pytest.mark.parametrize("theta, rate_x, rate_y, expected", [
+    (0.0, 0.0, 0.0, 0.0),
+    (1.0, 0.0, 0.0, A),                                   # Table 3.4 model from rest
+    (0.25, 0.0, 0.0, 0.5 * A),
+    (0.3, -math.sqrt(2 * ALPHA * 0.3), 0.0, math.sqrt(2 * ALPHA * 0.3) / ALPHA),  # just brake
+    (0.0, 0.0, 0.01, 0.01 / ALPHA),                      # null a rate across the axis
+    (0.5, 0.02, 0.0, (0.02 + 2 * math.sqrt(ALPHA * 0.5 + 0.0002)) / ALPHA),  # moving away
 ])
-def test_time_to_go_values(theta, omega, expected):
-    assert slew_time_to_go_s(theta, omega) == pytest.approx(expected, rel=1e-12, abs=1e-15)
+def test_time_to_go_closed_form_cases(theta, rate_x, rate_y, expected):
+    assert slew_time_to_go_s(*_about_x(theta, rate_x, rate_y)) == pytest.approx(
+        expected, rel=1e-9, abs=1e-12)
 
 
-def test_time_to_go_rejects_negative_errors():
-    with pytest.raises(ValueError, match="non-negative"):
-        slew_time_to_go_s(-1e-3, 0.0)
+def test_time_to_go_falls_at_one_second_per_second_along_the_optimal_manoeuvre():
+    theta0, t_total = 1.2, A * math.sqrt(1.2)  # bang-bang from rest: switch at t_total / 2
+    for t in np.linspace(0.0, t_total, 23)[:-1]:
+        if t <= t_total / 2:
+            theta, rate = theta0 - 0.5 * ALPHA * t * t, -ALPHA * t
+        else:
+            tau = t_total - t
+            theta, rate = 0.5 * ALPHA * tau * tau, -ALPHA * tau
+        # On the switching curve the square root amplifies rounding to ~1e-8 s.
+        assert slew_time_to_go_s(*_about_x(theta, rate)) == pytest.approx(t_total - t,
+                                                                            rel=1e-7, abs=1e-7)
 
 
 def _rollout(env, policy=None, seed=3, steps=240):
@@ -55,8 +73,12 @@ def _rollout(env, policy=None, seed=3, steps=240):
     return np.array(observations), np.array(rewards), infos, terminated
 
 
-def _potential(info):
-    return -slew_time_to_go_s(math.radians(info["attitude_error_deg"]), info["rate_norm_rad_s"])
+RATE_BOUND = (0.256, 0.256, 0.104 / 0.75)  # Slew-v0's rate scales [rad/s]
+
+
+def _potential(observation):
+    rate = [float(observation[4 + i]) * RATE_BOUND[i] for i in range(3)]
+    return -slew_time_to_go_s(observation[:3], observation[3], rate)
 
 
 def test_undiscounted_shaping_telescopes_on_a_truncated_episode():
@@ -65,8 +87,8 @@ def test_undiscounted_shaping_telescopes_on_a_truncated_episode():
     shaped = _rollout(SlewTimeToGoShaping(gym.make("sc_envs/Slew-v0", **kwargs), gamma=1.0))
     np.testing.assert_array_equal(shaped[0], raw[0])  # observations untouched
     assert not shaped[3] and len(shaped[1]) == 240
-    phi_0, phi_T = _potential(raw[2][0]), _potential(raw[2][-1])
-    assert phi_0 == pytest.approx(-A * math.sqrt(math.radians(40.0)), rel=1e-9)
+    phi_0, phi_T = _potential(raw[0][0]), _potential(raw[0][-1])
+    assert phi_0 == pytest.approx(-A * math.sqrt(math.radians(40.0)), rel=1e-6)
     assert shaped[1].sum() == pytest.approx(raw[1].sum() + phi_T - phi_0, rel=1e-12)
 
 
@@ -77,7 +99,7 @@ def test_undiscounted_shaped_return_of_a_success_is_return_minus_initial_potenti
     shaped = _rollout(SlewTimeToGoShaping(gym.make("sc_envs/Slew-v0", **kwargs), gamma=1.0),
                       make_policy("eigenaxis-pd", "sc_envs/Slew-v0"))
     assert raw[3] and shaped[3], "eigenaxis-pd reaches the goal"
-    assert shaped[1].sum() == pytest.approx(raw[1].sum() - _potential(raw[2][0]), rel=1e-12)
+    assert shaped[1].sum() == pytest.approx(raw[1].sum() - _potential(raw[0][0]), rel=1e-12)
 
 
 def test_discounted_shaping_pays_gamma_phi_next_minus_phi():
@@ -85,7 +107,7 @@ def test_discounted_shaping_pays_gamma_phi_next_minus_phi():
     raw = _rollout(gym.make("sc_envs/Slew-v0", **kwargs), steps=5)
     shaped = _rollout(SlewTimeToGoShaping(gym.make("sc_envs/Slew-v0", **kwargs), gamma=0.9),
                       steps=5)
-    phi = [_potential(info) for info in raw[2]]
+    phi = [_potential(observation) for observation in raw[0]]
     expected = raw[1] + 0.9 * np.array(phi[1:]) - np.array(phi[:-1])
     np.testing.assert_allclose(shaped[1], expected, rtol=1e-12)
 
@@ -125,8 +147,7 @@ def test_wrapped_training_env_shapes_while_monitor_logs_the_env_return():
     kwargs = {"target_axis": [0.0, 0.0, 1.0], "target_angle_deg": 20.0}
     venv = make_monitored_vec_env("sc_envs/Slew-v0", 1, 5, kwargs, multi_agent=False,
                                   wrappers=wrappers)
-    venv.reset()
-    phi_0 = _potential(venv.reset_infos[0])
+    phi_0 = _potential(venv.reset()[0])
     shaped_total = 0.0
     for _ in range(240):
         _, reward, done, infos = venv.step(np.full((1, 4), 0.05, np.float32))
@@ -135,7 +156,7 @@ def test_wrapped_training_env_shapes_while_monitor_logs_the_env_return():
             break
     episode = infos[0]["episode"]
     assert episode["l"] == 240 and episode["r"] < -120.0  # the env's own return
-    phi_T = _potential(infos[0])
+    phi_T = _potential(infos[0]["terminal_observation"])
     assert abs(phi_T - phi_0) > 1.0
     assert shaped_total == pytest.approx(episode["r"] + phi_T - phi_0, rel=1e-6)
     with pytest.raises(ValueError, match="multi-agent"):

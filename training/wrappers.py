@@ -30,24 +30,43 @@ def _check_positive(name: str, value) -> float:
     return float(value)
 
 
-def slew_time_to_go_s(attitude_error_rad: float, rate_norm_rad_s: float,
+def slew_time_to_go_s(error_vector, error_scalar: float, rate_rad_s,
                       a_s_per_sqrt_rad: float = SLEW_MODEL_A_S_PER_SQRT_RAD) -> float:
-    """Estimated time to go of a rest-to-rest slew [s].
+    """Estimated time to go of a rest-to-rest slew [s], from the error quaternion and rate.
 
-    The bang-bang eigenaxis time from rest, a sqrt(θ) (the Table 3.4 model, θ [rad]), plus
-    the time to null the body rate at the same angular acceleration α = 4 / a^2 [rad/s^2]:
-    ||ω|| / α = a^2 ||ω|| / 4 (ω [rad/s]). Zero at the goal, increasing in both errors.
+    The error angle θ = 2 atan2(||q_v||, q_s) [rad] and its rate θ̇ = ω · d [rad/s] (d =
+    q_v / ||q_v|| the error axis; from q̇_e = 1/2 q_e ⊗ [ω; 0], (2.69)) are driven to zero
+    as a double integrator with |θ̈| <= α = 4 / a^2 [rad/s^2], the acceleration of the
+    Table 3.4 model t_f = a sqrt(θ) (from rest the estimate is exactly a sqrt(θ)); the
+    minimum time of that double integrator is closed form (bang-bang, one switch). The
+    rate across the axis, ω - θ̇ d, adds the time to null it at the same acceleration.
+
+    Args:
+        error_vector: q_e,v (3,) [-]; error_scalar: q_e,s >= 0 [-]; rate_rad_s: ω (3,)
+            [rad/s]; a_s_per_sqrt_rad: a [s / sqrt(rad)].
     """
-    if attitude_error_rad < 0 or rate_norm_rad_s < 0:
-        raise ValueError("attitude error and rate norm must be non-negative, got "
-                         f"{attitude_error_rad!r} rad and {rate_norm_rad_s!r} rad/s")
-    a = a_s_per_sqrt_rad
-    return a * math.sqrt(attitude_error_rad) + 0.25 * a * a * rate_norm_rad_s
+    q1, q2, q3 = (float(v) for v in error_vector)
+    w1, w2, w3 = (float(v) for v in rate_rad_s)
+    alpha = 4.0 / (a_s_per_sqrt_rad * a_s_per_sqrt_rad)
+    sin_half = math.sqrt(q1 * q1 + q2 * q2 + q3 * q3)
+    theta = 2.0 * math.atan2(sin_half, abs(float(error_scalar)))
+    if sin_half > 0.0:
+        d1, d2, d3 = q1 / sin_half, q2 / sin_half, q3 / sin_half
+        theta_dot = w1 * d1 + w2 * d2 + w3 * d3
+        p1, p2, p3 = w1 - theta_dot * d1, w2 - theta_dot * d2, w3 - theta_dot * d3
+    else:
+        theta_dot, (p1, p2, p3) = 0.0, (w1, w2, w3)
+    half_y2 = 0.5 * theta_dot * theta_dot
+    if theta + theta_dot * abs(theta_dot) / (2.0 * alpha) >= 0.0:  # on or above the curve
+        along = (theta_dot + 2.0 * math.sqrt(alpha * theta + half_y2)) / alpha
+    else:  # closing too fast to stop: overshoot, then come back
+        along = (-theta_dot + 2.0 * math.sqrt(max(half_y2 - alpha * theta, 0.0))) / alpha
+    return along + math.sqrt(p1 * p1 + p2 * p2 + p3 * p3) / alpha
 
 
 class PotentialShaping(gym.Wrapper):
     """r' = r + γ Φ(s') - Φ(s), Φ(s') := 0 on termination; subclasses define ``potential``
-    of the ``info`` the env returns with each state (reset and step).
+    of the observation and ``info`` the env returns with each state (reset and step).
 
     Args:
         env: the env to shape.
@@ -61,17 +80,17 @@ class PotentialShaping(gym.Wrapper):
         self.gamma = float(gamma)
         self._potential = 0.0
 
-    def potential(self, info: dict) -> float:
+    def potential(self, observation, info: dict) -> float:
         raise NotImplementedError
 
     def reset(self, **kwargs):
         observation, info = self.env.reset(**kwargs)
-        self._potential = self.potential(info)
+        self._potential = self.potential(observation, info)
         return observation, info
 
     def step(self, action):
         observation, reward, terminated, truncated, info = self.env.step(action)
-        after = 0.0 if terminated else self.potential(info)
+        after = 0.0 if terminated else self.potential(observation, info)
         shaped = float(reward) + self.gamma * after - self._potential
         self._potential = after
         return observation, shaped, terminated, truncated, info
@@ -80,13 +99,13 @@ class PotentialShaping(gym.Wrapper):
 class SlewTimeToGoShaping(PotentialShaping):
     """Shaping of ``sc_envs/Slew-v0`` with Φ = -(estimated time to go) [s].
 
-    Φ is ``slew_time_to_go_s`` of the ``attitude_error_deg`` and ``rate_norm_rad_s`` the env
-    reports. The env's reward (minus the slew time and the priced energy, in seconds) is
-    otherwise flat: every step costs the same until the 0.1 deg / 1e-3 rad/s goal is hit,
-    which a random policy never does.
+    Φ is ``slew_time_to_go_s`` of the observed error quaternion and body rate (the rate
+    unscaled with the env's ``params.rate_bound_rad_s``). The env's reward (minus the slew
+    time and the priced energy, in seconds) is otherwise flat: every step costs the same
+    until the 0.1 deg / 1e-3 rad/s goal is hit, which a random policy never does.
 
     Args:
-        env: a Slew-v0 env (any env whose ``info`` has those two keys).
+        env: a Slew-v0 env.
         gamma: the learner's discount, in (0, 1].
         a_s_per_sqrt_rad: the slew-time model coefficient a [s / sqrt(rad)], > 0.
     """
@@ -95,10 +114,14 @@ class SlewTimeToGoShaping(PotentialShaping):
                  a_s_per_sqrt_rad: float = SLEW_MODEL_A_S_PER_SQRT_RAD) -> None:
         super().__init__(env, gamma)
         self.a_s_per_sqrt_rad = _check_positive("a_s_per_sqrt_rad", a_s_per_sqrt_rad)
+        params = getattr(env.unwrapped, "params", None)
+        if params is None or not hasattr(params, "rate_bound_rad_s"):
+            raise ValueError("SlewTimeToGoShaping needs a Slew-v0 env (params.rate_bound_rad_s)")
+        self._rate_bound = [float(v) for v in params.rate_bound_rad_s]
 
-    def potential(self, info: dict) -> float:
-        return -slew_time_to_go_s(math.radians(info["attitude_error_deg"]),
-                                  info["rate_norm_rad_s"], self.a_s_per_sqrt_rad)
+    def potential(self, observation, info: dict) -> float:
+        rate = [float(observation[4 + i]) * self._rate_bound[i] for i in range(3)]
+        return -slew_time_to_go_s(observation[:3], observation[3], rate, self.a_s_per_sqrt_rad)
 
 
 class PointingErrorShaping(PotentialShaping):
@@ -120,5 +143,5 @@ class PointingErrorShaping(PotentialShaping):
         super().__init__(env, gamma)
         self.weight = _check_positive("weight", weight)
 
-    def potential(self, info: dict) -> float:
+    def potential(self, observation, info: dict) -> float:
         return -self.weight * 2.0 * math.sin(0.25 * math.radians(info["pointing_error_deg"]))
