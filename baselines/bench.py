@@ -14,6 +14,10 @@ written last) made with the same env, policy, seeds and keyword arguments; witho
 ``--out`` it resumes the most recent directory under ``results/bench``. ``--quick`` applies
 each entry's ``quick`` overrides and drops policies marked ``quick: false``. A policy that
 does not apply yet (planner or env module missing) is listed as unavailable, not run.
+
+A policy item ``{train: ppo, timesteps: N, seeds: [...]}`` trains an agent per seed (a
+``python -m training.train`` subprocess) and evaluates it as ``sb3:<model.zip>``, the same
+way as every other policy; see ``baselines.bench_training``.
 """
 
 from __future__ import annotations
@@ -28,6 +32,13 @@ from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from baselines.bench_training import (
+    TrainingRun,
+    expand_training_item,
+    train_all,
+    training_unavailable,
+    validate_training_item,
+)
 from baselines.evaluate import evaluate, git_revision, write_atomic
 from baselines.policies import available_policies, env_available, resolve_env_id
 
@@ -42,7 +53,9 @@ _POLICY_KEYS = {"name", "kwargs", "episodes", "quick"}
 
 @dataclass
 class BenchRun:
-    """One (env, policy) evaluation of the suite and what became of it."""
+    """One (env, policy) evaluation of the suite and what became of it. A trained agent's
+    run has ``name`` (its report row, e.g. "ppo-seed0"), ``group`` (its training item, whose
+    seeds the report also aggregates) and ``training`` (the run that made its model)."""
 
     env: str
     policy: str
@@ -54,6 +67,9 @@ class BenchRun:
     status: str = "pending"  # ran | resumed | unavailable | failed
     message: str = ""
     wall_s: float = 0.0
+    name: str = ""
+    group: str = ""
+    training: TrainingRun | None = None
 
 
 @dataclass
@@ -91,14 +107,21 @@ def load_suite(path: str | Path | None = None) -> dict:
                          f"{' '.join(str(exc).split())}") from None
     if not isinstance(suite, dict) or not isinstance(suite.get("entries"), list):
         raise ValueError("--suite: expected a mapping with a list 'entries'")
+    suite_dir = Path(path).parent if path is not None else Path(__file__).parent
     for i, entry in enumerate(suite["entries"]):
         if not isinstance(entry, dict) or "env" not in entry or "policies" not in entry:
             raise ValueError(f"--suite: entry {i} needs 'env' and 'policies'")
         unknown = sorted(set(entry) - _ENTRY_KEYS)
         if unknown:
             raise ValueError(f"--suite: entry {i} ({entry['env']}) has unknown keys {unknown}")
-        for policy in entry["policies"]:
-            if isinstance(policy, dict) and (set(policy) - _POLICY_KEYS or "name" not in policy):
+        if not isinstance(entry["policies"], list):
+            raise ValueError(f"--suite: entry {i} ({entry['env']}): 'policies' must be a list")
+        for j, policy in enumerate(entry["policies"]):
+            if isinstance(policy, dict) and "train" in policy:
+                entry["policies"][j] = validate_training_item(
+                    policy, f"--suite: entry {i} ({entry['env']})", suite_dir)
+            elif isinstance(policy, dict) and (set(policy) - _POLICY_KEYS
+                                               or "name" not in policy):
                 raise ValueError(f"--suite: entry {i} has a bad policy item {policy!r}")
     return suite
 
@@ -126,10 +149,15 @@ def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
                   else "env not registered yet")
         for item in raw["policies"]:
             item = {"name": item} if isinstance(item, str) else dict(item)
+            n = episodes if quick else int(item.get("episodes", episodes))
+            if "train" in item:  # validated again: the suite may not come from load_suite
+                item = validate_training_item(item, f"--suite: entry {label}", None)
+                entry.runs += _trained_runs(item, entry, n, int(raw.get("seed", base_seed)),
+                                            applicable, quick)
+                continue
             if quick and item.get("quick", True) is False:
                 continue
             name = str(item["name"])
-            n = episodes if quick else int(item.get("episodes", episodes))
             run = BenchRun(env_id, name, n, int(raw.get("seed", base_seed)), env_kwargs,
                            dict(item.get("kwargs") or {}),
                            f"{label}/{_slug(name)}")
@@ -137,6 +165,11 @@ def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
             if listed not in applicable:
                 run.status, run.message = "unavailable", reason
             entry.runs.append(run)
+        subdirs = [r.subdir for r in entry.runs]
+        clashing = sorted({d for d in subdirs if subdirs.count(d) > 1})
+        if clashing:
+            raise ValueError(f"--suite: entry {label} lists runs sharing the directories "
+                             f"{clashing}; give training items distinct 'label's")
         entries.append(entry)
     labels = [e.label for e in entries]
     duplicated = sorted({lab for lab in labels if labels.count(lab) > 1})
@@ -144,6 +177,26 @@ def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
         raise ValueError(f"--suite: entries share the label(s) {duplicated}; give each a "
                          f"distinct 'label'")
     return entries
+
+
+def _trained_runs(item: dict, entry: BenchEntry, episodes: int, seed: int, applicable: set,
+                  quick: bool) -> list[BenchRun]:
+    """The evaluation runs of a training item, one per training seed (each evaluated on the
+    entry's seeds, like every policy). The policy path is relative to the bench directory
+    until ``run_bench`` knows it."""
+    name, trainings = expand_training_item(item, entry.env, entry.label, entry.env_kwargs,
+                                           quick)
+    reason = training_unavailable(entry.env, applicable)
+    runs = []
+    for training in trainings:
+        run = BenchRun(entry.env, f"sb3:{training.subdir}/model.zip", episodes, seed,
+                       entry.env_kwargs, {}, f"{entry.label}/{name}-seed{training.seed}",
+                       name=f"{name}-seed{training.seed}", group=name, training=training)
+        if reason:
+            run.status = training.status = "unavailable"
+            run.message = training.message = reason
+        runs.append(run)
+    return runs
 
 
 def _is_complete(run_dir: Path, run: BenchRun) -> bool:
@@ -192,13 +245,24 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
     start = time.perf_counter()
     runs = [run for entry in entries for run in entry.runs]
     show = sys.stderr.isatty() if progress is None else progress
+    trainings = [run.training for run in runs if run.training is not None]
+    for run in runs:
+        if run.training is not None:
+            run.policy = f"sb3:{out_dir / run.training.subdir / 'model.zip'}"
+    tic = time.perf_counter()
+    train_all(trainings, out_dir, resume=resume, jobs=jobs, progress=show)
+    training_wall_s = time.perf_counter() - tic
     bar = tqdm(runs, desc="bench", unit="run", disable=not show)
     for run in bar:
         bar.set_postfix_str(run.subdir)
         if run.status == "unavailable":
             continue
+        if run.training is not None and run.training.status == "failed":
+            run.status, run.message = "failed", f"training failed: {run.training.message}"
+            continue
         run_dir = out_dir / run.subdir
-        if resume and _is_complete(run_dir, run):
+        new_model = run.training is not None and run.training.status in ("ran", "continued")
+        if resume and not new_model and _is_complete(run_dir, run):
             run.status = "resumed"
             continue
         tic = time.perf_counter()
@@ -216,7 +280,7 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
         "suite": suite.get("name", suite_path or "custom"), "suite_file": suite_path,
         "quick": quick, "jobs": jobs, "git_revision": git_revision(),
         "started_utc": started_utc,
-        "wall_s": time.perf_counter() - start,
+        "wall_s": time.perf_counter() - start, "training_wall_s": training_wall_s,
         "load_average_1_5_15_min": {"before": load_before, "after": _load_average()},
         "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version()},
@@ -240,7 +304,8 @@ def add_bench_arguments(parser) -> None:
     parser.add_argument("--resume", action="store_true",
                         help="skip runs whose complete output exists (default DIR: the latest)")
     parser.add_argument("--jobs", type=int, default=1, metavar="J",
-                        help="worker processes per evaluation (default 1)")
+                        help="worker processes per evaluation, and trainings run at once "
+                             "(default 1)")
 
 
 def run_bench_command(args) -> int:
@@ -259,7 +324,15 @@ def run_bench_command(args) -> int:
     runs = [r for e in record["entries"] for r in e["runs"]]
     counts = {s: sum(r["status"] == s for r in runs) for s in ("ran", "resumed", "unavailable",
                                                                "failed")}
+    trainings = [r["training"] for r in runs if r["training"] is not None]
+    trained = ""
+    if trainings:
+        done = {s: sum(t["status"] == s for t in trainings) for s in ("ran", "continued",
+                                                                      "resumed", "failed")}
+        trained = (f" ({len(trainings)} training(s): {done['ran']} ran, {done['continued']} "
+                   f"continued, {done['resumed']} kept, {done['failed']} failed, "
+                   f"{record['training_wall_s']:.1f} s)")
     print(f"bench: {counts['ran']} ran, {counts['resumed']} resumed, "
           f"{counts['unavailable']} unavailable, {counts['failed']} failed in "
-          f"{record['wall_s']:.1f} s -> {out / 'REPORT.md'}")
+          f"{record['wall_s']:.1f} s{trained} -> {out / 'REPORT.md'}")
     return 0 if counts["failed"] == 0 else 1

@@ -6,8 +6,16 @@
 #   trajectory: {x, y, log_y} (info keys of the first episode's history plotted per policy;
 #               x omitted: the step index),
 #   quick: overrides used by `--quick` (episodes, env_kwargs),
-#   policies: names, or {name, kwargs, episodes, quick: false (not run by --quick)}.
-# Policies whose planner or env module is not installed yet are listed as unavailable.
+#   policies: names, or {name, kwargs, episodes, quick: false (not run by --quick)},
+#     or training items {train: ppo|sac|td3, timesteps (budget per seed), seeds (default
+#     [0]), label (default the algorithm), hyperparams (YAML file, relative to the suite
+#     file; default training/hyperparams/<algo>.yml), env_kwargs (of the training env;
+#     default the entry's), eval_freq, eval_episodes (training.train's evaluation),
+#     episodes, quick: {timesteps, seeds, eval_freq} | false}: one `python -m
+#     training.train` per seed into <label>/train-<name>-seed<S>/, then evaluated like any
+#     policy (sb3:<that dir>/model.zip) into <label>/<name>-seed<S>/.
+# Policies whose planner or env module is not installed yet are listed as unavailable (so
+# are training items without the training package or stable-baselines3).
 name: default
 seed: 0
 entries:
@@ -23,6 +31,8 @@ entries:
       - eigenaxis-pd
       - {name: random, quick: false}
       - zero
+      # ~2 min per seed on one core (~2300 steps/s); --quick: one rollout of 8 x 256 steps.
+      - {train: ppo, timesteps: 300000, seeds: [0, 1, 2], quick: {timesteps: 2048, seeds: [0]}}
 
   - env: sc_envs/OrbitRaise-v0
     episodes: 5

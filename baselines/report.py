@@ -7,7 +7,10 @@
   episodes, success rate, return mean ± std, each listed metric mean ± std (over all
   episodes of the run, failures included), policy compute time per step (reset, i.e.
   planning, included), the number of plans whose status is not "converged" (such a plan
-  may still be flown, see the policy) and of errored episodes;
+  may still be flown, see the policy) and of errored episodes. A trained agent has one row
+  per training seed and, with two seeds or more, a row "<name> (N seeds)" whose cells are
+  the mean ± std (ddof=1) across seeds of the per-seed means; a list of the trainings
+  (steps, wall time, step rate) follows the table;
 - ``<env>_<main metric>.png``: bars of the main metric per policy (± one std);
 - ``<env>_trajectory.png``: the first episode (same seed for every policy) of each policy.
 
@@ -116,6 +119,44 @@ def trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, li
     return True
 
 
+def _across_seeds(group: str, summaries: list[dict], metrics: list) -> list[str]:
+    """Cells of a training item's row: the mean ± std across seeds of each per-seed mean."""
+    def spread(key: str) -> str:
+        means = [s["metrics"][key]["mean"] for s in summaries if key in s["metrics"]]
+        if len(means) < len(summaries):
+            return "–"
+        mean = sum(means) / len(means)
+        std = math.sqrt(sum((m - mean) ** 2 for m in means) / (len(means) - 1))
+        return format_mean_std({"mean": mean, "std": std})
+
+    success = sum(s["success_rate"] for s in summaries) / len(summaries)
+    return [f"**{group}** ({len(summaries)} seeds)", str(sum(s["episodes"] for s in summaries)),
+            f"{success:.2f}", spread("return"), *[spread(m) for m in metrics], "–", "–",
+            str(sum(s["n_errors"] for s in summaries))]
+
+
+def _training_notes(runs: list[dict]) -> list[str]:
+    notes = []
+    for run in runs:
+        training = run.get("training")
+        if not training or training["status"] in ("unavailable", "pending"):
+            continue
+        if training["status"] == "failed":
+            notes.append(f"- `{run['name']}`: training failed ({training['message']})")
+            continue
+        done = (f"kept from an earlier bench ({training['num_timesteps']} steps)"
+                if training["status"] == "resumed" else
+                f"{training['num_timesteps'] - training['start_timesteps']} steps in "
+                f"{training['wall_s']:.0f} s ({training['steps_per_s']:.0f} steps/s, "
+                f"process start included)"
+                + (f", continued from step {training['start_timesteps']}"
+                   if training["status"] == "continued" else ""))
+        notes.append(f"- `{run['name']}`: {training['algo'].upper()}, budget "
+                     f"{training['timesteps']} steps, seed {training['seed']}: {done}; "
+                     f"`{training['subdir']}`")
+    return ["Trained agents:", "", *notes, ""] if notes else []
+
+
 def _env_section(bench_dir: Path, entry: dict) -> list[str]:
     env, metrics = entry["env"], entry["metrics"]
     slug = entry.get("label") or env.split("/")[-1]
@@ -126,30 +167,36 @@ def _env_section(bench_dir: Path, entry: dict) -> list[str]:
     header = ["policy", "episodes", "success", "return", *metrics, "compute [ms/step]",
               "plans not converged", "errors"]
     table = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    bars, curves, notes = [], [], []
+    bars, curves, notes, groups = [], [], [], {}
     for run in entry["runs"]:
+        name = run.get("name") or run["policy"]
         if run["status"] in ("unavailable", "failed"):
-            notes.append(f"- `{run['policy']}`: {run['status']} ({run['message']})")
+            notes.append(f"- `{name}`: {run['status']} ({run['message']})")
             continue
         run_dir = bench_dir / run["subdir"]
         summary = _read_json(run_dir / "summary.json")
         if summary is None:
-            notes.append(f"- `{run['policy']}`: no complete output in `{run['subdir']}`")
+            notes.append(f"- `{name}`: no complete output in `{run['subdir']}`")
             continue
+        if run.get("group"):
+            groups.setdefault(run["group"], []).append(summary)
         stats = summary["metrics"]
         compute = stats.get("policy_compute_s_per_step")
-        cells = [f"`{run['policy']}`", str(summary["episodes"]),
+        cells = [f"`{name}`", str(summary["episodes"]),
                  f"{summary['success_rate']:.2f}", format_mean_std(stats.get("return")),
                  *[format_mean_std(stats.get(m)) for m in metrics],
                  f"{1e3 * compute['mean']:.3g}" if compute else "–",
                  str(_planning_failures(run_dir)), str(summary["n_errors"])]
         table.append("| " + " | ".join(cells) + " |")
         if entry["main_metric"] in stats:
-            bars.append((run["policy"], stats[entry["main_metric"]]))
-        curves.append((run["policy"], read_rows(run_dir / "trajectory.csv")))
+            bars.append((name, stats[entry["main_metric"]]))
+        curves.append((name, read_rows(run_dir / "trajectory.csv")))
+    for group, summaries in groups.items():
+        if len(summaries) > 1:
+            table.append("| " + " | ".join(_across_seeds(group, summaries, metrics)) + " |")
     if len(table) == 2:
         table = ["No policy ran on this environment."]
-    lines += [*table, ""]
+    lines += [*table, "", *_training_notes(entry["runs"])]
     if bars:
         name = f"{slug}_{entry['main_metric']}.png"
         _bar_plot(bench_dir / name, title, entry["main_metric"], bars)
