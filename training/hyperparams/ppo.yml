@@ -40,10 +40,13 @@ sc_envs/Slew-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh,
     log_std_init=-0.5)"
 
-# Agile multi-target pointing (reaction wheels, a schedule of targets): longer episodes.
+# Agile multi-target pointing, default task (the thesis' pass, 198 targets, 600 steps of 1 s).
+# TUNED (results/rl/tuning/): of three settings, each one seed x 600k steps, only the
+# shaped one (PointingErrorShaping, Phi = -e_q of the upcoming target) learned: unshaped PPO
+# ended below the zero-torque policy (-110 vs -97.7), shaped reached -11.8 at 450k.
 sc_envs/MultiTargetPointing-v0:
   n_envs: 8
-  n_timesteps: !!float 5e6
+  n_timesteps: !!float 1.2e6
   policy: MlpPolicy
   normalize: true
   n_steps: 512
@@ -55,6 +58,7 @@ sc_envs/MultiTargetPointing-v0:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
+  env_wrapper: training.wrappers.PointingErrorShaping
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-0.5)"
 
