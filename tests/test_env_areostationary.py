@@ -163,6 +163,7 @@ def test_episode_end_truncates_all_agents_and_reports_metrics():
         steps += 1
         assert not any(terms.values())
     assert steps == env.params.n_steps == math.ceil(0.02 * SOL_S / 600.0)
+    assert not infos["satellite_0"]["satellite_lost"]
     assert all(truncs.values()) and env.agents == []
     info = infos["satellite_2"]
     np.testing.assert_allclose(info["max_thrust_N"], [0.05, 0.1])
@@ -191,6 +192,31 @@ def test_success_metrics_at_equal_spacing_and_reward_formula():
     assert reward[0] == pytest.approx(-0.1 * 600 / SOL_S - dv_cost)
     assert reward[1] == pytest.approx(-0.15 * 600 / SOL_S - dv_cost)
     assert reward[4] == pytest.approx(-0.3 * 600 / SOL_S - dv_cost)
+
+
+def test_a_satellite_leaving_the_radius_band_terminates_all_with_the_remaining_cost():
+    n = 4
+    env = _short_env(n_satellites=n, moons=False, episode_sols=1.0, radius_band_m=50.0e3)
+    theta = -np.arange(n) * 2 * np.pi / n
+    states = areostationary_state(theta)
+    states[2, 0] += 49.99e3  # just inside the band, climbing out by full radial thrust
+    states[2, 1] = 2.0
+    env.reset(seed=0, options={"states": states})
+    steps, lost_at = 0, None
+    while env.agents:
+        actions = _zero_actions(env)
+        actions["satellite_2"] = np.array([1.0, 0.0], dtype=np.float32)
+        _, rewards, terms, truncs, infos = env.step(actions)
+        steps += 1
+        if any(terms.values()):
+            lost_at = steps
+    assert lost_at == steps < env.params.n_steps and env.agents == []
+    assert all(terms.values()) and not any(truncs.values())
+    assert all(info["satellite_lost"] and info["is_success"] is False for info in infos.values())
+    # the cost of the remaining time at (at least) 2 pi rad per sol, plus the last step's own
+    remaining_sols = (env.params.n_steps - steps) * 600.0 / SOL_S
+    assert rewards["satellite_0"] <= -2 * math.pi * remaining_sols
+    assert rewards["satellite_0"] == pytest.approx(-2 * math.pi * remaining_sols, rel=1e-3)
 
 
 def test_moon_force_at_deimos_conjunction_matches_point_mass_value():

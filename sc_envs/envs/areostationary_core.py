@@ -58,6 +58,7 @@ __all__ = [
     "ColumnThrustLaw",
     "global_state",
     "local_observations",
+    "lost_satellite_cost",
     "moon_specific_force",
     "propagate_columns",
     "propagate_step",
@@ -106,6 +107,8 @@ class AreostationaryParams:
         omega0_mean_rad_s, omega0_halfwidth_rad_s: initial rate, (7.0879 ± 0.0100) × 1e-5 rad/s.
         theta0_mean_rad, theta0_halfwidth_rad: initial angle, (0 ± 5) × 1e-3 rad.
         spacing_tolerance_rad: success tolerance on every |e_l| (thesis: 0.5 deg).
+        radius_band_m: a satellite with |r - r_d| beyond this is lost and ends the episode
+            [m] (the passivity controller of Sec. 6.5 stays within tens of km).
         delta_v_weight_per_m_s: reward cost of 1 m/s of an agent's delta-v, in units of
             rad·sol of spacing error.
         radius_scale_m, radial_speed_scale_m_s, rate_scale_rad_s: observation scales.
@@ -133,6 +136,7 @@ class AreostationaryParams:
     theta0_mean_rad: float = 0.0
     theta0_halfwidth_rad: float = 5.0e-3
     spacing_tolerance_rad: float = math.radians(0.5)
+    radius_band_m: float = 2000.0e3
     delta_v_weight_per_m_s: float = 0.01
     radius_scale_m: float = 1.0e3
     radial_speed_scale_m_s: float = 1.0
@@ -152,7 +156,8 @@ class AreostationaryParams:
             raise ValueError(
                 f"AreostationaryParams.n_substeps must be an integer >= 1, got {self.n_substeps!r}"
             )
-        for name in ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_scale_m",
+        for name in ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_band_m",
+                     "radius_scale_m",
                      "radial_speed_scale_m_s", "rate_scale_rad_s", "state_bound", "mu_m3_s2",
                      "radius_desired_m", "r0_mean_m"):
             value = getattr(self, name)
@@ -474,6 +479,25 @@ def global_state(
         local[:, :3].ravel(), err, np.cos(theta), np.sin(theta), np.cos(moons), np.sin(moons),
         [local[0, OBS_TIME_FRACTION]],
     ])
+
+
+def lost_satellite_cost(params: AreostationaryParams, spacing_err_rad: np.ndarray,
+                        t_s: float) -> np.ndarray:
+    """Per-agent terminal cost when a satellite leaves the radius band at time ``t_s`` [s]:
+    -max(mean |e| of the agent's links, 2π) [rad] times the remaining episode time [sol].
+
+    Ending the episode must not save an agent its spacing cost; 2π is the largest spacing
+    error the observation shows.
+
+    Returns:
+        (N,) rewards (<= 0).
+    """
+    layout = _layout(params)
+    zero = layout["zero"]
+    padded = np.abs(np.concatenate((zero, spacing_err_rad, zero)))
+    mean_err = (padded[:-1] + padded[1:]) * layout["inverse_links_per_agent"]
+    remaining_sols = max(params.n_steps * params.control_step_s - t_s, 0.0) / SOL_S
+    return -np.maximum(mean_err, 2.0 * math.pi) * remaining_sols
 
 
 def step_rewards(

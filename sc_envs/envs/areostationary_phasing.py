@@ -18,6 +18,7 @@ from sc_envs.envs.areostationary_core import (
     AreostationaryParams,
     global_state,
     local_observations,
+    lost_satellite_cost,
     propagate_step,
     sample_initial_conditions,
     spacing_errors,
@@ -67,9 +68,14 @@ class AreostationaryPhasingEnv(ParallelEnv):
     pass ``{"states": (N, 4) array, "moon_phases_rad": (2,)}``; other keys are ignored.
 
     ## Episode End
-    No termination: formation and station-keeping have no terminal state. All agents are
-    truncated after ``max_cycles`` steps (default covers 355 sols: 52 526 steps of 600 s), then
-    ``agents`` is empty. Success (every link within 0.5 deg of 360/N) is reported in ``infos``:
+    Formation and station-keeping have no goal state. All agents are truncated after
+    ``max_cycles`` steps (default covers 355 sols: 52 526 steps of 600 s), then ``agents`` is
+    empty. All agents are *terminated* (a failure) when any satellite leaves the radius band
+    |r - r_d| <= ``radius_band_m`` (2000 km; the passivity controller stays within tens of
+    km): each agent then also pays ``lost_satellite_cost``, its spacing cost held at
+    max(its mean |e|, 2π) for the rest of the episode, which an agent cannot escape by
+    losing a satellite. Final infos say ``satellite_lost``. Success (every link within
+    0.5 deg of 360/N) is reported in ``infos``:
     each step ``all_within_tolerance``; on the last step ``is_success`` (at the end),
     ``time_to_tolerance_sols`` (first time, None if never), ``final_spacing_err_deg_max``,
     ``final_closing_gap_err_deg`` (the unlinked gap from satellite N to 1 minus 360/N, which
@@ -197,13 +203,17 @@ class AreostationaryPhasingEnv(ParallelEnv):
         np.maximum(self._max_thrust, abs_thrust, out=self._max_thrust)
         err = spacing_errors(params, states)
         within = self._check_tolerance(err)
-        reward = step_rewards(params, err, thrust).tolist()
-        done = self._step_count >= self.max_cycles
+        reward = step_rewards(params, err, thrust)
+        lost = bool(np.any(np.abs(states[:, 0] - params.radius_desired_m) > params.radius_band_m))
+        if lost:
+            reward = reward + lost_satellite_cost(params, err, self._t_s)
+        reward = reward.tolist()
+        done = lost or self._step_count >= self.max_cycles
         agents = self.agents
         observations = self._observations(err)
         rewards = dict(zip(agents, reward))
-        terminations = dict.fromkeys(agents, False)
-        truncations = dict.fromkeys(agents, done)
+        terminations = dict.fromkeys(agents, lost)
+        truncations = dict.fromkeys(agents, done and not lost)
         infos = {
             a: {"thrust_N": thrust_i, "spacing_error_rad": link_err_i, "action_clipped": c,
                 "n_actions_clipped": n, "all_within_tolerance": within}
@@ -212,7 +222,8 @@ class AreostationaryPhasingEnv(ParallelEnv):
         }
         if done:
             for i, a in enumerate(agents):
-                infos[a].update(self._episode_metrics(err, i))
+                infos[a].update(self._episode_metrics(err, i), satellite_lost=lost)
+                infos[a]["is_success"] = infos[a]["is_success"] and not lost
             self.agents = []
         return observations, rewards, terminations, truncations, infos
 
