@@ -1,9 +1,10 @@
 # PPO hyperparameters in rl-baselines3-zoo's layout: one entry per env id, `default` for ids
 # without one (e.g. gymnasium's Pendulum-v1).
 #
-# INITIAL VALUES, NOT YET TUNED. They are generic continuous-control settings scaled to each
-# env's episode length and reward scale; `n_timesteps` is the budget each entry is intended
-# for (env steps; agent-steps for the multi-agent env). Tuning at these budgets comes later.
+# Entries marked TUNED were chosen among a few candidates, one seed each at about half the
+# stated budget, on a 2-core machine (results/rl/tuning/ has every candidate, its learning
+# curve and the command); `n_timesteps` is the budget the entry was chosen for (env steps;
+# agent-steps for the multi-agent env). `default` is generic and untuned.
 # Schedules: `lin_<v>` decays linearly from v to 0 over the run.
 
 default:
@@ -62,10 +63,15 @@ sc_envs/MultiTargetPointing-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-0.5)"
 
-# Low-thrust orbit raise: 847 steps of 300 s per episode, long-horizon credit assignment.
+# Low-thrust orbit raise: 847 steps of 300 s per episode, long-horizon credit assignment; the
+# env's own potential shaping (time to go) makes the reward dense.
+# TUNED (results/rl/tuning/): PPO with these settings reached a mean eval return of -1.1
+# (about 48.1 h to the goal; tangential thrust: 47.5 h) within 600k steps (7 min on one core);
+# SAC (sac.yml entry) was at -77 after 10k steps and runs ~10x fewer steps per second, so
+# PPO is the choice for a ~1 h budget. Budget: 1.2M steps per seed.
 sc_envs/OrbitRaise-v0:
   n_envs: 8
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1.2e6
   policy: MlpPolicy
   normalize: true
   n_steps: 1024
