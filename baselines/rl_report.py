@@ -54,6 +54,14 @@ __all__ = ["add_report_arguments", "run_report_command", "write_reports"]
 _COLORS = {"agent": "tab:orange", "reference": "tab:blue", "baseline": "tab:gray"}
 
 
+def _shown(path) -> str:
+    """``path`` relative to the working directory when inside it (reports stay portable)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _mean_std(values: np.ndarray) -> dict | None:
     values = values[np.isfinite(values)]
     if not values.size:
@@ -156,7 +164,7 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
     better = "lower" if metric.lower_is_better else "higher"
     lines = [f"# {slug} ({env})", "",
              *([f"Env kwargs: `{env_kwargs}`", ""] if env_kwargs != "{}" else []),
-             "Inputs: " + ", ".join(f"`{r.path}`" for g in groups for r in g.runs), "",
+             "Inputs: " + ", ".join(f"`{_shown(r.path)}`" for g in groups for r in g.runs), "",
              f"Main metric: `{metric.column}` ({which}{better} is better). IQM = "
              "interquartile mean (scipy.stats.trim_mean(x, 0.25)) over the pooled episodes; "
              f"[95 % CI] = percentile interval of a stratified bootstrap ({n_resamples} "
