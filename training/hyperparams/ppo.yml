@@ -23,10 +23,15 @@ default:
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
 
-# Rest-to-rest slew: 240 steps of 0.5 s per episode, rewards ~ -0.5 per step.
+# Rest-to-rest slew: 240 steps of 0.5 s per episode, rewards -0.5 s per step until the goal.
+# TUNED, WITHOUT SUCCESS (results/rl/tuning/): four PPO settings (two gammas, two net sizes,
+# two exploration scales, two shaping potentials), one seed x 600k steps each; none reached
+# the 0.1 deg / 1e-3 rad/s goal in any evaluation episode. This entry (SlewTimeToGoShaping,
+# the double-integrator time-to-go potential) is the one kept; 600k steps is where all four
+# had flattened. SAC (sac.yml + shaping) costs ~20x more CPU per step: 10k steps, no success.
 sc_envs/Slew-v0:
   n_envs: 8
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 6e5
   policy: MlpPolicy
   normalize: true
   n_steps: 256              # 8 x 256 = 2048 samples (~8.5 episodes) per update
@@ -38,6 +43,7 @@ sc_envs/Slew-v0:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
+  env_wrapper: training.wrappers.SlewTimeToGoShaping
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh,
     log_std_init=-0.5)"
 
@@ -88,18 +94,24 @@ sc_envs/OrbitRaise-v0:
 # Areostationary phasing, 10 satellites sharing one policy (each sub-env is one agent, so one
 # env copy gives 10 sub-envs and n_timesteps counts agent-steps). Steps of 600 s, 52 526 per
 # 355-sol episode; per-step rewards are ~1e-3, hence reward normalization.
+# TUNED, WITHOUT SUCCESS (results/rl/tuning/): three settings, one seed x 1.5-2M agent-steps
+# each. All learned to burn retrograde at full thrust (drifting fast closes the spacing error
+# the reward charges) and lose a satellite beyond the 2000 km band within 100-2100 steps,
+# below the zero-thrust policy. Kept: the longest-lived (initial exploration std e^-2, GAE
+# lambda 0.99 for the long horizon), at a budget of 2M agent-steps.
 areostationary_phasing_v0:
   n_envs: 1
-  n_timesteps: !!float 2e7
+  n_timesteps: !!float 2e6
   policy: MlpPolicy
   normalize: true
-  n_steps: 1024             # 10 agents x 1024 = 10 240 samples per update
-  batch_size: 1024
+  n_steps: 2048             # 10 agents x 2048 = 20 480 samples per update
+  batch_size: 2048
   n_epochs: 10
   gamma: 0.999              # ~1000-step (7-sol) horizon
-  gae_lambda: 0.95
+  gae_lambda: 0.99
   learning_rate: lin_3e-4
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
-  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh,
+    log_std_init=-2.0)"
