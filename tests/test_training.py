@@ -412,9 +412,12 @@ def test_bad_entries_are_rejected(raw, match):
 @pytest.mark.parametrize("algo", ALGORITHMS)
 def test_shipped_hyperparameter_files_cover_the_envs(algo):
     path = default_hyperparams_path(algo)
-    assert "NOT YET TUNED" in path.read_text()
+    text = path.read_text()
     for env_id in ("default", "sc_envs/Slew-v0", "sc_envs/MultiTargetPointing-v0",
                    "sc_envs/OrbitRaise-v0", "areostationary_phasing_v0"):
+        if env_id != "default":  # each entry says whether it was tuned, in the comment above
+            comment = text.split(f"\n{env_id}:")[0].rsplit("\n\n", 1)[-1]
+            assert ("TUNED" in comment) if algo == "ppo" else ("NOT YET TUNED" in text)
         raw, key = load_entry(path, env_id)
         assert key == env_id
         hp = resolve_hyperparams(raw, algo)
