@@ -16,7 +16,9 @@ receives ``<env-slug>.md`` (``Slew-v0.md``, ``areostationary_phasing_v0.md``) wi
   ``ref - 0.1 |ref|`` (``comparison.threshold_90``), ref the best reference mean return;
 - PNGs (Agg canvas, each written to a temporary file and renamed): main metric bars with
   the intervals, learning curves (mean ± one std across seeds, references as lines) and the
-  first episode of each policy (``trajectory.csv``), when there is something to draw.
+  first episode of each policy (``trajectory.csv``), when there is something to draw;
+- the commands behind it: each training run's ``command.txt``, an ``sc-baselines evaluate``
+  line per evaluation rebuilt from its ``config.json``, and the report command itself.
 
 Every input is read and checked before anything is written.
 """
@@ -26,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shlex
 import tempfile
 from pathlib import Path
 
@@ -146,9 +149,38 @@ def _steps(value: float | None) -> str:
     return "–" if value is None else f"{value:.0f}"
 
 
+def _evaluate_command(run_dir: Path) -> str:
+    """The ``sc-baselines evaluate`` line that reproduces an evaluation, from its config."""
+    config = json.loads((run_dir / "config.json").read_text())
+    words = ["sc-baselines", "evaluate", "--env", config["env"], "--policy", config["policy"],
+             "--episodes", str(config["episodes"]), "--seed", str(config["seed"])]
+    for flag, key in (("--env-kwargs", "env_kwargs"), ("--policy-kwargs", "policy_kwargs")):
+        if config.get(key):
+            words += [flag, json.dumps(config[key], sort_keys=True)]
+    return shlex.join([*words, "--out", _shown(run_dir)])
+
+
+def _commands_section(groups: list[PolicyGroup], trainings: list[TrainingRun],
+                      report_command: str | None) -> list[str]:
+    lines = ["## Commands", ""]
+    if trainings:
+        lines += ["Training (each run's `command.txt`, one line per start or resume):", "",
+                  "```bash"]
+        for run in trainings:
+            path = run.path / "command.txt"
+            lines += (path.read_text().strip().splitlines() if path.is_file()
+                      else [f"# {_shown(run.path)}: no command.txt"])
+        lines += ["```", ""]
+    lines += ["Evaluation (rebuilt from each run's `config.json`):", "", "```bash",
+              *[_evaluate_command(r.path) for g in groups for r in g.runs], "```", ""]
+    if report_command:
+        lines += ["This report:", "", "```bash", report_command, "```", ""]
+    return lines
+
+
 def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
                 trainings: list[TrainingRun], out_dir: Path, n_resamples: int,
-                seed: int) -> list[str]:
+                seed: int, report_command: str | None = None) -> list[str]:
     env, env_kwargs = task
     metric = main_metric(env)
     ci = {"return": {}, metric.column: {}}
@@ -214,7 +246,7 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
         lines += ["## First episode", "", f"![first episode per policy]({name})", ""]
     else:
         lines += [f"No trajectory plot: no `trajectory.csv` with `{spec['y']}` recorded.", ""]
-    return lines
+    return lines + _commands_section(groups, trainings, report_command)
 
 
 def _learning_section(slug: str, groups: list[PolicyGroup], trainings: list[TrainingRun],
@@ -259,8 +291,10 @@ def _learning_section(slug: str, groups: list[PolicyGroup], trainings: list[Trai
 
 
 def write_reports(run_dirs, out_dir, training_dirs=(), n_resamples: int = DEFAULT_RESAMPLES,
-                  seed: int = 0) -> list[Path]:
+                  seed: int = 0, report_command: str | None = None) -> list[Path]:
     """Write one Markdown report (and its plots) per env into ``out_dir``.
+
+    ``report_command``, when given, is quoted in each report's Commands section.
 
     Returns:
         The report paths, in env order of first appearance.
@@ -286,7 +320,7 @@ def write_reports(run_dirs, out_dir, training_dirs=(), n_resamples: int = DEFAUL
     for task, task_groups in groups.items():
         lines = _env_report(task, slugs[task], task_groups,
                             [t for t in trainings if task_of[t.path] == task], out_dir,
-                            int(n_resamples), int(seed))
+                            int(n_resamples), int(seed), report_command)
         path = out_dir / f"{slugs[task]}.md"
         write_atomic(path, "\n".join(lines).rstrip() + "\n")
         paths.append(path)
@@ -308,8 +342,16 @@ def add_report_arguments(parser) -> None:
 
 def run_report_command(args) -> int:
     """Write the reports from parsed flags and list them; user errors raise ``ValueError``."""
+    words = ["sc-baselines", "report", "--runs", *args.runs]
+    if args.training_runs:
+        words += ["--training-runs", *args.training_runs]
+    words += ["--out", args.out]
+    if args.resamples != DEFAULT_RESAMPLES:
+        words += ["--resamples", str(args.resamples)]
+    if args.bootstrap_seed:
+        words += ["--bootstrap-seed", str(args.bootstrap_seed)]
     paths = write_reports(args.runs, args.out, args.training_runs, args.resamples,
-                          args.bootstrap_seed)
+                          args.bootstrap_seed, shlex.join(map(str, words)))
     for path in paths:
         print(path)
     return 0

@@ -12,6 +12,7 @@ import argparse
 import csv
 import json
 import re
+import shlex
 import shutil
 
 import numpy as np
@@ -19,6 +20,7 @@ import pytest
 import yaml
 from scipy.stats import trim_mean
 
+from baselines.cli import main as cli_main
 from baselines.comparison import (
     group_policies,
     load_eval_runs,
@@ -220,3 +222,42 @@ def test_agent_named_from_training_config_or_directory(report, tmp_path, monkeyp
     assert task == (ENV, "{}")
     assert [(g.name, g.kind, list(g.units)) for g in found] == [
         ("sb3:ppo", "agent", ["seed 1"]), ("sb3:slew_sac", "agent", ["seed 7"])]
+
+
+def test_commands_section_rebuilds_each_evaluation(report, tmp_path):
+    base, out, _, _ = report
+    text = (out / "Slew-v0.md").read_text().split("## Commands", 1)[1]
+    lines = [line for line in text.splitlines() if line.startswith("sc-baselines evaluate")]
+    assert len(lines) == 4  # zero, pd, two agent seeds
+    (train_dir,) = [p for p in (base / "train").iterdir() if p.name == "ppo_0"]
+    assert f"# {train_dir}: no command.txt" in text
+    # The rebuilt line for the zero policy, run again, reproduces its episodes.
+    words = shlex.split(next(line for line in lines if "--policy zero" in line))
+    words[words.index("--out") + 1] = str(tmp_path / "again")
+    assert cli_main(words[1:]) == 0
+    timings = {"policy_reset_s", "policy_predict_s_per_step", "policy_compute_s_per_step",
+               "episode_wall_s"}
+
+    def physics(rows):  # wall-clock timings differ from run to run
+        return [{k: v for k, v in r.items() if k not in timings} for r in rows]
+    assert physics(_rows(tmp_path / "again")) == physics(_rows(base / "zero"))
+    # Env and policy kwargs are part of the line.
+    tuned = shutil.copytree(base / "pd", tmp_path / "tuned")
+    config = json.loads((tuned / "config.json").read_text())
+    config.update(env_kwargs={"max_rate": 1}, policy_kwargs={"natural_frequency_rad_s": 0.15})
+    (tuned / "config.json").write_text(json.dumps(config))
+    paths = write_reports([tuned], tmp_path / "out", n_resamples=10)
+    assert ("--env-kwargs '{\"max_rate\": 1}' --policy-kwargs "
+            "'{\"natural_frequency_rad_s\": 0.15}'") in paths[0].read_text()
+
+
+def test_report_command_is_quoted(report, tmp_path, monkeypatch):
+    base, _, _, _ = report
+    monkeypatch.chdir(base)
+    parser = argparse.ArgumentParser()
+    add_report_arguments(parser)
+    args = parser.parse_args(["--runs", "pd", "--training-runs", "train", "--out",
+                              str(tmp_path), "--resamples", "20"])
+    run_report_command(args)
+    assert ("sc-baselines report --runs pd --training-runs train --out "
+            f"{tmp_path} --resamples 20") in (tmp_path / "Slew-v0.md").read_text()
