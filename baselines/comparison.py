@@ -22,6 +22,11 @@ bootstrap (``baselines.stats``):
 
 The main metric of each environment (``MAIN_METRICS``) says which column, which direction is
 better, and whether only successful episodes count.
+
+A learning curve is in the same units as ``evaluate``'s return: for a multi-agent run
+(``multi_agent: true`` in its ``config.yml``), where SB3's eval callback records one return
+per agent and episode, the curve is the team's return (per-agent mean times the number of
+agents of the eval env), which is what ``evaluate`` reports for the reference policies.
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.evaluate import FIXED_COLUMNS, TIMING_COLUMNS
+from baselines.evaluate import FIXED_COLUMNS, TIMING_COLUMNS, make_env
 
 __all__ = [
     "MAIN_METRICS",
@@ -152,8 +157,8 @@ class TrainingRun:
     agent: str
     seed: int | None
     env_kwargs: dict
-    timesteps: np.ndarray      # env steps at each evaluation
-    mean_return: np.ndarray    # mean eval-episode return at each evaluation
+    timesteps: np.ndarray      # env steps (agent-steps, multi-agent) at each evaluation
+    mean_return: np.ndarray    # mean eval-episode return (the team's, multi-agent)
 
 
 def _expand(dirs, marker: str, flag: str, other_marker: str, other_flag: str) -> list[Path]:
@@ -360,10 +365,22 @@ def load_training_runs(dirs) -> list[TrainingRun]:
         if twin is not None:
             raise ValueError(f"--training-runs: {path} and {twin.path}: the same agent, env "
                              f"and seed {twin.seed} twice")
+        mean_return = results.mean(axis=1) * _agents_per_episode(path, config, env)
         out.append(TrainingRun(path, env, f"sb3:{config['algo']}", config.get("seed"),
                                config.get("env_kwargs") or {},
-                               timesteps[order], results.mean(axis=1)[order]))
+                               timesteps[order], mean_return[order]))
     return out
+
+
+def _agents_per_episode(path: Path, config: dict, env: str) -> int:
+    """Agents whose returns sum to the team's: 1 for a single-agent run."""
+    if not config.get("multi_agent"):
+        return 1
+    kwargs = config.get("eval_env_kwargs", config.get("env_kwargs")) or {}
+    try:
+        return len(make_env(env, kwargs).possible_agents)
+    except ValueError as exc:
+        raise ValueError(f"--training-runs: {path}: {exc}") from None
 
 
 def threshold_90(reference_return: float) -> float:

@@ -24,6 +24,7 @@ from baselines.cli import main as cli_main
 from baselines.comparison import (
     group_policies,
     load_eval_runs,
+    load_training_runs,
     steps_to_threshold,
     threshold_90,
 )
@@ -261,3 +262,18 @@ def test_report_command_is_quoted(report, tmp_path, monkeypatch):
     run_report_command(args)
     assert ("sc-baselines report --runs pd --training-runs train --out "
             f"{tmp_path} --resamples 20") in (tmp_path / "Slew-v0.md").read_text()
+
+
+@pytest.mark.parametrize("env_kwargs, n_agents", [({}, 10), ({"n_satellites": 4}, 4)])
+def test_multi_agent_learning_curve_is_the_team_return(tmp_path, env_kwargs, n_agents):
+    # SB3's eval callback records one return per agent; evaluate reports the team's sum.
+    run = tmp_path / "areo"
+    run.mkdir()
+    (run / "config.yml").write_text(yaml.safe_dump({
+        "env": "areostationary_phasing_v0", "algo": "ppo", "seed": 0, "multi_agent": True,
+        "env_kwargs": env_kwargs, "eval_env_kwargs": env_kwargs}))
+    per_agent = np.array([[-3.0] * n_agents, [-1.0] * (n_agents - 1) + [-2.0]])
+    np.savez(run / "evaluations.npz", timesteps=np.array([100, 200]), results=per_agent,
+             ep_lengths=np.ones_like(per_agent))
+    (loaded,) = load_training_runs([run])
+    np.testing.assert_allclose(loaded.mean_return, [-3.0 * n_agents, -1.0 * n_agents - 1.0])
