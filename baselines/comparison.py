@@ -90,7 +90,9 @@ _DEFAULT_MAIN = MainMetric("return", False, False)
 
 #: First-episode plots (``trajectory.csv`` columns; x None: the step index).
 TRAJECTORY_SPECS = {
-    "sc_envs/Slew-v0": {"x": "final_time_s", "y": "attitude_error_deg", "log_y": True},
+    # Slew-v0's info calls the elapsed time final_time_s (its value at the last step).
+    "sc_envs/Slew-v0": {"x": "final_time_s", "x_label": "elapsed time [s]",
+                        "y": "attitude_error_deg", "log_y": True},
     "sc_envs/MultiTargetPointing-v0": {"x": "time_s", "y": "pointing_error_deg",
                                        "log_y": True},
     "sc_envs/OrbitRaise-v0": {"x": "time_h", "y": "a_error_km"},

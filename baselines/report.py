@@ -110,7 +110,7 @@ def trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, li
         return False
     if spec.get("log_y"):
         ax.set_yscale("log")
-    ax.set_xlabel(x_key or "step")
+    ax.set_xlabel(spec.get("x_label") or x_key or "step")
     ax.set_ylabel(y_key)
     ax.set_title(f"{env}: first episode per policy", fontsize=10)
     ax.legend(fontsize=8)

@@ -55,6 +55,8 @@ from baselines.stats import DEFAULT_RESAMPLES, stratified_bootstrap_ci
 __all__ = ["add_report_arguments", "run_report_command", "write_reports"]
 
 _COLORS = {"agent": "tab:orange", "reference": "tab:blue", "baseline": "tab:gray"}
+# Reference policies share a colour; their lines differ by dash pattern.
+_REFERENCE_STYLES = ["--", "-.", (0, (6, 2, 1, 2, 1, 2)), (0, (1, 1))]
 
 
 def _shown(path) -> str:
@@ -127,12 +129,14 @@ def _learning_plot(path: Path, title: str, agents: dict, lines: list,
         color = f"C{(i + 1) % 10}"
         ax.plot(grid, mean, color=color, label=f"{name} ({len(curves)} seeds)")
         ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.25, lw=0)
+    reference_styles = iter(_REFERENCE_STYLES * len(lines))
     for name, kind, value in lines:
-        ax.axhline(value, color=_COLORS[kind], ls="--" if kind == "reference" else ":",
-                   lw=1, label=name)
+        style = next(reference_styles) if kind == "reference" else ":"
+        ax.axhline(value, color=_COLORS[kind], ls=style, lw=1, label=name)
     if threshold is not None:
-        ax.axhline(threshold, color="k", ls=":", lw=0.8, label="90 % of the best reference")
-    ax.set_xlabel("environment steps")
+        ax.axhline(threshold, color="k", ls="-", lw=0.6, alpha=0.6,
+                   label="90 % of the best reference")
+    ax.set_xlabel("environment steps (agent-steps for a multi-agent env)")
     ax.set_ylabel("mean eval return")
     ax.set_title(f"{title}: learning curves (mean ± 1 std across seeds)", fontsize=10)
     ax.legend(fontsize=7)
