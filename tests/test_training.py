@@ -23,6 +23,7 @@ pytest.importorskip("torch")
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from baselines.cli import main as cli_main
 from baselines.evaluate import evaluate
 from baselines.policies.sb3 import SB3Policy
 from training import train
@@ -107,6 +108,21 @@ def test_ppo_run_saves_loadable_model_and_run_files(env_id, tmp_path):
     assert {"python", "torch", "stable_baselines3", "gymnasium", "numpy", "sc_envs"} \
         <= versions.keys()
     assert not list(out.glob(".*.tmp")) and not list((out / "checkpoints").glob(".*"))
+
+    if env_id.startswith("sc_envs/"):
+        # The evaluation CLI loads it (with its VecNormalize statistics) and runs an episode
+        # whose return is the model's own deterministic rollout.
+        assert cli_main(["evaluate", "--env", env_id, "--policy", f"sb3:{out / 'model.zip'}",
+                         "--episodes", "1", "--seed", "5", "--out", str(tmp_path / "eval")]) == 0
+        (row,) = csv.DictReader((tmp_path / "eval" / "episodes.csv").open())
+        assert row["error"] == ""
+        observation, _ = env.reset(seed=5)
+        total, done = 0.0, False
+        while not done:
+            action, _ = model.predict(stats.normalize_obs(observation), deterministic=True)
+            observation, reward, terminated, truncated, _ = env.step(action)
+            total, done = total + float(reward), terminated or truncated
+        assert float(row["return"]) == pytest.approx(total, rel=1e-9)
 
 
 def test_same_seed_same_policy(tmp_path):
