@@ -2,8 +2,8 @@
 # Regenerates results/rl/: trains every agent (3 seeds per env), evaluates the final models
 # on the seeds and episode counts of the committed reference benchmark run, writes the reports.
 #
-#   bash results/rl/run.sh           # all of it: about 3 h of one core per env (JOBS=2 runs
-#                                    # two trainings at a time)
+#   bash results/rl/run.sh           # all of it: about 2 h on 2 cores (JOBS=2 runs two
+#                                    # trainings at a time; MultiTargetPointing is 3.6M steps)
 #   bash results/rl/run.sh report    # only the reports, from the committed evaluations and
 #                                    # learning curves (seconds)
 #
@@ -11,7 +11,10 @@
 # Hyperparameters: the TUNED entries of training/hyperparams/ppo.yml (see results/rl/tuning/).
 # Model files (*.zip, *.pkl, checkpoints) are not committed; config.yml, command.txt,
 # versions.json and evaluations.npz of every run are. A run whose directory already holds a
-# model is skipped; one with a config.yml but no model resumes from its last checkpoint.
+# model is skipped; one with checkpoints but no model resumes from its last checkpoint; one
+# with neither (a fresh clone) is trained from scratch, overwriting its committed records,
+# and its evaluation is redone. Training is deterministic per seed on one machine, so the
+# records come back the same up to floating-point differences between CPUs.
 set -euo pipefail
 
 REF=results/bench/20261213T015848Z   # reference and baseline policies on the same seeds
@@ -22,7 +25,7 @@ JOBS=${JOBS:-2}
 # slug | env id | algo | steps per seed | training evaluation flags | evaluation flags
 RUNS=(
   "Slew-v0|sc_envs/Slew-v0|ppo|600000|--eval-freq 50000 --eval-episodes 10|--episodes 10 --seed 0"
-  "MultiTargetPointing-v0|sc_envs/MultiTargetPointing-v0|ppo|1200000|--eval-freq 50000 --eval-episodes 1|--episodes 1 --seed 0"
+  "MultiTargetPointing-v0|sc_envs/MultiTargetPointing-v0|ppo|3600000|--eval-freq 100000 --eval-episodes 1|--episodes 1 --seed 0"
   "OrbitRaise-v0|sc_envs/OrbitRaise-v0|ppo|1200000|--eval-freq 50000 --eval-episodes 3|--episodes 5 --seed 0"
   "areostationary_phasing_v0|areostationary_phasing_v0|ppo|2000000|--eval-freq 500000 --eval-episodes 1|--episodes 1 --seed 0"
 )
@@ -30,7 +33,11 @@ RUNS=(
 train_one() {  # slug env algo steps flags seed
     local out="$TRAIN/$1/$3-seed$6" resume=""
     [[ -f "$out/model.zip" ]] && return 0
-    [[ -f "$out/config.yml" ]] && resume="--resume"
+    if compgen -G "$out/checkpoints/*.zip" > /dev/null; then
+        resume="--resume"
+    else  # a fresh clone holds only the committed records: train from scratch over them
+        rm -f "$out/config.yml" "$out/command.txt" "$out/versions.json" "$out/evaluations.npz"
+    fi
     python -m training.train --env "$2" --algo "$3" --timesteps "$4" --seed "$6" \
         --out "$out" $5 --no-progress $resume
 }
@@ -48,9 +55,12 @@ if [[ "${1:-all}" != report ]]; then
         IFS='|' read -r slug env algo _ _ evalflags <<< "$run"
         for seed in 0 1 2; do
             out="$EVAL/$slug/$algo-seed$seed"
-            [[ -f "$out/summary.json" ]] && continue
+            model="$TRAIN/$slug/$algo-seed$seed/model.zip"
+            # an evaluation older than its model (retrained, e.g. in a fresh clone) is redone
+            [[ -f "$out/summary.json" && ! "$model" -nt "$out/summary.json" ]] && continue
+            rm -rf "$out"
             sc-baselines evaluate --env "$env" \
-                --policy "sb3:$TRAIN/$slug/$algo-seed$seed/model.zip" $evalflags --out "$out"
+                --policy "sb3:$model" $evalflags --out "$out"
         done
     done
 fi

@@ -51,9 +51,12 @@ sc_envs/Slew-v0:
 # TUNED (results/rl/tuning/): of three settings, each one seed x 600k steps, only the
 # shaped one (PointingErrorShaping, Phi = -e_q of the upcoming target) learned: unshaped PPO
 # ended below the zero-torque policy (-110 vs -97.7), shaped reached -11.8 at 450k.
+# Budget: 3.6M steps per seed (3 seeds at once in 82 min on 2 cores); at 1.2M the three seeds
+# ended at -10.5, -5.7 and -4.1 with the curve still rising; at 3.6M at -1.82, -2.28 and
+# -1.62 (benchmark episode), the curves flat from about 1.6M.
 sc_envs/MultiTargetPointing-v0:
   n_envs: 8
-  n_timesteps: !!float 1.2e6
+  n_timesteps: !!float 3.6e6
   policy: MlpPolicy
   normalize: true
   n_steps: 512

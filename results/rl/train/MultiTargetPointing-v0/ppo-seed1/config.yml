@@ -2,14 +2,14 @@ env: sc_envs/MultiTargetPointing-v0
 algo: ppo
 multi_agent: false
 seed: 1
-total_timesteps: 1200000
+total_timesteps: 3600000
 env_kwargs: &id001 {}
 eval_env_kwargs: *id001
 hyperparams_file: /work/main/training/hyperparams/ppo.yml
 hyperparams_key: sc_envs/MultiTargetPointing-v0
 hyperparams:
   n_envs: 8
-  n_timesteps: 1200000.0
+  n_timesteps: 3600000.0
   policy: MlpPolicy
   normalize: true
   n_steps: 512
@@ -54,16 +54,16 @@ resolved:
   - - training.wrappers.PointingErrorShaping
     - gamma: 0.995
 args:
-  eval_freq: 50000
+  eval_freq: 100000
   eval_episodes: 1
   checkpoint_freq: 50000
   vec_env: dummy
   device: auto
   torch_threads: 1
 runs:
-- started_utc: '2026-12-18T06:24:12+00:00'
+- started_utc: '2026-12-18T12:19:13+00:00'
   start_timesteps: 0
-  target_timesteps: 1200000
+  target_timesteps: 3600000
   resumed_from: null
   versions:
     python: 3.11.7
