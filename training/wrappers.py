@@ -68,9 +68,16 @@ class PotentialShaping(gym.Wrapper):
     """r' = r + γ Φ(s') - Φ(s), Φ(s') := 0 on termination; subclasses define ``potential``
     of the observation and ``info`` the env returns with each state (reset and step).
 
+    With γ the learner's discount the optimal policy is unchanged (Ng, Harada & Russell
+    1999). With γ = 1 the episode's shaping terms sum to Φ(s_T) - Φ(s_0) (the invariance
+    is then approximate for a discounting learner), and a negative Φ no longer pays
+    (1 - γ)|Φ| per step for standing still, which matters where that is comparable with
+    the step cost (Slew-v0, see ``training/hyperparams/ppo.yml``).
+
     Args:
         env: the env to shape.
-        gamma: the learner's discount (the training script passes the algorithm's), in (0, 1].
+        gamma: the shaping's discount, in (0, 1]; the training script passes the
+            algorithm's unless the hyperparameter entry gives one.
     """
 
     def __init__(self, env: gym.Env, gamma: float = 0.99) -> None:

@@ -24,7 +24,7 @@ JOBS=${JOBS:-2}
 
 # slug | env id | algo | steps per seed | training evaluation flags | evaluation flags
 RUNS=(
-  "Slew-v0|sc_envs/Slew-v0|ppo|600000|--eval-freq 50000 --eval-episodes 10|--episodes 10 --seed 0"
+  "Slew-v0|sc_envs/Slew-v0|ppo|1200000|--eval-freq 50000 --eval-episodes 10|--episodes 10 --seed 0"
   "MultiTargetPointing-v0|sc_envs/MultiTargetPointing-v0|ppo|3600000|--eval-freq 100000 --eval-episodes 1|--episodes 1 --seed 0"
   "OrbitRaise-v0|sc_envs/OrbitRaise-v0|ppo|1200000|--eval-freq 50000 --eval-episodes 3|--episodes 5 --seed 0"
   "areostationary_phasing_v0|areostationary_phasing_v0|ppo|2000000|--eval-freq 500000 --eval-episodes 1|--episodes 1 --seed 0"

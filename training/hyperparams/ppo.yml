@@ -24,14 +24,19 @@ default:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
 
 # Rest-to-rest slew: 240 steps of 0.5 s per episode, rewards -0.5 s per step until the goal.
-# TUNED, WITHOUT SUCCESS (results/rl/tuning/): four PPO settings (two gammas, two net sizes,
-# two exploration scales, two shaping potentials), one seed x 600k steps each; none reached
-# the 0.1 deg / 1e-3 rad/s goal in any evaluation episode. This entry (SlewTimeToGoShaping,
-# the double-integrator time-to-go potential) is the one kept; 600k steps is where all four
-# had flattened. SAC (sac.yml + shaping) costs ~20x more CPU per step: 10k steps, no success.
+# TUNED (results/rl/tuning/): four PPO settings (two gammas, two net sizes, two exploration
+# scales, two shaping potentials), one seed x 600k steps each, none reached the 0.1 deg /
+# 1e-3 rad/s goal in any evaluation episode; SAC (sac.yml + shaping) costs ~20x more CPU per
+# step: 10k steps, no success. What changed it: the shaping's own discount. With the
+# learner's gamma = 0.99, F = 0.99 Phi' - Phi pays +0.01 |Phi| per step (~0.2 at a 20 s
+# time to go) for holding still, a large part of the 0.5 s step cost;
+# undiscounted shaping (gamma: 1.0 below) keeps the time pressure. A one-seed probe of
+# this entry with it reached the goal in 7/10 eval episodes at 700k steps; with discounted
+# shaping no candidate above did by 600k, nor any of three seeds at 600k. Budget: 1.2M
+# steps per seed.
 sc_envs/Slew-v0:
   n_envs: 8
-  n_timesteps: !!float 6e5
+  n_timesteps: !!float 1.2e6
   policy: MlpPolicy
   normalize: true
   n_steps: 256              # 8 x 256 = 2048 samples (~8.5 episodes) per update
@@ -43,7 +48,8 @@ sc_envs/Slew-v0:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
-  env_wrapper: training.wrappers.SlewTimeToGoShaping
+  env_wrapper:
+    - training.wrappers.SlewTimeToGoShaping: {gamma: 1.0}   # undiscounted: see above
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh,
     log_std_init=-0.5)"
 

@@ -2,14 +2,14 @@ env: sc_envs/Slew-v0
 algo: ppo
 multi_agent: false
 seed: 0
-total_timesteps: 600000
+total_timesteps: 1200000
 env_kwargs: &id001 {}
 eval_env_kwargs: *id001
 hyperparams_file: /work/main/training/hyperparams/ppo.yml
 hyperparams_key: sc_envs/Slew-v0
 hyperparams:
   n_envs: 8
-  n_timesteps: 600000.0
+  n_timesteps: 1200000.0
   policy: MlpPolicy
   normalize: true
   n_steps: 256
@@ -21,7 +21,9 @@ hyperparams:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
-  env_wrapper: training.wrappers.SlewTimeToGoShaping
+  env_wrapper:
+  - training.wrappers.SlewTimeToGoShaping:
+      gamma: 1.0
   policy_kwargs: dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh,
     log_std_init=-0.5)
 resolved:
@@ -52,7 +54,7 @@ resolved:
   noise: null
   env_wrapper:
   - - training.wrappers.SlewTimeToGoShaping
-    - gamma: 0.99
+    - gamma: 1.0
 args:
   eval_freq: 50000
   eval_episodes: 10
@@ -61,9 +63,9 @@ args:
   device: auto
   torch_threads: 1
 runs:
-- started_utc: '2026-12-18T06:11:02+00:00'
+- started_utc: '2026-12-18T14:21:24+00:00'
   start_timesteps: 0
-  target_timesteps: 600000
+  target_timesteps: 1200000
   resumed_from: null
   versions:
     python: 3.11.7
