@@ -2,7 +2,7 @@
 # Regenerates results/rl/: trains every agent (3 seeds per env), evaluates the final models
 # on the seeds and episode counts of the committed reference benchmark run, writes the reports.
 #
-#   bash results/rl/run.sh           # all of it: about 2 h on 2 cores (JOBS=2 runs two
+#   bash results/rl/run.sh [all]     # all of it: about 2 h on 2 cores (JOBS=2 runs two
 #                                    # trainings at a time; MultiTargetPointing is 3.6M steps)
 #   bash results/rl/run.sh report    # only the reports, from the committed evaluations and
 #                                    # learning curves (seconds)
@@ -16,6 +16,11 @@
 # and its evaluation is redone. Training is deterministic per seed on one machine, so the
 # records come back the same up to floating-point differences between CPUs.
 set -euo pipefail
+case "${1:-all}" in
+    all|report) ;;
+    *) echo "results/rl/run.sh: unknown argument '$1' (expected nothing, 'all' or 'report')" >&2
+       exit 2 ;;
+esac
 
 REF=results/bench/20261213T015848Z   # reference and baseline policies on the same seeds
 TRAIN=results/rl/train
