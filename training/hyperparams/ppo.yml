@@ -29,11 +29,10 @@ default:
 # 1e-3 rad/s goal in any evaluation episode; SAC (sac.yml + shaping) costs ~20x more CPU per
 # step: 10k steps, no success. What changed it: the shaping's own discount. With the
 # learner's gamma = 0.99, F = 0.99 Phi' - Phi pays +0.01 |Phi| per step (~0.2 at a 20 s
-# time to go) for holding still, a large part of the 0.5 s step cost;
-# undiscounted shaping (gamma: 1.0 below) keeps the time pressure. A one-seed probe of
-# this entry with it reached the goal in 7/10 eval episodes at 700k steps; with discounted
-# shaping no candidate above did by 600k, nor any of three seeds at 600k. Budget: 1.2M
-# steps per seed.
+# time to go) for holding still, a large part of the 0.5 s step cost; undiscounted shaping
+# (gamma: 1.0 below) keeps the time pressure. A one-seed probe of this entry with it
+# reached the goal in 7/10 eval episodes at 700k steps; with discounted shaping no
+# candidate above did by 600k, nor any of three seeds at 600k. Budget: 1.2M steps per seed.
 sc_envs/Slew-v0:
   n_envs: 8
   n_timesteps: !!float 1.2e6
