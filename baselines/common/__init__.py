@@ -1,0 +1,1 @@
+"""Small single-purpose helpers shared by the baselines, the CLI and the training scripts."""
