@@ -27,9 +27,11 @@ from typing import Any, Protocol, runtime_checkable
 import cvxpy as cp
 import numpy as np
 
+from baselines.scp.conic import SOLVERS, default_options, solve_with_fallback
 from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from baselines.scp.discretization import foh_discretize, propagate_foh
 from baselines.scp.subproblem import ConvexSubproblem, Scaling, SubproblemVariables
+from baselines.scp.trust_region import TrustRegionState, merit
 
 __all__ = [
     "Guess",
@@ -42,9 +44,6 @@ __all__ = [
     "clear_subproblem_cache",
     "solve_ptr",
 ]
-
-_SOLVERS = {"QOCO": cp.QOCO, "CLARABEL": cp.CLARABEL}
-
 
 @dataclass(frozen=True)
 class PTRSettings:
@@ -60,8 +59,29 @@ class PTRSettings:
         solver: "QOCO" (default) or "CLARABEL".
         fallback_solver: solver to retry a subproblem with when ``solver`` fails or returns
             no optimal solution (QOCO has no infeasibility detection; Clarabel then tells an
-            infeasible subproblem from a numerical failure); None to disable.
-        solver_options: extra keyword arguments for the solver (through cvxpy).
+            infeasible subproblem from a numerical failure); None to disable. See
+            ``baselines.scp.conic`` for the whole policy.
+        solver_options, fallback_solver_options: keyword arguments for each solver (through
+            cvxpy); None takes ``conic.default_options`` with the absolute duality-gap
+            tolerance at GAP_FRACTION c ε_vc (c the objective scale): at the optimum the L1
+            penalty's epigraph keeps ||ν||_1 ~ gap / (c w_vc), so this keeps the solver's
+            own residual a tenth of what (2.141) tolerates, J_vc <= ε_vc. (With c = 1e-5
+            and QOCO's default 1e-7 a double integrator stalled at J_vc = 3.7e-5.)
+        objective_scale: constant c the subproblem's whole objective (J_obj + J_vc + J_tr)
+            is multiplied by before it reaches the solver (same minimiser; w_vc keeps its
+            ratio to J_obj, so the exact-penalty property of (2.115) is untouched). None
+            (default): c = 1 / max(1, ``problem.objective_weight``), the problem's largest
+            objective weight (1 if it declares none), so that the problem's own terms reach
+            the solver at O(1). Unscaled, the pointing problem (γ = 1e5 on cones at their
+            apex, w_vc = 1e5, against a trust-region term of 0.1) gave multipliers near 1e5,
+            and from the thesis' zero-rate guess QOCO stopped at its iteration limit and
+            Clarabel with InsufficientProgress; scaled by 1e-5 QOCO solves it in ~40
+            iterations. w_vc alone is not scaled away: c w_vc ≈ 1 raised the virtual-control
+            floor a double integrator's J_vc test meets (2.141) 25-fold.
+        trust_region_update: "adaptive" (the ratio test of ``baselines.scp.trust_region``;
+            identical to Algorithm 1 while the model predicts well) or "fixed" (w_tr constant,
+            Algorithm 1 as written).
+        trust_region_max_factor: cap of the adaptive w_tr as a multiple of ``w_tr``.
         compute_defect: propagate the final input open loop with solve_ivp (``max_defect``),
             through ``problem.defect_dynamics`` if the problem has it, else ``dynamics``.
         defect_rtol: relative tolerance of that propagation.
@@ -77,6 +97,10 @@ class PTRSettings:
     solver: str = "QOCO"
     fallback_solver: str | None = "CLARABEL"
     solver_options: dict[str, Any] | None = None
+    fallback_solver_options: dict[str, Any] | None = None
+    objective_scale: float | None = None
+    trust_region_update: str = "adaptive"
+    trust_region_max_factor: float = 1e3
     compute_defect: bool = True
     defect_rtol: float = 1e-10
 
@@ -91,10 +115,20 @@ class PTRSettings:
             raise ValueError(f"PTRSettings.rk4_substeps must be >= 1, got {self.rk4_substeps}")
         if int(self.chunk_nodes) != self.chunk_nodes or self.chunk_nodes < 1:
             raise ValueError(f"PTRSettings.chunk_nodes must be >= 1, got {self.chunk_nodes}")
+        if self.objective_scale is not None and not (np.isfinite(self.objective_scale)
+                                                     and self.objective_scale > 0):
+            raise ValueError(f"PTRSettings.objective_scale must be positive or None, "
+                             f"got {self.objective_scale!r}")
+        if self.trust_region_update not in ("adaptive", "fixed"):
+            raise ValueError(f"PTRSettings.trust_region_update must be 'adaptive' or 'fixed', "
+                             f"got {self.trust_region_update!r}")
+        if not (np.isfinite(self.trust_region_max_factor) and self.trust_region_max_factor >= 1):
+            raise ValueError(f"PTRSettings.trust_region_max_factor must be >= 1, "
+                             f"got {self.trust_region_max_factor!r}")
         for name in ("solver", "fallback_solver"):
             value = getattr(self, name)
-            if (value is not None or name == "solver") and str(value).upper() not in _SOLVERS:
-                raise ValueError(f"PTRSettings.{name} must be one of {sorted(_SOLVERS)}, "
+            if (value is not None or name == "solver") and str(value).upper() not in SOLVERS:
+                raise ValueError(f"PTRSettings.{name} must be one of {sorted(SOLVERS)}, "
                                  f"got {value!r}")
 
 
@@ -175,7 +209,19 @@ class SCPProblem(Protocol):
 
 @dataclass(frozen=True)
 class IterationRecord:
-    """One PTR iteration: objective J_obj, J_vc, J_tr and timings [s]."""
+    """One PTR iteration (one subproblem solved).
+
+    Attributes:
+        iteration: 1-based index.
+        objective: the problem's J_obj at the subproblem solution.
+        j_vc: w_vc ||ν||_1 (2.115); j_tr: the trust-region test value (2.141), see
+            ``baselines.scp.trust_region`` (w_tr ||Δz||² while w_tr is nominal).
+        t_f: final time of the solution [s].
+        solver_status: the accepted status and every solver attempt (``conic``).
+        discretize_s, solve_s: wall times [s].
+        w_tr: trust-region weight the subproblem was solved with.
+        ratio: actual / predicted merit reduction of the step (NaN if not computed).
+    """
 
     iteration: int
     objective: float
@@ -185,6 +231,8 @@ class IterationRecord:
     solver_status: str
     discretize_s: float
     solve_s: float
+    w_tr: float = float("nan")
+    ratio: float = float("nan")
 
 
 @dataclass
@@ -231,6 +279,10 @@ class SCPResult:
         return self.total_s - self.compile_s - self.defect_s
 
 
+#: Fraction of c ε_vc given to the solvers as absolute duality-gap tolerance (see
+#: ``PTRSettings.solver_options``).
+GAP_FRACTION = 0.1
+
 # One compiled subproblem per problem shape, reused by later solves in this process; the
 # entries hold parameter values between calls, so concurrent solves must use processes.
 _SUBPROBLEM_CACHE: dict[tuple, ConvexSubproblem] = {}
@@ -241,35 +293,24 @@ def clear_subproblem_cache() -> None:
     _SUBPROBLEM_CACHE.clear()
 
 
+def _objective_scale(problem: SCPProblem, settings: PTRSettings) -> float:
+    if settings.objective_scale is not None:
+        return float(settings.objective_scale)
+    weight = float(getattr(problem, "objective_weight", 1.0))
+    return 1.0 / max(1.0, weight)
+
+
 def _subproblem_for(problem: SCPProblem, settings: PTRSettings) -> tuple[ConvexSubproblem, bool]:
+    scale = _objective_scale(problem, settings)
     key = (type(problem).__module__, type(problem).__qualname__, problem.nx, problem.nu,
-           problem.nodes, bool(problem.free_final_time), settings.chunk_nodes,
+           problem.nodes, bool(problem.free_final_time), settings.chunk_nodes, scale,
            problem.cache_key())
     sub = _SUBPROBLEM_CACHE.get(key)
     if sub is not None:
         return sub, False
-    sub = ConvexSubproblem(problem, chunk_nodes=settings.chunk_nodes)
+    sub = ConvexSubproblem(problem, chunk_nodes=settings.chunk_nodes, objective_scale=scale)
     _SUBPROBLEM_CACHE[key] = sub
     return sub, True
-
-
-_OPTIMAL = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
-
-
-def _solve_subproblem(sub: ConvexSubproblem, solver: str, settings: PTRSettings):
-    """Compile if needed and solve; return (cvxpy status or None, solve s, compile s, error)."""
-    compile_s = 0.0
-    options = settings.solver_options if solver == settings.solver.upper() else None
-    try:
-        if solver not in sub.compiled_for:
-            t0 = time.perf_counter()
-            sub.compile(solver)
-            compile_s = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        status = sub.solve(solver, options)
-        return status, time.perf_counter() - t0, compile_s, None
-    except cp.SolverError as exc:
-        return None, 0.0, compile_s, f"{solver}: {exc}"
 
 
 def _reference(scaling: Scaling, x, u, t_f) -> Reference:
@@ -333,67 +374,92 @@ def solve_ptr(problem: SCPProblem, settings: PTRSettings | None = None) -> SCPRe
         return _solve_ptr(problem, settings or PTRSettings())
 
 
+def _discretize(problem: SCPProblem, ref: Reference, settings: PTRSettings):
+    """FOH model about ``ref`` and its wall time, or (None, s) if it is not finite."""
+    t0 = time.perf_counter()
+    with np.errstate(all="ignore"):
+        model = foh_discretize(problem.dynamics, problem.jacobians, ref.x, ref.u, ref.t_f,
+                               settings.rk4_substeps)
+    ok = all(np.all(np.isfinite(arr)) for arr in model)
+    return (model if ok else None), time.perf_counter() - t0
+
+
+def _scaled_defect(scaling: Scaling, model, ref: Reference) -> np.ndarray:
+    """Multiple-shooting defect d̄_k = x̄_{k+1} - scale(x_k propagated over interval k)."""
+    return ref.x_bar[1:] - scaling.scale_x(model.x_end)
+
+
 def _solve_ptr(problem: SCPProblem, settings: PTRSettings) -> SCPResult:
-    solver = _SOLVERS[settings.solver.upper()]
     t_start = time.perf_counter()
     if problem.nodes < 3:
         raise ValueError(f"solve_ptr: need at least 3 nodes, got {problem.nodes}")
     scaling = problem.scaling
     sub, built = _subproblem_for(problem, settings)
     compile_s = time.perf_counter() - t_start if built else 0.0
+    solver = settings.solver.upper()
+    fallback = settings.fallback_solver.upper() if settings.fallback_solver else None
+    gap_abs = GAP_FRACTION * sub.objective_scale * settings.eps_vc
+    options = settings.solver_options
+    options = default_options(solver, gap_abs) if options is None else options
+    fallback_options = settings.fallback_solver_options
+    if fallback and fallback_options is None:
+        fallback_options = default_options(fallback, gap_abs)
 
     guess = problem.initial_guess()
     ref = _reference(scaling, np.asarray(guess.x, float), np.asarray(guess.u, float), guess.t_f)
-    sub.set_weights(settings.w_vc, settings.w_tr)
     sub.tf_fixed.value = ref.tf_bar
+    trust = TrustRegionState(settings.w_tr, settings.trust_region_update == "adaptive",
+                             settings.trust_region_max_factor)
     history: list[IterationRecord] = []
     status, message = "max_iterations", f"not converged in {settings.max_iterations} iterations"
+    model, discretize_s = _discretize(problem, ref, settings)
+    merit_ref: float | None = None  # φ(z_ref); unknown for the guess (no J_obj there)
 
     for iteration in range(1, settings.max_iterations + 1):
-        t0 = time.perf_counter()
-        with np.errstate(all="ignore"):
-            model = foh_discretize(problem.dynamics, problem.jacobians, ref.x, ref.u, ref.t_f,
-                                   settings.rk4_substeps)
-        discretize_s = time.perf_counter() - t0
-        if not all(np.all(np.isfinite(arr)) for arr in model):
+        if model is None:
             status, message = "discretization_error", (
                 f"non-finite discrete dynamics at iteration {iteration}")
             break
         sub.set_model(model, scaling)
         sub.set_reference(ref.x_bar, ref.u_bar, ref.tf_bar)
+        sub.set_weights(settings.w_vc, trust.weight)
         problem.update(sub.handles, ref)
-        solver_status, solve_s, compile_extra, error = _solve_subproblem(sub, solver, settings)
-        compile_s += compile_extra
-        fallback = settings.fallback_solver and _SOLVERS[settings.fallback_solver.upper()]
-        if solver_status not in _OPTIMAL and fallback and fallback != solver:
-            primary = solver_status or "error"
-            solver_status, fb_s, compile_extra, error = _solve_subproblem(sub, fallback, settings)
-            compile_s += compile_extra
-            solve_s += fb_s
-            solver_status = f"{solver_status or 'error'} ({fallback} after {solver} {primary})"
-        if not solver_status or not solver_status.startswith(_OPTIMAL):
-            if error is not None:
-                status, message = "solver_error", f"iteration {iteration}: {error}"
-            else:
-                status = ("infeasible" if solver_status.startswith(cp.INFEASIBLE) else
-                          "unbounded" if solver_status.startswith(cp.UNBOUNDED) else
-                          "solver_error")
-                message = f"iteration {iteration}: subproblem {solver_status}"
+        outcome = solve_with_fallback(sub.problem, solver, options, fallback, fallback_options,
+                                      sub.compiled_for)
+        compile_s += outcome.compile_s
+        if not outcome.ok:
+            status = outcome.status if outcome.status in ("infeasible", "unbounded") else \
+                "solver_error"
+            message = f"iteration {iteration}: subproblem {outcome.describe()}"
             break
 
         x_bar, u_bar, tf_bar = sub.x.value, sub.u.value, float(sub.tf.value)
+        j_obj = float(sub.objective.value)
         j_vc = settings.w_vc * float(np.sum(np.abs(sub.nu_vc.value)))
-        j_tr = settings.w_tr * float(np.sum((x_bar - ref.x_bar) ** 2)
-                                     + np.sum((u_bar - ref.u_bar) ** 2)
-                                     + (tf_bar - ref.tf_bar) ** 2)
-        ref = Reference(scaling.unscale_x(x_bar), scaling.unscale_u(u_bar),
+        step2 = float(np.sum((x_bar - ref.x_bar) ** 2) + np.sum((u_bar - ref.u_bar) ** 2)
+                      + (tf_bar - ref.tf_bar) ** 2)
+        j_tr = trust.test_value(step2)
+        new = Reference(scaling.unscale_x(x_bar), scaling.unscale_u(u_bar),
                         tf_bar * scaling.time_scale_s, x_bar, u_bar, tf_bar)
-        history.append(IterationRecord(iteration, float(sub.objective.value), j_vc, j_tr,
-                                       ref.t_f, solver_status, discretize_s, solve_s))
-        if j_vc <= settings.eps_vc and j_tr <= settings.eps_tr:
+        w_used = trust.weight
+        converged = j_vc <= settings.eps_vc and j_tr <= settings.eps_tr        # (2.141)
+        model, merit_new = None, None
+        if not converged and iteration < settings.max_iterations:
+            model, discretize_s = _discretize(problem, new, settings)
+            if model is not None:
+                merit_new = merit(j_obj, settings.w_vc, _scaled_defect(scaling, model, new))
+                trust.update(merit_ref, j_obj + j_vc, merit_new)
+        history.append(IterationRecord(iteration, j_obj, j_vc, j_tr, new.t_f,
+                                       outcome.describe(), discretize_s, outcome.solve_s,
+                                       w_used, trust.last_ratio))
+        ref, merit_ref = new, merit_new
+        if converged:
             status = "converged"
             message = f"converged in {iteration} iterations (J_vc={j_vc:.2e}, J_tr={j_tr:.2e})"
             break
+    if status == "max_iterations" and history:
+        last = history[-1]
+        message += f" (last J_vc={last.j_vc:.2e}, J_tr={last.j_tr:.2e}, w_tr={last.w_tr:.3g})"
 
     result = SCPResult(status, status == "converged", message, len(history), history, compile_s)
     if history:

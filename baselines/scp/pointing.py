@@ -108,14 +108,11 @@ __all__ = [
 ]
 
 #: Table 3.3, Min-Error Mult-Pt row: N_max 20, w_vc 1e5, w_tr 1e-1, ε_vc 1e-3, ε_tr 1e-4.
-#: QOCO's stopping tolerances are loosened from 1e-7 to 1e-5 (absolute and relative): the
-#: exact attitude penalty puts most error cones at their apex, where the default tolerances
-#: cost ~50-200 interior-point iterations (often ending "inaccurate") and 1e-5 about 30,
-#: far below what ε_vc and ε_tr resolve. The cap of 80 iterations hands a hard subproblem
-#: (the first one from the zero-rate guess) to Clarabel early instead of after 200.
+#: Solver tolerances are the engine's (derived from ε_vc and the objective scale 1/γ, see
+#: ``PTRSettings``): with the objective scaled, the exact attitude penalty's cones at their
+#: apex no longer need loosened tolerances or an early hand-over to Clarabel.
 POINTING_SETTINGS = PTRSettings(max_iterations=20, w_vc=1e5, w_tr=1e-1, eps_vc=1e-3,
-                                eps_tr=1e-4,
-                                solver_options={"abstol": 1e-5, "reltol": 1e-5, "max_iters": 80})
+                                eps_tr=1e-4)
 _FORMULATIONS = ("penalty", "constraint")
 _GAMMA_ON = ("attitude", "rate")
 
@@ -271,6 +268,12 @@ class PointingProblem:
         self.nu = vehicle.n_wheels
         self.nx = RHO_START + self.nu
         self.scaling = designer_scaling(vehicle)
+
+    @property
+    def objective_weight(self) -> float:
+        """Largest weight of the objective (3.14): the engine divides the subproblem's
+        objective by it (``PTRSettings.objective_scale``)."""
+        return max(self.attitude_weight, self.rate_weight, self.rho)
 
     @property
     def attitude_weight(self) -> float:

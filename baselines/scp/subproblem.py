@@ -128,7 +128,11 @@ class ConvexSubproblem:
         chunk_nodes: intervals per dynamics parameter block.
     """
 
-    def __init__(self, problem, chunk_nodes: int = 50) -> None:
+    def __init__(self, problem, chunk_nodes: int = 50, objective_scale: float = 1.0) -> None:
+        if not (np.isfinite(objective_scale) and objective_scale > 0):
+            raise ValueError(f"ConvexSubproblem: objective_scale must be positive, "
+                             f"got {objective_scale!r}")
+        self.objective_scale = float(objective_scale)
         nx, nu, n_nodes = problem.nx, problem.nu, problem.nodes
         self.nx, self.nu, self.nodes = nx, nu, n_nodes
         self.x = cp.Variable((n_nodes, nx), name="x_bar")
@@ -172,7 +176,7 @@ class ConvexSubproblem:
             constraints.append(self.tf == self.tf_fixed)
 
         self.objective = objective
-        self.j_vc = self.w_vc * cp.sum(cp.abs(self.nu_vc))  # (2.115)
+        self.j_vc = self.w_vc * cp.sum(cp.abs(self.nu_vc))  # (2.115), times objective_scale
         # (2.116) with squared norms: cone-free and smooth; see the module docstring. The
         # deviations are variables tied to the reference by equalities, so the objective holds
         # no large parameter: cvxpy's quadratic-coefficient extraction densifies an
@@ -184,7 +188,10 @@ class ConvexSubproblem:
                         self.dtf == self.tf - self.tf_ref]
         self.j_tr = self.w_tr * (cp.sum_squares(self.dx) + cp.sum_squares(self.du)
                                  + cp.square(self.dtf))
-        self.problem = cp.Problem(cp.Minimize(objective + self.j_vc + self.j_tr), constraints)
+        # The solver sees c (J_obj + J_vc + J_tr) with c = ``objective_scale``: the same
+        # minimiser, data of order one (see ``set_weights``, which stores c w_vc and c w_tr).
+        self.problem = cp.Problem(cp.Minimize(self.objective_scale * objective + self.j_vc
+                                              + self.j_tr), constraints)
         if not self.problem.is_dpp():
             raise ValueError("ConvexSubproblem: the problem's build() must return DPP expressions")
         self.compiled_for: set[str] = set()
@@ -220,8 +227,9 @@ class ConvexSubproblem:
         self.tf_ref.value = float(tf_bar)
 
     def set_weights(self, w_vc: float, w_tr: float) -> None:
-        self.w_vc.value = float(w_vc)
-        self.w_tr.value = float(w_tr)
+        """Set the penalty weights w_vc (2.115) and w_tr (2.116), times ``objective_scale``."""
+        self.w_vc.value = self.objective_scale * float(w_vc)
+        self.w_tr.value = self.objective_scale * float(w_tr)
 
     def compile(self, solver: str) -> None:
         """Run cvxpy's DPP compilation for ``solver`` (cached by cvxpy for later solves)."""
