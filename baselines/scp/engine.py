@@ -409,7 +409,7 @@ def _solve_ptr(problem: SCPProblem, settings: PTRSettings) -> SCPResult:
     ref = _reference(scaling, np.asarray(guess.x, float), np.asarray(guess.u, float), guess.t_f)
     sub.tf_fixed.value = ref.tf_bar
     trust = TrustRegionState(settings.w_tr, settings.trust_region_update == "adaptive",
-                             settings.trust_region_max_factor)
+                             settings.trust_region_max_factor, settings.eps_vc + settings.eps_tr)
     history: list[IterationRecord] = []
     status, message = "max_iterations", f"not converged in {settings.max_iterations} iterations"
     model, discretize_s = _discretize(problem, ref, settings)

@@ -46,8 +46,11 @@ __all__ = ["FACTOR", "GROW_BELOW", "SHRINK_ABOVE", "TrustRegionState", "merit"]
 GROW_BELOW = 0.25
 SHRINK_ABOVE = 0.7
 FACTOR = 2.0
-#: Δ_pred below this fraction of max(1, |φ(z_ref)|) carries no information (rounding).
-PREDICTION_FLOOR = 1e-9
+#: Δ_pred below this multiple of ε_vc + ε_tr is not judged: the convergence test (2.141)
+#: already ignores changes of that size, and there the actual reduction is dominated by the
+#: solver's residual in ν (measured on the LEO phasing OCP: Δ_pred ~ 1e-5 with ratios
+#: flipping sign from one iteration to the next, which stiffened w_tr to its cap).
+PREDICTION_FLOOR = 10.0
 
 
 def merit(j_obj: float, w_vc: float, defect_bar: np.ndarray) -> float:
@@ -63,6 +66,7 @@ class TrustRegionState:
         nominal: w_tr of the settings (floor of the weight) [-].
         adaptive: False keeps w_tr fixed (Algorithm 1 as in the thesis).
         max_factor: cap of w_tr / nominal.
+        tolerance: ε_vc + ε_tr of the convergence test (sets the prediction floor).
         weight: the current w_tr.
         last_ratio: the last computed ratio r (NaN if none was computed).
     """
@@ -70,6 +74,7 @@ class TrustRegionState:
     nominal: float
     adaptive: bool
     max_factor: float
+    tolerance: float = 0.0
     weight: float = float("nan")
     last_ratio: float = float("nan")
 
@@ -86,7 +91,7 @@ class TrustRegionState:
         if not self.adaptive or merit_ref is None:
             return
         predicted = merit_ref - model_value
-        if not predicted > PREDICTION_FLOOR * max(1.0, abs(merit_ref)):
+        if not predicted > PREDICTION_FLOOR * self.tolerance:
             return
         ratio = (merit_ref - merit_new) / predicted
         self.last_ratio = float(ratio)
