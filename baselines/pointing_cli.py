@@ -1,32 +1,35 @@
 """`solve pointing` and `simulate pointing`: the multi-target pointing OCP from the command line.
 
-    solve pointing [--scenario default] [--nodes K] [--formulation penalty|constraint]
+    solve pointing [--scenario default | --random-task SEED] [--nodes K]
+                   [--initial-rates slerp|zero] [--formulation penalty|constraint]
                    [--gamma G] [--rho R] [--gamma-on attitude|rate] [--power-max W]
                    [--energy-max J] [--omega-max RAD_S] [--solver qoco|clarabel]
                    [--save-reference FILE.npz] [--plots DIR] [--json]
     simulate pointing --tracker lqr|open-loop [--inertia nominal|thesis-mismatch]
                    [--reference FILE.npz] [--nodes K] [--plots DIR] [--json]
 
-Until they are wired into ``sc-baselines``, ``python -m baselines.pointing_cli solve|simulate
-[flags]`` runs the same two functions.
+``--random-task SEED`` solves the task ``MultiTargetPointing-v0`` with ``task="random"`` draws
+at ``reset(seed=SEED)`` (``baselines.scp.pointing_task.random_pointing_task``).
 
 ``simulate`` tracks the solved reference (re-solved unless ``--reference`` names a file that
 ``solve --save-reference`` wrote) with the nominal or the thesis' mismatched inertia J~ (3.33)
 and reports the errors (3.29)-(3.32) against the reference trajectory at every node.
-User errors raise ``ValueError`` with a one-line message (the caller prints it, exit 2).
+Usage errors raise ``UsageError`` before any work (exit 2); a solve that returns no trajectory
+raises ``ComputationFailed`` (exit 1); a trajectory that did not converge prints its record
+with ``status``/``message`` and exits 1.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.argtypes import int_at_least, int_in, nonnegative_float, positive_float
+from baselines.common.errors import ComputationFailed, UsageError
+from baselines.common.jsonio import atomic_path, dumps, finite_or_none
+from baselines.common.preflight import check_output_dir, check_output_file
 from baselines.lqr import TVLQRWeights
 
 __all__ = [
@@ -64,47 +67,24 @@ POINTING_TVLQR_WEIGHTS = TVLQRWeights(attitude_error_scale_rad=0.01,
                                       rate_error_scale_rad_s=0.003)
 
 
-def _json_number(value) -> float | None:
-    value = float(value)
-    return value if math.isfinite(value) else None
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def _nonnegative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a non-negative number, got {text!r}")
-    return value
-
-
-def _nodes(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 3:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 3, got {value}")
-    return value
+#: Nodes of the pointing window (one a second over 10 min, the env's and the thesis' grid).
+_MAX_NODES = 601
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", choices=("default",), default="default",
-                   help="pointing scenario: 'default' is the thesis' Sec. 3.3 pass")
-    p.add_argument("--nodes", type=_nodes, default=601, metavar="K",
+    task = p.add_mutually_exclusive_group()
+    task.add_argument("--scenario", choices=("default",), default="default",
+                      help="pointing scenario: 'default' is the thesis' Sec. 3.3 pass")
+    task.add_argument("--random-task", type=int_at_least(0), default=None, metavar="SEED",
+                      help="solve the random task MultiTargetPointing-v0 (task='random') "
+                      "draws at reset(seed=SEED) instead of the default scenario")
+    p.add_argument("--nodes", type=int_in(3, _MAX_NODES), default=_MAX_NODES, metavar="K",
                    help="nodes, one a second from the window start (default 601 = 10 min; "
                    "fewer keeps the first K-1 seconds of the schedule)")
+    p.add_argument("--initial-rates", choices=("slerp", "zero"), default="slerp",
+                   help="body rates of the initial guess: slerp (default: the slerp's own "
+                   "rates, a kinematically consistent guess, 2-3 PTR iterations) or zero "
+                   "(the thesis' guess, 3-6 iterations)")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR",
                    help="write the figures (PNG) into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -115,27 +95,24 @@ def add_solve_pointing_arguments(p: argparse.ArgumentParser) -> None:
     _add_common(p)
     p.add_argument("--formulation", choices=("penalty", "constraint"), default="penalty",
                    help="penalty (3.14) or constraint (3.25)-(3.26) formulation")
-    p.add_argument("--gamma", type=_positive, default=1e5, help="γ of (3.14) (default 1e5)")
-    p.add_argument("--rho", type=_nonnegative, default=1.0, help="ρ of (3.14) (default 1)")
+    p.add_argument("--gamma", type=positive_float, default=1e5, help="γ of (3.14) (default 1e5)")
+    p.add_argument("--rho", type=nonnegative_float, default=1.0, help="ρ of (3.14) (default 1)")
     p.add_argument("--gamma-on", choices=("attitude", "rate"), default="attitude",
                    help="term γ weighs (default attitude; see baselines.scp.pointing)")
-    p.add_argument("--eps-q", type=_positive, default=0.01,
+    p.add_argument("--eps-q", type=positive_float, default=0.01,
                    help="ε_q of (3.25), constraint formulation (default 0.01)")
-    p.add_argument("--eps-omega", type=_positive, default=0.02, metavar="RAD_S",
+    p.add_argument("--eps-omega", type=positive_float, default=0.02, metavar="RAD_S",
                    help="ε_ω of (3.26) [rad/s], constraint formulation (default 0.02)")
-    p.add_argument("--power-max", type=_positive, default=None, metavar="W",
+    p.add_argument("--power-max", type=positive_float, default=None, metavar="W",
                    help="ADCS power bound (3.27) at the nodes [W]")
-    p.add_argument("--energy-max", type=_positive, default=None, metavar="J",
+    p.add_argument("--energy-max", type=positive_float, default=None, metavar="J",
                    help="ADCS energy bound (3.28) [J]")
-    p.add_argument("--omega-max", type=_positive, default=None, metavar="RAD_S",
+    p.add_argument("--omega-max", type=positive_float, default=None, metavar="RAD_S",
                    help="slew-rate bound (3.18) at the nodes [rad/s]")
-    p.add_argument("--initial-rates", choices=("zero", "slerp"), default="zero",
-                   help="body rates of the initial guess: zero (thesis, default) or the "
-                   "slerp's own rates (converges in fewer PTR iterations)")
     p.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"), default="qoco",
                    help="convex solver (default qoco)")
-    p.add_argument("--max-iterations", type=_nodes, default=20, metavar="N",
-                   help="N_max of the PTR algorithm (default 20, >= 3)")
+    p.add_argument("--max-iterations", type=int_in(1, 1000), default=20, metavar="N",
+                   help="N_max of the PTR algorithm (default 20)")
     p.add_argument("--save-reference", type=Path, default=None, metavar="FILE.npz",
                    help="save the solved trajectory and targets for `simulate pointing`")
 
@@ -150,32 +127,15 @@ def add_simulate_pointing_arguments(p: argparse.ArgumentParser) -> None:
                    help="inertia of the simulated vehicle (default thesis-mismatch, J~ (3.33))")
     p.add_argument("--reference", type=Path, default=None, metavar="FILE.npz",
                    help="reference saved by `solve pointing --save-reference` (default: solve)")
-    p.add_argument("--initial-rates", choices=("zero", "slerp"), default="zero",
-                   help="initial-guess rates when solving the reference (see solve pointing)")
 
 
 # ----------------------------------------------------------------------------- files
-def _atomic_target(path: Path, suffix: str):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=suffix)
-    os.close(fd)
-    return path, tmp
-
-
 def save_reference(path, t, x, u, targets) -> Path:
     """Write a reference (t [s], x, u [SI]) and its ``NodeTargets`` as .npz, atomically."""
-    path, tmp = _atomic_target(path, ".tmp.npz")
-    try:
+    with atomic_path(path, suffix=".npz") as tmp:
         np.savez(tmp, t=t, x=x, u=u, q_desired=targets.q_desired, q_mask=targets.q_mask,
                  omega_desired=targets.omega_desired, omega_mask=targets.omega_mask)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return Path(path)
 
 
 def load_reference(path):
@@ -187,45 +147,72 @@ def load_reference(path):
             t, x, u = data["t"], data["x"], data["u"]
             targets = NodeTargets(data["q_desired"], data["q_mask"].astype(bool),
                                   data["omega_desired"], data["omega_mask"].astype(bool))
-    except (OSError, KeyError, ValueError) as exc:
-        raise ValueError(f"cannot read reference {str(path)!r}: {exc}") from None
+    except (OSError, KeyError, ValueError, EOFError) as exc:
+        raise UsageError(f"--reference: cannot read {str(path)!r}: {exc}") from None
     if x.ndim != 2 or t.shape != (x.shape[0],) or u.shape[0] != x.shape[0]:
-        raise ValueError(f"reference {str(path)!r} has inconsistent shapes")
+        raise UsageError(f"--reference: {str(path)!r} has inconsistent shapes")
     return t, x, u, targets
 
 
 def _metrics(record_or_dict) -> dict:
-    return {k: _json_number(record_or_dict[k]) for k in _METRIC_KEYS}
+    return {k: finite_or_none(record_or_dict.get(k, float("nan"))) for k in _METRIC_KEYS}
 
 
 # ----------------------------------------------------------------------------- solve
+def _check_outputs(args) -> None:
+    """Output paths usable (before any work starts)."""
+    if args.plots is not None:
+        check_output_dir(args.plots, "--plots")
+    if getattr(args, "save_reference", None) is not None:
+        check_output_file(args.save_reference, "--save-reference")
+
+
 def _solve(args):
+    """Solve the instance the flags name; returns (``PointingResult``, settings)."""
     import dataclasses
 
     from baselines.scp.pointing import POINTING_SETTINGS, solve_pointing
+    from baselines.scp.pointing_task import random_pointing_task
 
-    settings = dataclasses.replace(POINTING_SETTINGS, solver=args.solver.upper(),
-                                   max_iterations=args.max_iterations)
-    if args.solver == "clarabel":
-        settings = dataclasses.replace(settings, solver_options=None)
-    return solve_pointing(nodes=args.nodes, formulation=args.formulation, gamma=args.gamma,
-                          rho=args.rho, gamma_on=args.gamma_on, eps_q=args.eps_q,
-                          eps_omega_rad_s=args.eps_omega, power_max_W=args.power_max,
-                          energy_max_J=args.energy_max, omega_max_rad_s=args.omega_max,
-                          initial_rates=args.initial_rates, settings=settings), settings
+    settings = dataclasses.replace(
+        POINTING_SETTINGS, solver=getattr(args, "solver", "qoco").upper(),
+        max_iterations=getattr(args, "max_iterations", POINTING_SETTINGS.max_iterations))
+    options = {k: getattr(args, k, d) for k, d in (
+        ("formulation", "penalty"), ("gamma", 1e5), ("rho", 1.0), ("gamma_on", "attitude"))}
+    options.update(eps_q=getattr(args, "eps_q", 0.01),
+                   eps_omega_rad_s=getattr(args, "eps_omega", 0.02),
+                   power_max_W=getattr(args, "power_max", None),
+                   energy_max_J=getattr(args, "energy_max", None),
+                   omega_max_rad_s=getattr(args, "omega_max", None),
+                   initial_rates=args.initial_rates, settings=settings)
+    if args.random_task is None:
+        return solve_pointing(nodes=args.nodes, **options), settings
+    drawn = random_pointing_task(args.random_task)
+    result = solve_pointing(task=drawn.task.first_nodes(args.nodes), **options)
+    return dataclasses.replace(result, scenario=drawn.scenario, schedule=drawn.schedule), settings
+
+
+def _scenario_name(args) -> str:
+    return args.scenario if args.random_task is None else f"random-task {args.random_task}"
 
 
 def run_solve_pointing(args: argparse.Namespace) -> int:
-    """``solve pointing``: exit 0 if converged, 1 otherwise."""
+    """``solve pointing``: exit 0 if converged; ``ComputationFailed`` (exit 1) otherwise,
+    after printing the record (with ``status`` and ``message``) if there is a trajectory."""
+    _check_outputs(args)
     result, settings = _solve(args)
     scp = result.scp
     if scp.x is None:
-        raise ValueError(f"solve pointing: no trajectory ({scp.status}: {scp.message})")
+        if args.json:
+            print(dumps({"problem": "pointing", "scenario": _scenario_name(args),
+                         "converged": False, "status": scp.status, "message": scp.message,
+                         "iterations": scp.iterations}))
+        raise ComputationFailed(f"solve pointing: no trajectory ({scp.status}: {scp.message})")
     vehicle_max = {"max_wheel_momentum_Nms": float(np.max(np.abs(scp.x[:, 7:]))),
                    "max_wheel_torque_Nm": float(np.max(np.abs(scp.u)))}
     record = {
         "problem": "pointing",
-        "scenario": args.scenario,
+        "scenario": _scenario_name(args),
         "converged": scp.converged,
         "status": scp.status,
         "message": scp.message,
@@ -236,6 +223,9 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
         "gamma": args.gamma,
         "gamma_on": args.gamma_on,
         "initial_rates": args.initial_rates,
+        "initial_guess": ("slerp between the scheduled attitudes with the slerp's own body "
+                          "rates" if args.initial_rates == "slerp" else
+                          "slerp between the scheduled attitudes at zero body rate (thesis)"),
         "rho": args.rho,
         "solver": args.solver,
         "n_targets": int(result.task.targets.q_mask.sum()),
@@ -243,22 +233,23 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
         "n_regions": int(np.unique(result.schedule.region[
             result.schedule.nodes < result.task.nodes]).size),
         **_metrics(result.metrics),
-        "omega_err_max_obs": _json_number(result.metrics["omega_err_max_obs"]),
-        "omega_err_avg_obs": _json_number(result.metrics["omega_err_avg_obs"]),
-        "energy_J": _json_number(result.energy_J),
-        "peak_power_W": _json_number(result.peak_power_W),
+        "omega_err_max_obs": finite_or_none(result.metrics["omega_err_max_obs"]),
+        "omega_err_avg_obs": finite_or_none(result.metrics["omega_err_avg_obs"]),
+        "energy_J": finite_or_none(result.energy_J),
+        "peak_power_W": finite_or_none(result.peak_power_W),
         **vehicle_max,
-        "max_defect": _json_number(scp.max_defect),
+        "max_defect": finite_or_none(scp.max_defect),
         "solve_time_s": scp.solve_s,
         "compile_time_s": scp.compile_s,
         "defect_check_time_s": scp.defect_s,
         "total_time_s": scp.total_s,
         "discretize_time_s": sum(h.discretize_s for h in scp.history),
         "subproblem_time_s": sum(h.solve_s for h in scp.history),
-        "history": [{"iteration": h.iteration, "objective": _json_number(h.objective),
-                     "j_vc": _json_number(h.j_vc), "j_tr": _json_number(h.j_tr),
+        "history": [{"iteration": h.iteration, "objective": finite_or_none(h.objective),
+                     "j_vc": finite_or_none(h.j_vc), "j_tr": finite_or_none(h.j_tr),
                      "solver_status": h.solver_status, "discretize_s": h.discretize_s,
-                     "solve_s": h.solve_s} for h in scp.history],
+                     "solve_s": h.solve_s, "w_tr": finite_or_none(h.w_tr),
+                     "trust_region_ratio": finite_or_none(h.ratio)} for h in scp.history],
         "thesis_table_3_5": THESIS_TABLE_3_5,
         "units": "q errors [-]; omega errors [rad/s] (thesis tables print deg/s); "
                  "omega_err_* over the rate-target nodes, *_obs over the observation nodes",
@@ -274,7 +265,7 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
         plots.plot_convergence(scp, settings, args.plots / "convergence.png")
         plots.plot_solution(scp.t, scp.x, scp.u, result.task.targets, AgileImager(), args.plots)
     if args.json:
-        print(json.dumps(record))
+        print(dumps(record))
     else:
         print(f"Minimum-effort multi-target pointing, {record['n_targets']} targets in "
               f"{record['n_regions']} regions (K={record['nodes']}, {args.formulation})")
@@ -288,7 +279,9 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
         print(f"  max defect    {scp.max_defect:.2e} (quaternion error, open-loop solve_ivp)")
         print(f"  time          solve {scp.solve_s:.2f} s, compile {scp.compile_s:.2f} s, "
               f"defect check {scp.defect_s:.2f} s")
-    return 0 if scp.converged else 1
+    if not scp.converged:
+        raise ComputationFailed(f"solve pointing: not converged ({scp.status}: {scp.message})")
+    return 0
 
 
 # ----------------------------------------------------------------------------- simulate
@@ -296,12 +289,10 @@ def _reference_for(args):
     if args.reference is not None:
         t, x, u, targets = load_reference(args.reference)
         return t, x, u, targets, None
-    from baselines.scp.pointing import solve_pointing
-
-    result = solve_pointing(nodes=args.nodes, initial_rates=args.initial_rates)
+    result, _ = _solve(args)
     if result.scp.x is None:
-        raise ValueError(f"simulate pointing: the reference solve failed "
-                         f"({result.scp.status}: {result.scp.message})")
+        raise ComputationFailed(f"simulate pointing: the reference solve failed "
+                                f"({result.scp.status}: {result.scp.message})")
     return result.scp.t, result.scp.x, result.scp.u, result.task.targets, result
 
 
@@ -321,18 +312,19 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
     from baselines.lqr import vehicle_with_inertia
     from sc_envs.spacecraft import AgileImager
 
+    _check_outputs(args)
     t, x, u, targets, solved = _reference_for(args)
     vehicle = AgileImager()
     vehicle_true = vehicle_with_inertia(vehicle, args.inertia)
     sim = _simulate(args.tracker, t, x, u, targets, vehicle_true, vehicle)
     record = {
-        "scenario": args.scenario,
+        "scenario": "reference file" if args.reference is not None else _scenario_name(args),
         "tracker": args.tracker,
         "inertia": args.inertia,
         "nodes": int(t.size),
         **_metrics(sim),
-        "energy_J": _json_number(sim["energy_J"]),
-        "peak_power_W": _json_number(sim["peak_power_W"]),
+        "energy_J": finite_or_none(sim["energy_J"]),
+        "peak_power_W": finite_or_none(sim["peak_power_W"]),
         "reference_converged": None if solved is None else solved.scp.converged,
         "metric_nodes": "all nodes, against the reference trajectory",
         "thesis_table_3_6": THESIS_TABLE_3_6[args.tracker],
@@ -348,7 +340,7 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
         plots.plot_tracking(t, x, runs, targets, args.plots)
         record["comparison"] = {other: _metrics(sim_other)}
     if args.json:
-        print(json.dumps(record))
+        print(dumps(record))
     else:
         print(f"Pointing reference tracked by {args.tracker}, {args.inertia} inertia "
               f"(K={t.size})")
@@ -361,24 +353,3 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
                 print(f"  {key:14s} {record[key]:.4g} (thesis {thesis})")
         print(f"  ADCS energy    {sim['energy_J']:.1f} J")
     return 0
-
-
-def main(argv=None) -> int:
-    """``python -m baselines.pointing_cli solve|simulate [flags]``; returns the exit code."""
-    import sys
-
-    parser = argparse.ArgumentParser(prog="python -m baselines.pointing_cli")
-    commands = parser.add_subparsers(dest="command", required=True)
-    add_solve_pointing_arguments(commands.add_parser("solve", help="solve pointing"))
-    add_simulate_pointing_arguments(commands.add_parser("simulate", help="simulate pointing"))
-    args = parser.parse_args(argv)
-    run = run_solve_pointing if args.command == "solve" else run_simulate_pointing
-    try:
-        return run(args)
-    except ValueError as exc:
-        print(f"{parser.prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

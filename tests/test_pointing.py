@@ -11,6 +11,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
+from baselines.common.errors import UsageError
 from baselines.lqr import design_tvlqr, vehicle_with_inertia
 from baselines.pointing_cli import (
     POINTING_TVLQR_WEIGHTS,
@@ -67,7 +68,7 @@ def test_short_window_meets_the_acceptance(short_solution):
 def test_initial_guess_is_slerp_through_the_aligned_targets(scenario):
     schedule = build_schedule(scenario)
     task = task_from_schedule(scenario, schedule, VEHICLE, SHORT)
-    guess = PointingProblem(VEHICLE, task).initial_guess()
+    guess = PointingProblem(VEHICLE, task, initial_rates="zero").initial_guess()
     mask = task.targets.q_mask
     np.testing.assert_allclose(guess.x[0, :4], task.x_initial[:4], atol=1e-12)
     np.testing.assert_allclose(guess.x[mask, :4], task.targets.q_desired[mask], atol=1e-12)
@@ -98,11 +99,14 @@ def test_slerp_rate_guess_is_kinematically_consistent(scenario):
 
 
 def test_slerp_rate_guess_converges_to_the_same_plan(short_solution):
-    r = solve_pointing(nodes=SHORT, initial_rates="slerp")
-    assert r.converged and r.scp.iterations <= short_solution.scp.iterations
-    assert r.metrics["q_err_max"] <= 0.01
-    assert r.metrics["omega_err_avg"] == pytest.approx(short_solution.metrics["omega_err_avg"],
-                                                       rel=0.05)
+    """The default (slerp-rate) guess and the thesis' zero-rate guess reach plans with the
+    same schedule errors; the consistent guess needs no more iterations."""
+    thesis = solve_pointing(nodes=SHORT, initial_rates="zero")
+    assert thesis.converged, thesis.scp.message
+    assert short_solution.scp.iterations <= thesis.scp.iterations
+    assert thesis.metrics["q_err_max"] <= 0.01 and thesis.metrics["q_err_avg"] <= 0.002
+    assert short_solution.metrics["omega_err_avg"] == pytest.approx(
+        thesis.metrics["omega_err_avg"], rel=0.05)
 
 
 def test_task_alignment_flips_hemisphere_and_keeps_metrics(scenario, short_solution):
@@ -226,7 +230,7 @@ def test_cli_solve_then_simulate_json(tmp_path, capsys):
 def test_cli_rejects_an_unreadable_reference(tmp_path):
     bad = tmp_path / "bad.npz"
     bad.write_text("not a reference")
-    with pytest.raises(ValueError, match="cannot read reference"):
+    with pytest.raises(UsageError, match="--reference: cannot read"):
         run_simulate_pointing(_cli(add_simulate_pointing_arguments,
                                    ["--tracker", "lqr", "--reference", str(bad)]))
 
@@ -237,14 +241,33 @@ def default_solution():
     return solve_pointing()
 
 
-@pytest.mark.slow
-def test_default_scenario_meets_table_3_5(default_solution):
-    r = default_solution
+@pytest.fixture(scope="module")
+def default_solution_thesis_guess():
+    return solve_pointing(initial_rates="zero")
+
+
+def _assert_table_3_5(r):
     assert r.converged, r.scp.message
     assert r.task.nodes == 601 and r.task.t_f_s == 600.0
     assert r.metrics["q_err_max"] <= 0.01 and r.metrics["q_err_avg"] <= 0.002
     _assert_within_bounds(r.x, r.u)
     assert r.scp.max_defect <= 1e-3  # open loop, nominal inertia, solve_ivp rtol 1e-10
+
+
+@pytest.mark.slow
+def test_default_scenario_meets_table_3_5(default_solution):
+    _assert_table_3_5(default_solution)
+
+
+@pytest.mark.slow
+def test_default_scenario_meets_table_3_5_from_the_thesis_zero_rate_guess(
+        default_solution_thesis_guess):
+    """The thesis' own guess (slerp attitudes, zero rates): its first subproblem is the one
+    that stopped QOCO at its iteration limit and Clarabel with InsufficientProgress before
+    the subproblem's objective was scaled (``PTRSettings.objective_scale``)."""
+    r = default_solution_thesis_guess
+    _assert_table_3_5(r)
+    assert r.scp.history[0].solver_status.startswith("optimal")
 
 
 @pytest.mark.slow

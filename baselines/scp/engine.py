@@ -78,9 +78,12 @@ class PTRSettings:
             Clarabel with InsufficientProgress; scaled by 1e-5 QOCO solves it in ~40
             iterations. w_vc alone is not scaled away: c w_vc ≈ 1 raised the virtual-control
             floor a double integrator's J_vc test meets (2.141) 25-fold.
-        trust_region_update: "adaptive" (the ratio test of ``baselines.scp.trust_region``;
-            identical to Algorithm 1 while the model predicts well) or "fixed" (w_tr constant,
-            Algorithm 1 as written).
+        trust_region_update: "fixed" (default: w_tr constant, Algorithm 1 as written) or
+            "adaptive" (the ratio test of ``baselines.scp.trust_region``, identical to
+            Algorithm 1 while the model predicts well). Adaptive breaks the 2-cycles of large
+            non-principal slews; on the orbit raise, where the subproblem trades virtual
+            control against σ, its ratios stay negative and it stalled a transfer that
+            Algorithm 1 converges in 7 iterations, so each problem chooses.
         trust_region_max_factor: cap of the adaptive w_tr as a multiple of ``w_tr``.
         compute_defect: propagate the final input open loop with solve_ivp (``max_defect``),
             through ``problem.defect_dynamics`` if the problem has it, else ``dynamics``.
@@ -99,7 +102,7 @@ class PTRSettings:
     solver_options: dict[str, Any] | None = None
     fallback_solver_options: dict[str, Any] | None = None
     objective_scale: float | None = None
-    trust_region_update: str = "adaptive"
+    trust_region_update: str = "fixed"
     trust_region_max_factor: float = 1e3
     compute_defect: bool = True
     defect_rtol: float = 1e-10

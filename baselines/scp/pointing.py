@@ -41,10 +41,14 @@ Choices where the thesis is silent:
       subproblem. cvxpy's DPP compile of these cones is made affordable by
       ``soc_restructure_by_row_permutation`` (K = 121: 34.6 s and 6.7 GB without it, 0.8 s
       and 0.16 GB with it; K = 601: 2-4 s, 0.25 GB).
-    * The thesis' initial guess (zero rates) makes the first subproblem hard for the
-      interior-point solvers (QOCO stalls; Clarabel needs ~70 iterations);
-      ``initial_rates="slerp"`` gives the guess the slerp's own rates and converges in 2 PTR
-      iterations instead of 4 on the default scenario, with the same plan metrics.
+    * Initial guess. The thesis' (slerp attitudes at zero rate, ``initial_rates="zero"``)
+      violates the dynamics by up to 1.8e-2 a step, so its first subproblem leans on the
+      virtual controls; with the engine's objective scaling it converges (default scenario:
+      4 PTR iterations; 40 of 40 seeded random tasks, 3-6 iterations). The default,
+      ``"slerp"``, gives the guess the slerp's own body rates (kinematically consistent,
+      (2.69)) and converges in 2-3 iterations (40 of 40 random tasks) to plans that meet the
+      same Table 3.5 tolerances: the better method, and what ``solve pointing`` and the
+      ``scp-*`` policies use.
 
 Notation:
     x = [q (4), ω (3), ρ_r (n_r)], u = τ_r (n_r)      state and input (3.1)-(3.2)
@@ -55,7 +59,6 @@ Notation:
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -64,8 +67,13 @@ import numpy as np
 from baselines.scp.adcs_power import update_wheel_power, wheel_power_constraints
 from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, solve_ptr
+from baselines.scp.pointing_task import (
+    PointingTask,
+    nadir_attitude_quat,
+    schedule_metrics,
+    task_from_schedule,
+)
 from baselines.scp.subproblem import Scaling, SubproblemVariables
-from baselines.tracking import tracking_metrics
 from sc_envs.dynamics.attitude import (
     OMEGA_SLICE,
     RHO_START,
@@ -83,10 +91,9 @@ from sc_envs.dynamics.quaternion import (
     quat_left_matrix,
     quat_multiply,
     quat_to_rotation_matrix,
-    rotation_matrix_to_quat,
     slerp,
 )
-from sc_envs.scenarios.earth_observation import EarthObservationPass, pointing_frame
+from sc_envs.scenarios.earth_observation import EarthObservationPass
 from sc_envs.scenarios.pointing_schedule import (
     NodeTargets,
     PointingSchedule,
@@ -107,12 +114,16 @@ __all__ = [
     "task_from_schedule",
 ]
 
-#: Table 3.3, Min-Error Mult-Pt row: N_max 20, w_vc 1e5, w_tr 1e-1, ε_vc 1e-3, ε_tr 1e-4.
-#: Solver tolerances are the engine's (derived from ε_vc and the objective scale 1/γ, see
-#: ``PTRSettings``): with the objective scaled, the exact attitude penalty's cones at their
-#: apex no longer need loosened tolerances or an early hand-over to Clarabel.
+#: Table 3.3, Min-Error Mult-Pt row (N_max 20, w_vc 1e5, w_tr 1e-1, ε_vc 1e-3), with ε_tr
+#: tightened from 1e-4 to 1e-5: at 1e-4 the slerp-rate guess stops after 2 iterations with a
+#: last step (J_tr 9e-5) whose second-order dynamics error, accumulated over the 600 s
+#: window, leaves an open-loop defect of 4.5e-3 (quaternion error); at 1e-5 it takes 4
+#: iterations, the defect is 4.7e-6 and the plan uses 211 J instead of 212 J (default
+#: scenario, measured). Solver tolerances are the engine's (derived from ε_vc and the
+#: objective scale 1/γ, see ``PTRSettings``): with the objective scaled, the exact attitude
+#: penalty's cones at their apex need neither loosened tolerances nor an early hand-over.
 POINTING_SETTINGS = PTRSettings(max_iterations=20, w_vc=1e5, w_tr=1e-1, eps_vc=1e-3,
-                                eps_tr=1e-4)
+                                eps_tr=1e-5)
 _FORMULATIONS = ("penalty", "constraint")
 _GAMMA_ON = ("attitude", "rate")
 
@@ -123,79 +134,6 @@ def designer_scaling(vehicle: AgileImager) -> Scaling:
     n_r, m0 = vehicle.n_wheels, vehicle.mass_kg
     x_scale = np.concatenate([np.ones(7), np.full(n_r, m0)])
     return Scaling(x_scale, np.zeros(7 + n_r), np.full(n_r, m0), np.zeros(n_r), 1.0)
-
-
-def nadir_attitude_quat(scenario: EarthObservationPass, node: int = 0) -> np.ndarray:
-    """Pointing attitude at the sub-satellite point at a node, scalar-last quaternion (4,)."""
-    r, v = scenario.r_eci_m[node], scenario.v_eci_m_s[node]
-    nadir = r * (1.0 - scenario.geometry.altitude_m / np.linalg.norm(r))
-    return rotation_matrix_to_quat(pointing_frame(r, v, nadir))
-
-
-@dataclass(frozen=True, eq=False)
-class PointingTask:
-    """One instance of the OCP: targets on the node grid, initial state and final time.
-
-    Attributes:
-        targets: ``NodeTargets`` on K nodes (q̄ sign-aligned by ``PointingTask.aligned``).
-        x_initial: initial state [q, ω, ρ_r], shape (7 + n_r,) [-, rad/s, N m s].
-        t_f_s: fixed final time t_f [s]; nodes are t_k = k t_f / (K-1).
-    """
-
-    targets: NodeTargets
-    x_initial: np.ndarray
-    t_f_s: float
-
-    @property
-    def nodes(self) -> int:
-        return int(self.targets.q_mask.size)
-
-    @classmethod
-    def aligned(cls, targets: NodeTargets, x_initial, t_f_s: float) -> PointingTask:
-        """Validate and sign-align each q̄_k (k ∈ 𝕂_q) with the previous target (q_initial
-        first), so that slerp and the penalty take the short way between targets."""
-        x_initial = np.asarray(x_initial, dtype=np.float64)
-        q_des = np.array(targets.q_desired, dtype=np.float64)
-        q_mask = np.asarray(targets.q_mask, dtype=bool)
-        n_nodes = q_mask.size
-        if n_nodes < 3 or q_des.shape != (n_nodes, 4):
-            raise ValueError(f"PointingTask: q_desired must be (K, 4) with K >= 3, "
-                             f"got {q_des.shape}")
-        w_mask = np.asarray(targets.omega_mask, dtype=bool)
-        w_des = np.asarray(targets.omega_desired, dtype=np.float64)
-        if w_mask.shape != (n_nodes,) or w_des.shape != (n_nodes, 3):
-            raise ValueError("PointingTask: omega_mask (K,) and omega_desired (K, 3) must "
-                             "match q_mask")
-        if not (np.isfinite(t_f_s) and t_f_s > 0):
-            raise ValueError(f"PointingTask: t_f_s must be positive, got {t_f_s!r}")
-        if x_initial.ndim != 1 or x_initial.size < 8:
-            raise ValueError(f"PointingTask: x_initial must be [q, ω, ρ_r], "
-                             f"got shape {x_initial.shape}")
-        prev = x_initial[:4]
-        for k in np.flatnonzero(q_mask):
-            if q_des[k] @ prev < 0:
-                q_des[k] = -q_des[k]
-            prev = q_des[k]
-        return cls(NodeTargets(q_des, q_mask, w_des, w_mask), x_initial, float(t_f_s))
-
-
-def task_from_schedule(scenario: EarthObservationPass, schedule: PointingSchedule,
-                       vehicle: AgileImager, horizon_nodes: int | None = None) -> PointingTask:
-    """The task of a schedule on the scenario's node grid (1 node a second by default).
-
-    Starts at rest at the nadir attitude of t_0 with zero wheel momenta. ``horizon_nodes``
-    keeps only the first nodes (a shorter problem with the same targets), else all of them.
-    """
-    n_nodes = scenario.geometry.n_nodes
-    horizon = n_nodes if horizon_nodes is None else int(horizon_nodes)
-    if not 3 <= horizon <= n_nodes:
-        raise ValueError(f"task_from_schedule: horizon_nodes must be in [3, {n_nodes}], "
-                         f"got {horizon_nodes!r}")
-    full = schedule.node_targets(n_nodes)
-    targets = NodeTargets(*(np.asarray(a)[:horizon] for a in dataclasses.astuple(full)))
-    x0 = np.zeros(7 + vehicle.n_wheels)
-    x0[:4] = nadir_attitude_quat(scenario)
-    return PointingTask.aligned(targets, x0, float(scenario.t_s[horizon - 1]))
 
 
 def _trapezoid_weights(n_nodes: int) -> np.ndarray:
@@ -221,8 +159,8 @@ class PointingProblem:
         power_max_W, energy_max_J: ADCS bounds (3.27)-(3.28) [W], [J], or None.
         effort_units: "designer" (ρ on ∫||τ_r / τ_r0||² dt, the thesis' scaled units) or
             "SI" (ρ on ∫||τ_r||² dt [N² m² s], 12100 times heavier for the 110 kg imager).
-        initial_rates: body rates of the initial guess, "zero" (thesis) or "slerp" (see
-            ``initial_guess``).
+        initial_rates: body rates of the initial guess, "slerp" (default) or "zero" (the
+            thesis' guess); see ``initial_guess`` and the module docstring.
     """
 
     free_final_time = False
@@ -232,7 +170,7 @@ class PointingProblem:
                  gamma_on: str = "attitude", eps_q: float = 0.01,
                  eps_omega_rad_s: float = 0.02, omega_max_rad_s: float | None = None,
                  power_max_W: float | None = None, energy_max_J: float | None = None,
-                 effort_units: str = "designer", initial_rates: str = "zero") -> None:
+                 effort_units: str = "designer", initial_rates: str = "slerp") -> None:
         if formulation not in _FORMULATIONS:
             raise ValueError(f"PointingProblem: formulation must be one of {_FORMULATIONS}, "
                              f"got {formulation!r}")
@@ -415,25 +353,6 @@ class PointingProblem:
         return np.linalg.norm(q_e - QUAT_IDENTITY, axis=1)
 
 
-def schedule_metrics(x, targets: NodeTargets) -> dict[str, float]:
-    """Errors against the schedule, implements (3.29)-(3.32) / (B.40)-(B.43).
-
-    q_e^max, q_e^avg over the observation nodes 𝕂_q (sign-invariant, as ``tracking_metrics``);
-    ω_e^max, ω_e^avg over the rate-target nodes 𝕂_ω (at and next to each observation, where
-    the schedule defines ω̄) [rad/s], and over 𝕂_q alone (``*_obs`` keys).
-    """
-    x = np.asarray(x, dtype=np.float64)
-    x_des = np.array(x)
-    x_des[:, :4] = targets.q_desired
-    x_des[:, OMEGA_SLICE] = targets.omega_desired
-    at_obs = tracking_metrics(x, x_des, targets.q_mask)
-    at_rate = tracking_metrics(x, x_des, targets.omega_mask)
-    return {"q_err_max": at_obs["q_err_max"], "q_err_avg": at_obs["q_err_avg"],
-            "omega_err_max": at_rate["omega_err_max"], "omega_err_avg": at_rate["omega_err_avg"],
-            "omega_err_max_obs": at_obs["omega_err_max"],
-            "omega_err_avg_obs": at_obs["omega_err_avg"]}
-
-
 @dataclass
 class PointingResult:
     """A solved pointing OCP: the engine's result, the instance and its metrics.
@@ -488,7 +407,7 @@ def solve_pointing(
     energy_max_J: float | None = None,
     omega_max_rad_s: float | None = None,
     effort_units: str = "designer",
-    initial_rates: str = "zero",
+    initial_rates: str = "slerp",
     settings: PTRSettings | None = None,
     vehicle: AgileImager | None = None,
     task: PointingTask | None = None,

@@ -23,9 +23,15 @@ with w_tr capped at ``max_factor`` times the nominal weight. Every step is accep
 PTR: the exact-penalty merit with w_vc = 1e5 is dominated by the second-order defect of
 early, far-from-feasible steps, and rejecting those (SCvx's rule) stalled a double
 integrator that Algorithm 1 solves in 10 iterations (measured: 20 iterations, t_f 19 % off).
-The ratio is computed only when the prediction is meaningful (Δ_pred above rounding, from the second iteration on: the guess'
-J_obj is not known). The nominal weight is the floor, so an instance on which the model
-predicts well (r > 0.25 throughout, the thesis' own cases) takes exactly Algorithm 1's steps.
+The ratio is judged only from the second iteration on (the guess' J_obj is not known) and
+only when Δ_pred exceeds ``PREDICTION_FLOOR`` (ε_vc + ε_tr). The nominal weight is the floor,
+so while the model predicts well (r >= 0.25) the iterates are exactly Algorithm 1's.
+
+Where it does not fit: on the orbit raise (Sec. 4.2, J2 and drag) the subproblem buys a
+lower σ with virtual control that stays below ε_vc; the actual merit then rises while the
+model predicts a fall, the ratios stay negative, w_tr climbs to its cap and the iterates
+creep (40 iterations, not converged, against 7 with w_tr fixed). The rule is therefore
+opt-in (``PTRSettings.trust_region_update``), chosen by the problems it helps (the slew).
 
 Convergence test. (2.141) asks J_tr = w_tr ||Δz||² <= ε_tr. With a stiffened w_tr a small
 step says less: for a locally linear model with gradient g the step is g / (2 w_tr), so
