@@ -272,10 +272,10 @@ def test_scalar_closed_loop_step_equals_column_step_bit_for_bit(saturate):
 def test_simulation_paths_agree_for_long_and_short_chains(feedback, monkeypatch):
     """N = 10 runs on the float loop, N > SCALAR_MAX_SATELLITES on numpy columns; a chain of
     10 forced onto the column path gives the same run to round-off."""
-    import baselines.passivity as passivity
+    import baselines.passivity_sim as passivity_sim
 
     short = simulate_areostationary(10, 0.5, 4, feedback=feedback, history_stride=1)
-    monkeypatch.setattr(passivity, "SCALAR_MAX_SATELLITES", 0)
+    monkeypatch.setattr(passivity_sim, "SCALAR_MAX_SATELLITES", 0)
     columns = simulate_areostationary(10, 0.5, 4, feedback=feedback, history_stride=1)
     np.testing.assert_allclose(short["history"]["states"], columns["history"]["states"],
                                rtol=1e-12, atol=1e-15)

@@ -1,6 +1,7 @@
-"""Simulation core of the areostationary phasing task (thesis Ch. 6): parameters, the Sec. 6.5
-initial-condition sampler, the sampled-data plant step, local observations, the global state
-and the per-agent reward. Pure functions on float64 arrays; the PettingZoo shell
+"""Simulation core of the areostationary phasing task (thesis Ch. 6): the sampled-data plant
+step, local observations, the global state and the per-agent reward, with the parameters, the
+Sec. 6.5 initial-condition sampler and the state checks of ``areostationary_params``
+(re-exported here). Pure functions on float64 arrays; the PettingZoo shell
 (``areostationary_phasing.py``) only converts to and from agent dictionaries.
 
 The plant is the planar simulation model (6.7) of ``sc_envs.dynamics.planar`` with the
@@ -24,16 +25,11 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from sc_envs.constants import (
-    MU_MARS_M3_S2,
-    R_AREOSTATIONARY_M,
-    SOL_S,
-)
-from sc_envs.dynamics.planar import chain_incidence_matrix, link_angles, moon_angles
+from sc_envs.constants import SOL_S
+from sc_envs.dynamics.planar import link_angles, moon_angles
 from sc_envs.dynamics.planar_chain import (
     SCALAR_MAX_SATELLITES,
     moon_accel_columns,
@@ -42,7 +38,13 @@ from sc_envs.dynamics.planar_chain import (
     rk4_columns,
     rk4_held_scalar,
 )
-from sc_envs.spacecraft import AreostationarySmallsat
+from sc_envs.envs.areostationary_params import (
+    AreostationaryParams,
+    as_real_array,
+    sample_initial_conditions,
+    validate_moon_phases,
+    validate_states,
+)
 
 __all__ = [
     "OBS_DIM",
@@ -56,6 +58,7 @@ __all__ = [
     "OBS_TIME_FRACTION",
     "AreostationaryParams",
     "ColumnThrustLaw",
+    "as_real_array",
     "global_state",
     "local_observations",
     "lost_satellite_cost",
@@ -66,6 +69,8 @@ __all__ = [
     "spacing_errors",
     "state_dim",
     "step_rewards",
+    "validate_moon_phases",
+    "validate_states",
 ]
 
 # Layout of one agent's local observation (float32 in the env, float64 here).
@@ -78,165 +83,6 @@ OBS_HAS_AHEAD = 5  # 1 if that link exists (0 for the leading end of the chain)
 OBS_HAS_BEHIND = 6  # 1 if that link exists (0 for the trailing end)
 OBS_TIME_FRACTION = 7  # t / episode_duration_s
 OBS_DIM = 8
-
-
-@dataclass(frozen=True)
-class AreostationaryParams:
-    """Parameters of the areostationary phasing task (thesis Sec. 6.5-6.6).
-
-    The thesis writes the initial conditions as ``centre ± half-width``; they are read here as
-    independent uniform distributions on [centre - half-width, centre + half-width] (a normal
-    reading would need a stated standard deviation; the thesis gives none).
-
-    Attributes:
-        n_satellites: N >= 2, satellites of the chain (thesis: 10).
-        vehicle: mass [kg] and per-axis thrust bound [N] (thesis: 100 kg, 100 mN).
-        control_step_s: h, thrust hold time per step [s].
-        n_substeps: RK4 sub-steps per control step.
-        episode_sols: episode length [sol] (thesis formation time t_f = 355 sols).
-        moons: include the Phobos and Deimos forces (6.32).
-        moon_force_per_stage: evaluate the moon force at every RK4 stage; False holds it over
-            the control step like the thrust (it changes by < 15 % of its ~1e-8 m/s^2 size in
-            600 s, i.e. < 2e-6 of the thrust authority); with held thrust too the satellites
-            are uncoupled over a step and a short chain steps per satellite in floats, about a
-            quarter of the cost of a step with the force per stage (N = 10).
-        theta0_phobos_rad, theta0_deimos_rad: moon angles at t = 0 [rad]; the thesis does not
-            state them; ``None`` draws each uniformly on [0, 2π) from the episode's generator.
-        r0_mean_m, r0_halfwidth_m: initial radius, (20 428.0 ± 0.1) km.
-        v0_mean_m_s, v0_halfwidth_m_s: initial radial speed, (0 ± 1) × 1e-8 m/s.
-        omega0_mean_rad_s, omega0_halfwidth_rad_s: initial rate, (7.0879 ± 0.0100) × 1e-5 rad/s.
-        theta0_mean_rad, theta0_halfwidth_rad: initial angle, (0 ± 5) × 1e-3 rad.
-        spacing_tolerance_rad: success tolerance on every |e_l| (thesis: 0.5 deg).
-        radius_band_m: a satellite with |r - r_d| beyond this is lost and ends the episode
-            [m] (the passivity controller of Sec. 6.5 stays within tens of km).
-        delta_v_weight_per_m_s: reward cost of 1 m/s of an agent's delta-v, in units of
-            rad·sol of spacing error.
-        radius_scale_m, radial_speed_scale_m_s, rate_scale_rad_s: observation scales.
-        state_bound: bound of the scaled observation and state entries (finite Box bounds;
-            values beyond it are clipped, far outside the operating envelope).
-        mu_m3_s2: Mars' gravitational parameter [m^3/s^2].
-        radius_desired_m: r_d [m].
-    """
-
-    n_satellites: int = 10
-    vehicle: AreostationarySmallsat = field(default_factory=AreostationarySmallsat)
-    control_step_s: float = 600.0
-    n_substeps: int = 1
-    episode_sols: float = 355.0
-    moons: bool = True
-    moon_force_per_stage: bool = False
-    theta0_phobos_rad: float | None = None
-    theta0_deimos_rad: float | None = None
-    r0_mean_m: float = 20_428.0e3
-    r0_halfwidth_m: float = 0.1e3
-    v0_mean_m_s: float = 0.0
-    v0_halfwidth_m_s: float = 1.0e-8
-    omega0_mean_rad_s: float = 7.0879e-5
-    omega0_halfwidth_rad_s: float = 0.0100e-5
-    theta0_mean_rad: float = 0.0
-    theta0_halfwidth_rad: float = 5.0e-3
-    spacing_tolerance_rad: float = math.radians(0.5)
-    radius_band_m: float = 2000.0e3
-    delta_v_weight_per_m_s: float = 0.01
-    radius_scale_m: float = 1.0e3
-    radial_speed_scale_m_s: float = 1.0
-    rate_scale_rad_s: float = 1.0e-7
-    state_bound: float = 1.0e4
-    mu_m3_s2: float = MU_MARS_M3_S2
-    radius_desired_m: float = R_AREOSTATIONARY_M
-
-    def __post_init__(self) -> None:
-        if isinstance(self.n_satellites, bool) or int(self.n_satellites) != self.n_satellites \
-                or self.n_satellites < 2:
-            raise ValueError(
-                f"AreostationaryParams.n_satellites must be an integer >= 2, "
-                f"got {self.n_satellites!r}"
-            )
-        if int(self.n_substeps) != self.n_substeps or self.n_substeps < 1:
-            raise ValueError(
-                f"AreostationaryParams.n_substeps must be an integer >= 1, got {self.n_substeps!r}"
-            )
-        for name in ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_band_m",
-                     "radius_scale_m",
-                     "radial_speed_scale_m_s", "rate_scale_rad_s", "state_bound", "mu_m3_s2",
-                     "radius_desired_m", "r0_mean_m"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"AreostationaryParams.{name} must be positive, got {value!r}")
-        for name in ("r0_halfwidth_m", "v0_halfwidth_m_s", "omega0_halfwidth_rad_s",
-                     "theta0_halfwidth_rad", "delta_v_weight_per_m_s"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(
-                    f"AreostationaryParams.{name} must be non-negative, got {value!r}"
-                )
-        for name in ("theta0_phobos_rad", "theta0_deimos_rad"):
-            value = getattr(self, name)
-            if value is not None and not np.isfinite(value):
-                raise ValueError(f"AreostationaryParams.{name} must be finite, got {value!r}")
-
-    @property
-    def n_links(self) -> int:
-        """M = N - 1 links of the chain (6.9)."""
-        return self.n_satellites - 1
-
-    @property
-    def omega_desired_rad_s(self) -> float:
-        """ω_d = sqrt(μ / r_d^3) [rad/s] (Sec. 6.5)."""
-        return math.sqrt(self.mu_m3_s2 / self.radius_desired_m**3)
-
-    @property
-    def spacing_desired_rad(self) -> float:
-        """θ_d = 2π/N [rad], the desired link angle of (6.34)."""
-        return 2.0 * math.pi / self.n_satellites
-
-    @property
-    def mass_kg(self) -> float:
-        return self.vehicle.mass_kg
-
-    @property
-    def thrust_max_N(self) -> float:
-        """Thrust bound per axis [N]; actions in [-1, 1] scale to it."""
-        return self.vehicle.thrust_max_per_axis_N
-
-    @property
-    def n_steps(self) -> int:
-        """Control steps per episode, enough to cover ``episode_sols``."""
-        return math.ceil(self.episode_sols * SOL_S / self.control_step_s - 1e-9)
-
-    @property
-    def episode_duration_s(self) -> float:
-        return self.n_steps * self.control_step_s
-
-    def incidence_matrix(self) -> np.ndarray:
-        """D (N x M) of (6.9)."""
-        return chain_incidence_matrix(self.n_satellites)
-
-
-def sample_initial_conditions(
-    params: AreostationaryParams, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
-    """Draw the Sec. 6.5 initial states and the moons' initial angles.
-
-    Args:
-        params: task parameters (uniform bounds, see ``AreostationaryParams``).
-        rng: the episode's generator (the only source of randomness).
-
-    Returns:
-        (states (N, 4) [m, m/s, rad/s, rad], moon_phases_rad (2,) [Phobos, Deimos] at t = 0).
-    """
-    n = params.n_satellites
-    centre = np.array([params.r0_mean_m, params.v0_mean_m_s, params.omega0_mean_rad_s,
-                       params.theta0_mean_rad])
-    half = np.array([params.r0_halfwidth_m, params.v0_halfwidth_m_s,
-                     params.omega0_halfwidth_rad_s, params.theta0_halfwidth_rad])
-    states = centre + half * rng.uniform(-1.0, 1.0, size=(n, 4))
-    phases = rng.uniform(0.0, 2.0 * math.pi, size=2)
-    if params.theta0_phobos_rad is not None:
-        phases[0] = params.theta0_phobos_rad
-    if params.theta0_deimos_rad is not None:
-        phases[1] = params.theta0_deimos_rad
-    return states, phases
 
 
 def moon_specific_force(

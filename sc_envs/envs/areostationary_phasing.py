@@ -4,6 +4,8 @@ and rewards live in ``areostationary_core``."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from dataclasses import fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -16,19 +18,28 @@ from sc_envs.dynamics.planar import moon_angles
 from sc_envs.envs.areostationary_core import (
     OBS_DIM,
     AreostationaryParams,
+    as_real_array,
     global_state,
     local_observations,
     lost_satellite_cost,
+    propagate_columns,
     propagate_step,
     sample_initial_conditions,
     spacing_errors,
     state_dim,
     step_rewards,
+    validate_moon_phases,
+    validate_states,
 )
 
 __all__ = ["AreostationaryPhasingEnv", "draw_constellation"]
 
 ENV_NAME = "areostationary_phasing_v0"
+_PARAM_NAMES = frozenset(f.name for f in fields(AreostationaryParams))
+_RESET_OPTIONS = ("states", "moon_phases_rad")
+#: Accepted and ignored: ``pettingzoo.test.parallel_api_test`` (1.27) checks that reset takes
+#: options by passing ``{"options": 1}``; every other unknown key is refused.
+_IGNORED_RESET_OPTIONS = ("options",)
 
 
 class AreostationaryPhasingEnv(ParallelEnv):
@@ -45,8 +56,10 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
     ## Action Space
     Per agent ``Box(-1, 1, (2,), float32)``: [radial, tangential] thrust over the per-axis bound
-    (100 mN). Finite actions outside [-1, 1] are clipped (counted in ``infos``); NaN or inf
-    raises ``ValueError``.
+    (100 mN). ``step`` takes a dict with one action per live agent (any real array-like of
+    shape (2,)). Finite actions outside [-1, 1] are clipped (counted in ``infos``); NaN or
+    inf, a wrong shape, strings or complex numbers, a missing or unknown agent, or a
+    container that is not a dict raise ``ValueError`` naming the agent.
 
     ## Observation Space
     Per agent ``Box((8,), float32)``, local information only:
@@ -65,7 +78,11 @@ class AreostationaryPhasingEnv(ParallelEnv):
     Sec. 6.5, uniform within the stated ± bounds: r = 20 428.0 ± 0.1 km, v = 0 ± 1e-8 m/s,
     ω = (7.0879 ± 0.0100) × 1e-5 rad/s, θ = 0 ± 5e-3 rad; moon angles uniform on [0, 2π)
     unless fixed by ``theta0_phobos_rad`` / ``theta0_deimos_rad``. ``reset(options=...)`` may
-    pass ``{"states": (N, 4) array, "moon_phases_rad": (2,)}``; other keys are ignored.
+    pass ``{"states": (N, 4) array, "moon_phases_rad": (2,)}`` [m, m/s, rad/s, rad] and
+    [rad]; the states must lie inside the radius band and the observation envelope
+    (``areostationary_params.validate_states``). Unknown keys, bad values and a ``seed``
+    that is not a non-negative integer raise ``ValueError`` naming them (the key
+    ``"options"``, with which PettingZoo's ``parallel_api_test`` probes reset, is ignored).
 
     ## Episode End
     Formation and station-keeping have no goal state. All agents are truncated after
@@ -85,7 +102,8 @@ class AreostationaryPhasingEnv(ParallelEnv):
     ## Arguments
     ``n_satellites=10``, ``control_step_s=600.0``, ``episode_sols=355.0``, ``moons=True``,
     ``theta0_phobos_rad=None``, ``theta0_deimos_rad=None``, ``render_mode=None`` or
-    ``"rgb_array"``, and any other ``AreostationaryParams`` field as a keyword.
+    ``"rgb_array"``, and any other ``AreostationaryParams`` field as a keyword; an unknown
+    keyword or a bad value raises ``ValueError`` naming it.
     ``reference_problem()`` returns the ``AreostationaryParams`` a model-based controller needs.
 
     ## Version History
@@ -108,6 +126,10 @@ class AreostationaryPhasingEnv(ParallelEnv):
             raise ValueError(f"{ENV_NAME}: render_mode must be None or 'rgb_array', "
                              f"got {render_mode!r}")
         self.render_mode = render_mode
+        unknown = sorted(set(param_kwargs) - _PARAM_NAMES)
+        if unknown:
+            raise ValueError(f"{ENV_NAME}: unknown option(s) {unknown}; allowed: render_mode "
+                             f"and the AreostationaryParams fields {sorted(_PARAM_NAMES)}")
         self.params = AreostationaryParams(**param_kwargs)
         self.max_cycles = self.params.n_steps
         n = self.params.n_satellites
@@ -156,17 +178,19 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
     # --- API ----------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
+        states_option, phases_option = self._reset_options(options)
         if seed is not None:
-            self.np_random, self.np_random_seed = seeding.np_random(seed)
+            if isinstance(seed, bool | np.bool_) or not isinstance(seed, int | np.integer) \
+                    or seed < 0:
+                raise ValueError(f"{ENV_NAME}.reset: seed must be None or an integer >= 0, "
+                                 f"got {seed!r}")
+            self.np_random, self.np_random_seed = seeding.np_random(int(seed))
+        # drawn even when options replace them, so the generator advances the same way
         states, phases = sample_initial_conditions(self.params, self.np_random)
-        options = options or {}
-        if "states" in options:
-            states = np.array(options["states"], dtype=np.float64)
-            if states.shape != (self.params.n_satellites, 4) or not np.all(np.isfinite(states)):
-                raise ValueError(f"{ENV_NAME}: options['states'] must be a finite "
-                                 f"({self.params.n_satellites}, 4) array, got {states.shape}")
-        if "moon_phases_rad" in options:
-            phases = np.array(options["moon_phases_rad"], dtype=np.float64).reshape(2)
+        if states_option is not None:
+            states = states_option
+        if phases_option is not None:
+            phases = phases_option
         self._states, self._moon_phases = states, phases
         self._t_s = 0.0
         self._step_count = 0
@@ -190,13 +214,23 @@ class AreostationaryPhasingEnv(ParallelEnv):
         scaled = np.minimum(np.maximum(action, -1.0), 1.0) if any(clipped) else action
         thrust = scaled * params.thrust_max_N
         self._n_clipped = [n + c for n, c in zip(self._n_clipped, clipped)]
-        states = propagate_step(params, self._states, thrust, self._t_s, self._moon_phases)
+        try:
+            states = propagate_step(params, self._states, thrust, self._t_s, self._moon_phases)
+        except (ArithmeticError, ValueError):  # the float path on a degenerate state
+            with np.errstate(all="ignore"):
+                states = propagate_columns(params, self._states.T.copy(),
+                                           (thrust[:, 0], thrust[:, 1]), self._t_s,
+                                           self._moon_phases).T.copy()
         self._step_count += 1
         self._t_s = self._step_count * params.control_step_s
         # a sum is finite iff every entry is, short of overflow, which the exact check catches
         if not math.isfinite(states.sum()) and not np.isfinite(states).all():
-            raise FloatingPointError(f"{ENV_NAME}: non-finite satellite state at "
-                                     f"t = {self._t_s} s")
+            # Validated parameters, states and actions keep a step finite; should one still
+            # blow up, its satellites are lost: kept at their last state, moved outside the
+            # radius band, so the episode ends (below) with finite observations and rewards.
+            blown = ~np.isfinite(states).all(axis=1)
+            states[blown] = self._states[blown]
+            states[blown, 0] = params.radius_desired_m + 2.0 * params.radius_band_m
         self._states = states
         abs_thrust = np.abs(thrust)
         self._abs_thrust_sum += abs_thrust
@@ -258,20 +292,48 @@ class AreostationaryPhasingEnv(ParallelEnv):
         # agents are always all possible agents in order while the episode runs
         return dict(zip(self.agents, obs))
 
-    def _action_array(self, actions: dict) -> tuple[np.ndarray, list[bool]]:
+    def _reset_options(self, options) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Checked ``reset`` options: (states or None, moon phases or None)."""
+        if options is None:
+            return None, None
+        if not isinstance(options, Mapping):
+            raise ValueError(f"{ENV_NAME}.reset: options must be a dict or None, got "
+                             f"{type(options).__name__}")
+        unknown = sorted(map(str, set(options) - set(_RESET_OPTIONS)
+                             - set(_IGNORED_RESET_OPTIONS)))
+        if unknown:
+            raise ValueError(f"{ENV_NAME}.reset: unknown option(s) {unknown}; allowed: "
+                             f"{list(_RESET_OPTIONS)}")
+        states = phases = None
+        if "states" in options:
+            states = validate_states(self.params, options["states"],
+                                     f"{ENV_NAME}.reset: options['states']")
+        if "moon_phases_rad" in options:
+            phases = validate_moon_phases(options["moon_phases_rad"],
+                                          f"{ENV_NAME}.reset: options['moon_phases_rad']")
+        return states, phases
+
+    def _action_array(self, actions) -> tuple[np.ndarray, list[bool]]:
         """(N, 2) float64 actions in agent order and, per agent, whether |a| > 1 anywhere."""
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"{ENV_NAME}: actions must be a dict {{agent: action}}, got "
+                             f"{type(actions).__name__}")
         if actions.keys() != self._agent_set:
             missing = [a for a in self.agents if a not in actions]
             extra = [a for a in actions if a not in self.agents]
             raise ValueError(f"{ENV_NAME}: actions must have one entry per live agent; "
                              f"missing {missing}, unexpected {extra}")
-        try:
-            out = np.array([actions[a] for a in self.possible_agents], dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{ENV_NAME}: every action must be a length-2 array ({exc})") from exc
-        if out.shape != (self.params.n_satellites, 2):
-            raise ValueError(f"{ENV_NAME}: every action must have shape (2,), got "
-                             f"{[np.shape(actions[a]) for a in self.possible_agents]}")
+        values = [actions[a] for a in self.possible_agents]
+        for i, value in enumerate(values):
+            # arrays of real numbers pass as they are; anything else is converted or refused
+            if type(value) is not np.ndarray or value.dtype.kind not in "fiub":
+                values[i] = as_real_array(value, f"{ENV_NAME}: action of "
+                                                 f"{self.possible_agents[i]}")
+        for agent, value in zip(self.possible_agents, values):
+            if value.shape != (2,):
+                raise ValueError(f"{ENV_NAME}: action of {agent} must have shape (2,) "
+                                 f"[radial, tangential], got {value.shape}")
+        out = np.array(values, dtype=np.float64)
         # the row maximum of |a| is NaN or inf iff the row has a non-finite entry
         peak = np.abs(out).max(axis=1).tolist()
         if not math.isfinite(sum(peak)):
