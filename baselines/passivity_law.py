@@ -172,9 +172,10 @@ def gains_for_constellation(
       large N (the count is floored at one time constant where A <= e ε).
     * The decay (c, t_f) is kept: along it the end satellites' |u| falls like
       θ_d/sqrt(π ∫g dt) (diffusion of a uniform error on a chain with fixed ends), so the
-      peak radial command is ~ 2 m ω_d r_d θ_d sqrt(c g(k̲_c)/(π κ t_f)) with κ = O(1); with
-      the floor above θ_d^2 g(k̲_c) ∝ ln(A/ε) θ_d^2/λ_1 ~ 4 ln(A/ε) varies by < 30 % over
-      N = 3..50, so the peak stays near its N = 10 value (0.09 N measured at N = 10).
+      peak radial command is ~ 2 m ω_d r_d θ_d sqrt(c g(k̲_c)/(π κ t_f)), κ = O(1) (2.5 fits
+      N = 10). With the floor above, θ_d^2 g(k̲_c) ∝ ln(A/ε) θ_d^2/λ_1 ~ 4 ln(A/ε), and the
+      estimate moves by -20 % to +15 % from its N = 10 value over N = 3..50 (measured:
+      79-91 mN for N = 3..20 against 90 mN at N = 10; 62 mN at N = 2).
     * Condition (6.20): (6.35) with k̄_c >= k̲_c > 0 and c > 0 is non-increasing and bounded
       below by k̲_c > 0. The rule gives k̄_c/k̲_c = 100 (10/N) Λ(10)/Λ(N), Λ = λ_1/ln(A/ε),
       which is 32 at N = 2 and grows with N (Λ(N) ~ π^2/(N^2 ln) decreases faster than 1/N),
@@ -182,7 +183,13 @@ def gains_for_constellation(
       base for which it would not.
 
     The reduction is an estimate; what it promises (0.5 deg within 355 sols, commanded
-    radial thrust under 100 mN) is measured for N = 2..50 by ``baselines.passivity_table``.
+    radial thrust under 100 mN) is measured for N = 2..20, seeds 0-2, by
+    ``baselines.passivity_table`` (295-315 sols, radial command <= 92 mN); N = 30 and 50
+    reach the tolerance at 318 and 322 sols (seed 0). The tangential command at t = 0,
+    m k_ω |ω_i(0) - ω_d| + m r_d θ_d/k̄_c, is set by the Sec. 6.5 rate spread (up to 105 mN
+    with the thesis' k_ω at any N) and is clipped; the radial law does not depend on the
+    tangential thrust, so that clip only slows the rate loop (every seed-0 row of the table
+    clips it at t = 0 and converges).
 
     Args:
         n_satellites: N >= 2.

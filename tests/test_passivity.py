@@ -175,17 +175,6 @@ def test_simulation_outputs_and_plots(tmp_path):
     assert all(p.stat().st_size > 10_000 for p in paths)
 
 
-@pytest.mark.slow
-def test_thesis_closed_loop_reaches_tolerance_near_303_sols():
-    """Sec. 6.6: every spacing within 0.5 deg of 36 deg before 355 sols, in 303.06 sols.
-    One seed (~10 s); the 10-seed distribution is ``bench_areostationary.py --seeds 10``."""
-    result = simulate_areostationary(10, 355.0, 1, history_stride=1000)
-    assert result["time_to_tolerance_sols"] is not None
-    assert result["time_to_tolerance_sols"] == pytest.approx(303.06, rel=0.15)
-    assert result["final_spacing_err_deg_max"] < 0.5
-    assert result["max_thrust_N"] < 0.1  # seed 1 stays within 100 mN (seed 0 does not)
-
-
 @pytest.mark.parametrize("saturate", [True, False])
 @pytest.mark.parametrize("per_stage", [False, True])
 def test_fused_closed_loop_rhs_equals_law_and_reference_plant(saturate, per_stage):

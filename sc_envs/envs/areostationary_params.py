@@ -173,35 +173,40 @@ class AreostationaryParams:
         self._check_geometry(fail)
 
     def _check_geometry(self, fail) -> None:
+        """Coupled checks; each message names every field it involves."""
         period_s = 2.0 * math.pi / self.omega_desired_rad_s
         max_step_s = MAX_STEP_FRACTION_OF_PERIOD * period_s
         if self.control_step_s / self.n_substeps > max_step_s:
-            fail("control_step_s", f"be at most {max_step_s:.4g} s per RK4 sub-step "
-                 f"(1/25 of the {period_s:.6g} s orbit) with n_substeps = {self.n_substeps}")
+            fail("control_step_s", f"give an RK4 sub-step control_step_s / n_substeps "
+                 f"(n_substeps = {self.n_substeps}) of at most 1/25 of the orbit period "
+                 f"2π sqrt(radius_desired_m^3 / mu_m3_s2) = {period_s:.6g} s, i.e. "
+                 f"{max_step_s:.4g} s")
         r_d, band = self.radius_desired_m, self.radius_band_m
+        where = f"radius_desired_m ± radius_band_m = {r_d - band:.6g}..{r_d + band:.6g} m"
         if r_d - band <= R_MARS_M:
-            fail("radius_band_m", f"keep r_d - band above Mars' radius {R_MARS_M:g} m "
-                 f"(r_d = {r_d:g} m)")
+            fail("radius_band_m", f"keep {where} above Mars' radius {R_MARS_M:g} m")
         if self.moons:
             for moon, r_p in (("Phobos", R_PHOBOS_ORBIT_M), ("Deimos", R_DEIMOS_ORBIT_M)):
                 if r_d - band <= r_p <= r_d + band:
-                    fail("radius_band_m", f"not contain {moon}'s orbit radius {r_p:g} m "
-                         f"(band {r_d - band:g}..{r_d + band:g} m)")
+                    fail("radius_band_m", f"keep {where} clear of {moon}'s orbit radius "
+                         f"{r_p:g} m while moons=True")
         if abs(self.r0_mean_m - r_d) + self.r0_halfwidth_m > band:
             fail("r0_mean_m", f"lie with ± r0_halfwidth_m ({self.r0_halfwidth_m:g} m) inside "
-                 f"the radius band r_d ± {band:g} m")
+                 f"the band {where}")
         speed_max = self.state_bound * self.radial_speed_scale_m_s
         if abs(self.v0_mean_m_s) + self.v0_halfwidth_m_s > speed_max:
-            fail("v0_mean_m_s", f"lie with ± v0_halfwidth_m_s within ±{speed_max:g} m/s "
-                 "(state_bound radial_speed_scale_m_s)")
+            fail("v0_mean_m_s", f"lie with ± v0_halfwidth_m_s ({self.v0_halfwidth_m_s:g}) "
+                 f"within ± state_bound radial_speed_scale_m_s = ±{speed_max:g} m/s")
         rate_max = self.state_bound * self.rate_scale_rad_s
         if abs(self.omega0_mean_rad_s - self.omega_desired_rad_s) \
                 + self.omega0_halfwidth_rad_s > rate_max:
-            fail("omega0_mean_rad_s", f"lie with ± omega0_halfwidth_rad_s within "
-                 f"ω_d ± {rate_max:g} rad/s (state_bound rate_scale_rad_s)")
+            fail("omega0_mean_rad_s", f"lie with ± omega0_halfwidth_rad_s "
+                 f"({self.omega0_halfwidth_rad_s:g}) within ω_d ± state_bound rate_scale_rad_s "
+                 f"= {self.omega_desired_rad_s:.6g} ± {rate_max:g} rad/s (ω_d from "
+                 f"mu_m3_s2 and radius_desired_m)")
         if abs(self.theta0_mean_rad) + self.theta0_halfwidth_rad > MAX_ABS_ANGLE_RAD:
-            fail("theta0_mean_rad", f"lie with ± theta0_halfwidth_rad within "
-                 f"±{MAX_ABS_ANGLE_RAD:g} rad")
+            fail("theta0_mean_rad", f"lie with ± theta0_halfwidth_rad "
+                 f"({self.theta0_halfwidth_rad:g}) within ±{MAX_ABS_ANGLE_RAD:g} rad")
 
     @property
     def n_links(self) -> int:
