@@ -2,7 +2,8 @@
 
 Measures (N = 10 satellites, 600 s control step):
 - joint steps per second of ``areostationary_phasing_v0.parallel_env`` with random actions,
-  with and without the moons (target >= 5000 /s);
+  with and without the moons (target >= 5000 /s; the env is reset when random thrust has
+  pushed a satellite out of the radius band and ended the episode);
 - wall time of a full 355-sol passivity episode (target <= 20 s): the thesis' continuous-time
   closed loop (``simulate_areostationary``), the sampled-data loop on the core, and the
   ParallelEnv driven by ``PassivityTeam``;
@@ -42,8 +43,13 @@ def env_steps_per_second(moons: bool, repeats: int) -> dict:
     actions = [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.possible_agents}
                for _ in range(STEPS_PER_SAMPLE)]
 
+    resets = [0]
+
     def block() -> None:
         for act in actions:
+            if not env.agents:  # random thrust loses a satellite after ~1700 steps
+                env.reset()
+                resets[0] += 1
             env.step(act)
 
     block()  # warm-up
@@ -54,6 +60,7 @@ def env_steps_per_second(moons: bool, repeats: int) -> dict:
     # process CPU time: what the env costs without waiting for a core on a shared machine
     timing["cpu_joint_steps_per_s"] = STEPS_PER_SAMPLE / cpu_s
     timing["target_joint_steps_per_s"] = TARGET_STEPS_PER_S
+    timing["episode_resets_in_loop"] = resets[0]
     return timing
 
 
