@@ -178,8 +178,11 @@ def _run_scalar(params, gains, states, phases, feedback, saturate):
         # float arithmetic of a diverged state: r = 0 (ZeroDivisionError), cos(inf)
         # ("math domain error"), an overflowing power; the rows before it are kept
         bad = _first_bad_step(x_hist[checked:k + 1], r_d, band)
-        bad_step = k + 1 if bad is None else checked + bad
-        x_hist[bad_step] = np.nan  # not computed: reported as non-finite
+        if bad is None:
+            bad_step = k + 1
+            x_hist[bad_step] = np.nan  # not computed: reported as non-finite
+        else:
+            bad_step = checked + bad
         with np.errstate(all="ignore"):  # the step's own command, in case it was not stored
             thrust_hist[bad_step - 1] = thrust_from_states(x_hist[bad_step - 1],
                                                            (bad_step - 1) * dt, params, gains)
