@@ -5,7 +5,6 @@ work; strict JSON (no NaN or Infinity tokens), never a traceback."""
 from __future__ import annotations
 
 import json
-import time
 
 import pytest
 
@@ -41,14 +40,18 @@ def _run(argv, capsys):
     (["--plots", "{file}"], "is a file"),
     (["--plots", "{file}/figures"], "which is a file"),
 ])
-def test_usage_errors_are_refused_up_front(argv, expected, capsys, tmp_path):
+def test_usage_errors_are_refused_up_front(argv, expected, capsys, tmp_path, monkeypatch):
+    import baselines.passivity_sim
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the simulation started before the usage error was found")
+
+    monkeypatch.setattr(baselines.passivity_sim, "simulate_areostationary", no_work)
     file = tmp_path / "taken"
     file.write_text("not a directory")
     argv = [a.replace("{file}", str(file)) for a in argv]
-    started = time.perf_counter()
     code, out, err = _run(argv, capsys)
     assert code == 2
-    assert time.perf_counter() - started < 5.0  # refused before any simulation
     assert out == "" and "\n" not in err and expected in err
     assert err.startswith("sc-baselines") and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
