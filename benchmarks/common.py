@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import statistics
-import tempfile
 import time
 from collections.abc import Callable
 from importlib import metadata
@@ -56,16 +54,7 @@ def machine_info() -> dict:
 
 
 def write_json_atomic(path: Path, record: dict) -> Path:
-    """Write ``record`` as JSON to ``path`` via a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(record, fh, indent=2, sort_keys=True)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return path
+    """Write ``record`` as strict JSON (non-finite numbers as null) to ``path`` atomically."""
+    from baselines.common.jsonio import atomic_write, dumps
+
+    return atomic_write(path, dumps(record, indent=2, sort_keys=True) + "\n")

@@ -1,6 +1,6 @@
 """A memory fix for cvxpy's DPP compile of parametrised problems with second-order cones.
 
-DESIGN.md Sec. 6 records the symptom: K = 200 took 6 GB to compile, K = 601 asked for
+The symptom, measured on the pointing problem: K = 200 took 6 GB to compile, K = 601 asked for
 26 GiB. The cause (found on the pointing problem) is one sparse product; this module replaces
 it by an identical row selection for the duration of a ``with`` block. The engine applies it
 around every PTR solve, so any problem module with cones benefits.
@@ -31,7 +31,7 @@ def soc_restructure_by_row_permutation():
     cvxpy (1.9) reorders the rows of each SOC block of its parameter tensor by multiplying
     with a 0/1 "spacing" matrix, on the tensor reshaped to (rows, (n_vars+1)(n_params+1));
     scipy's sparse product allocates work arrays of that column count, which is what made
-    K = 200 take 6 GB and K = 601 ask for 26 GiB (DESIGN.md Sec. 6). The spacing matrix of
+    K = 200 take 6 GB and K = 601 ask for 26 GiB (see the module docstring). The spacing matrix of
     an SOC block is a permutation, so the product is a row selection, O(nnz) in memory.
     Within this context ``as_linear_operator`` turns permutation matrices into that row
     selection (identical result, ``tests/test_pointing.py``) and leaves every other operator

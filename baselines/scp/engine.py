@@ -372,7 +372,7 @@ def solve_ptr(problem: SCPProblem, settings: PTRSettings | None = None) -> SCPRe
         reported through ``status`` and ``message``, not raised.
     """
     # cvxpy's DPP compile of cones grows with (variables x parameters) without this fix
-    # (DESIGN.md Sec. 6); with it the compile is O(nnz). Identical problem data either way.
+    # (``cvxpy_compile``); with it the compile is O(nnz). Identical problem data either way.
     with soc_restructure_by_row_permutation():
         return _solve_ptr(problem, settings or PTRSettings())
 
