@@ -1,6 +1,7 @@
 """``sc-baselines bench``: the benchmark suite, evaluated and reported.
 
-    sc-baselines bench [--suite FILE.yaml] [--quick] [--out DIR] [--resume] [--jobs J]
+    sc-baselines bench [--suite FILE.yaml] [--quick] [--out DIR] [--resume|--force]
+                       [--jobs J] [--strict]
 
 The suite (default: ``baselines/bench_suite.yml``, shipped with the package; its header
 documents the format) lists environments, each with policies, episodes and the metrics to
@@ -11,9 +12,18 @@ load. DIR defaults to ``results/bench/<UTC timestamp>``.
 
 ``--resume`` skips a run whose directory holds a complete evaluation (``summary.json``,
 written last) made with the same env, policy, seeds and keyword arguments; without
-``--out`` it resumes the most recent directory under ``results/bench``. ``--quick`` applies
-each entry's ``quick`` overrides and drops policies marked ``quick: false``. A policy that
-does not apply yet (planner or env module missing) is listed as unavailable, not run.
+``--out`` it resumes the most recent directory under ``results/bench``. A DIR that is not
+empty is refused unless ``--resume`` or ``--force`` (run everything again over it) is given.
+``--quick`` applies each entry's ``quick`` overrides and drops policies marked
+``quick: false``. A policy whose planner or env module is not installed yet is listed as
+unavailable, not run.
+
+Before any training or evaluation the suite is checked (``baselines.bench_validation``):
+an unknown env, an unknown policy or one that does not apply to its env, an unknown key, a
+value of the wrong type, a bad env or policy keyword argument, an unusable ``--out``: exit
+2 with one line naming the entry. Then every run is made; exit 1 (one line naming the runs)
+if a training or an evaluation failed or had errored episodes, or, with ``--strict``, if a
+planning policy's plan failed; the report is written in every case.
 
 A policy item ``{train: ppo, timesteps: N, seeds: [...]}`` trains an agent per seed (a
 ``python -m training.train`` subprocess) and evaluates it as ``sb3:<model.zip>``, the same
@@ -29,7 +39,6 @@ import re
 import sys
 import time
 from dataclasses import asdict, dataclass, field
-from importlib import resources
 from pathlib import Path
 
 from baselines.bench_training import (
@@ -37,25 +46,28 @@ from baselines.bench_training import (
     expand_training_item,
     train_all,
     training_unavailable,
-    validate_training_item,
 )
-from baselines.evaluate import evaluate, git_revision, write_atomic
+from baselines.bench_validation import check_runs, load_suite, validate_suite
+from baselines.common.argtypes import int_at_least
+from baselines.common.errors import ComputationFailed, UsageError, one_line
+from baselines.common.jsonio import write_json
+from baselines.common.preflight import check_memory, check_output_dir
+from baselines.evaluate import EPISODE_BYTES, WORKER_BYTES, evaluate
+from baselines.evaluate_records import git_revision
 from baselines.policies import available_policies, env_available, resolve_env_id
 
-__all__ = ["BenchRun", "add_bench_arguments", "load_suite", "plan_runs", "run_bench",
-           "run_bench_command"]
+__all__ = ["BenchRun", "add_bench_arguments", "check_bench_dir", "load_suite", "plan_runs",
+           "run_bench", "run_bench_command"]
 
 DEFAULT_RESULTS_DIR = Path("results") / "bench"
-_ENTRY_KEYS = {"env", "label", "episodes", "seed", "env_kwargs", "metrics", "main_metric",
-               "trajectory", "quick", "policies"}
-_POLICY_KEYS = {"name", "kwargs", "episodes", "quick"}
 
 
 @dataclass
 class BenchRun:
     """One (env, policy) evaluation of the suite and what became of it. A trained agent's
     run has ``name`` (its report row, e.g. "ppo-seed0"), ``group`` (its training item, whose
-    seeds the report also aggregates) and ``training`` (the run that made its model)."""
+    seeds the report also aggregates) and ``training`` (the run that made its model).
+    ``n_errors`` and ``n_failed_plans`` are its evaluation's (``summary.json``)."""
 
     env: str
     policy: str
@@ -70,6 +82,8 @@ class BenchRun:
     name: str = ""
     group: str = ""
     training: TrainingRun | None = None
+    n_errors: int = 0
+    n_failed_plans: int = 0
 
 
 @dataclass
@@ -83,47 +97,8 @@ class BenchEntry:
     metrics: list
     main_metric: str
     trajectory: dict
+    seed: int = 0
     runs: list = field(default_factory=list)
-
-
-def load_suite(path: str | Path | None = None) -> dict:
-    """The suite as a dict: ``path`` (YAML) or the packaged default.
-
-    Raises:
-        ValueError: unreadable file, invalid YAML, or a malformed suite (one line).
-    """
-    import yaml
-
-    try:
-        if path is None:
-            text = resources.files("baselines").joinpath("bench_suite.yml").read_text()
-        else:
-            text = Path(path).read_text()
-        suite = yaml.safe_load(text)
-    except OSError as exc:
-        raise ValueError(f"--suite: cannot read {str(path)!r}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"--suite: invalid YAML in {str(path)!r}: "
-                         f"{' '.join(str(exc).split())}") from None
-    if not isinstance(suite, dict) or not isinstance(suite.get("entries"), list):
-        raise ValueError("--suite: expected a mapping with a list 'entries'")
-    suite_dir = Path(path).parent if path is not None else Path(__file__).parent
-    for i, entry in enumerate(suite["entries"]):
-        if not isinstance(entry, dict) or "env" not in entry or "policies" not in entry:
-            raise ValueError(f"--suite: entry {i} needs 'env' and 'policies'")
-        unknown = sorted(set(entry) - _ENTRY_KEYS)
-        if unknown:
-            raise ValueError(f"--suite: entry {i} ({entry['env']}) has unknown keys {unknown}")
-        if not isinstance(entry["policies"], list):
-            raise ValueError(f"--suite: entry {i} ({entry['env']}): 'policies' must be a list")
-        for j, policy in enumerate(entry["policies"]):
-            if isinstance(policy, dict) and "train" in policy:
-                entry["policies"][j] = validate_training_item(
-                    policy, f"--suite: entry {i} ({entry['env']})", suite_dir)
-            elif isinstance(policy, dict) and (set(policy) - _POLICY_KEYS
-                                               or "name" not in policy):
-                raise ValueError(f"--suite: entry {i} has a bad policy item {policy!r}")
-    return suite
 
 
 def _slug(text: str) -> str:
@@ -131,7 +106,13 @@ def _slug(text: str) -> str:
 
 
 def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
-    """Expand the suite into entries of ``BenchRun``s (unavailable ones marked)."""
+    """Expand the suite (checked again: it may not come from ``load_suite``) into entries of
+    ``BenchRun``s (unavailable ones marked).
+
+    Raises:
+        UsageError: a malformed suite, or entries or runs that would share a directory.
+    """
+    suite = validate_suite(suite, None)
     base_seed = int(suite.get("seed", 0))
     entries = []
     for raw in suite["entries"]:
@@ -143,15 +124,14 @@ def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
         label = _slug(str(raw.get("label", env_id.split("/")[-1])))
         entry = BenchEntry(env_id, label, env_kwargs, list(raw.get("metrics") or []),
                            str(raw.get("main_metric", "return")),
-                           dict(raw.get("trajectory") or {}))
+                           dict(raw.get("trajectory") or {}), int(raw.get("seed", base_seed)))
         applicable = set(available_policies(env_id))
         reason = ("planner or policy module missing" if env_available(env_id)
                   else "env not registered yet")
         for item in raw["policies"]:
             item = {"name": item} if isinstance(item, str) else dict(item)
             n = episodes if quick else int(item.get("episodes", episodes))
-            if "train" in item:  # validated again: the suite may not come from load_suite
-                item = validate_training_item(item, f"--suite: entry {label}", None)
+            if "train" in item:
                 entry.runs += _trained_runs(item, entry, n, int(raw.get("seed", base_seed)),
                                             applicable, quick)
                 continue
@@ -168,13 +148,13 @@ def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
         subdirs = [r.subdir for r in entry.runs]
         clashing = sorted({d for d in subdirs if subdirs.count(d) > 1})
         if clashing:
-            raise ValueError(f"--suite: entry {label} lists runs sharing the directories "
+            raise UsageError(f"--suite: entry {label} lists runs sharing the directories "
                              f"{clashing}; give training items distinct 'label's")
         entries.append(entry)
     labels = [e.label for e in entries]
     duplicated = sorted({lab for lab in labels if labels.count(lab) > 1})
     if duplicated:
-        raise ValueError(f"--suite: entries share the label(s) {duplicated}; give each a "
+        raise UsageError(f"--suite: entries share the label(s) {duplicated}; give each a "
                          f"distinct 'label'")
     return entries
 
@@ -199,16 +179,21 @@ def _trained_runs(item: dict, entry: BenchEntry, episodes: int, seed: int, appli
     return runs
 
 
-def _is_complete(run_dir: Path, run: BenchRun) -> bool:
+def _complete_summary(run_dir: Path, run: BenchRun) -> dict | None:
+    """The ``summary.json`` of a complete evaluation of ``run`` in ``run_dir`` (same env,
+    policy, seeds and keyword arguments), else None."""
     try:
         config = json.loads((run_dir / "config.json").read_text())
-        json.loads((run_dir / "summary.json").read_text())
+        summary = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
-        return False
-    return all(config.get(k) == v for k, v in (
+        return None
+    if not isinstance(config, dict) or not isinstance(summary, dict):
+        return None
+    same = all(config.get(k) == v for k, v in (
         ("env", run.env), ("policy", run.policy), ("episodes", run.episodes),
         ("seed", run.seed), ("env_kwargs", run.env_kwargs),
         ("policy_kwargs", run.policy_kwargs)))
+    return summary if same else None
 
 
 def _latest_bench_dir() -> Path | None:
@@ -225,20 +210,72 @@ def _load_average() -> list[float] | None:
         return None
 
 
+def check_bench_dir(out_dir, resume: bool = False, force: bool = False) -> Path:
+    """``out_dir`` usable by a bench: a new or empty directory, or one to resume (``resume``)
+    or to run again over (``force``). Raises ``UsageError`` otherwise."""
+    if resume and force:
+        raise UsageError("--resume and --force exclude each other")
+    out_dir = check_output_dir(out_dir, "--out")
+    if out_dir.is_dir() and not (resume or force):
+        names = sorted(p.name for p in out_dir.iterdir() if not p.name.startswith("."))
+        if names:
+            what = "an earlier bench" if "bench.json" in names else \
+                f"other files ({', '.join(names[:3])}{', ...' if len(names) > 3 else ''})"
+            raise UsageError(f"--out: {str(out_dir)!r} holds {what}; pass --resume to "
+                             "continue it, --force to run again over it, or give a new "
+                             "directory")
+    return out_dir
+
+
+def _check_memory(entries: list[BenchEntry], jobs: int) -> None:
+    """The largest evaluation (its rows are kept in memory) with ``jobs`` worker processes
+    (evaluation workers; the trainings' subprocesses are not estimated)."""
+    runs = [r for e in entries for r in e.runs if r.status != "unavailable"]
+    if not runs:
+        return
+    biggest = max(runs, key=lambda r: r.episodes)
+    workers = jobs if jobs > 1 else 0
+    check_memory(biggest.episodes * EPISODE_BYTES + workers * WORKER_BYTES,
+                 f"the suite's largest evaluation ({biggest.subdir}, {biggest.episodes} "
+                 f"episodes) with --jobs {jobs}")
+
+
+def _failures(runs: list[dict], strict: bool) -> list[str]:
+    """One short reason per run (a ``bench.json`` run record) that makes the bench fail."""
+    out = []
+    for run in runs:
+        if run["status"] == "failed":
+            out.append(f"{run['subdir']} failed ({run['message'][:200]})")
+        elif run["n_errors"]:
+            out.append(f"{run['subdir']} had {run['n_errors']} errored episode(s)")
+        elif strict and run["n_failed_plans"]:
+            out.append(f"{run['subdir']} had {run['n_failed_plans']} failed plan(s)")
+    return out
+
+
 def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: bool = False,
-              jobs: int = 1, progress: bool | None = None, suite_path: str | None = None
-              ) -> dict:
-    """Evaluate every run of the suite into ``out_dir`` and write the report.
+              jobs: int = 1, progress: bool | None = None, suite_path: str | None = None,
+              force: bool = False) -> dict:
+    """Check the suite and ``out_dir``, evaluate every run of the suite into ``out_dir`` and
+    write the report.
 
     Returns:
-        The ``bench.json`` record (runs with status and wall time, load, totals).
+        The ``bench.json`` record (runs with status, wall time and their evaluations' error
+        and failed-plan counts, load, totals).
+
+    Raises:
+        UsageError: a bad suite, ``out_dir`` or ``jobs``, before any work.
     """
     from tqdm import tqdm
 
     from baselines.report import write_report
 
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise UsageError(f"--jobs must be an integer >= 1, got {jobs!r}")
     entries = plan_runs(suite, quick)
-    out_dir = Path(out_dir)
+    out_dir = check_bench_dir(out_dir, resume, force)
+    check_runs(entries, lambda entry: entry.seed)
+    _check_memory(entries, jobs)
     out_dir.mkdir(parents=True, exist_ok=True)
     load_before = _load_average()
     started_utc = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
@@ -262,19 +299,26 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
             continue
         run_dir = out_dir / run.subdir
         new_model = run.training is not None and run.training.status in ("ran", "continued")
-        if resume and not new_model and _is_complete(run_dir, run):
-            run.status = "resumed"
-            continue
+        summary = _complete_summary(run_dir, run) if resume and not new_model else None
         tic = time.perf_counter()
-        try:
-            evaluate(run.env, run.policy, run.episodes, run.seed, run_dir, jobs=jobs,
-                     env_kwargs=run.env_kwargs, policy_kwargs=run.policy_kwargs,
-                     progress=show)
-            run.status = "ran"
-        except Exception as exc:  # e.g. a bad kwarg in the suite, a broken policy: go on
-            run.status = "failed"
-            run.message = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-        run.wall_s = time.perf_counter() - tic
+        if summary is not None:
+            run.status = "resumed"
+        else:
+            try:
+                summary = evaluate(run.env, run.policy, run.episodes, run.seed, run_dir,
+                                   jobs=jobs, env_kwargs=run.env_kwargs,
+                                   policy_kwargs=run.policy_kwargs, progress=show,
+                                   overwrite=True).summary
+                run.status = "ran"
+            except Exception as exc:  # e.g. a trained model that does not load: go on
+                run.status = "failed"
+                run.message = f"{type(exc).__name__}: {one_line(exc)}"
+            run.wall_s = time.perf_counter() - tic
+        if summary is not None:
+            run.n_errors = int(summary.get("n_errors", 0))
+            run.n_failed_plans = int(summary.get("n_failed_plans", 0))
+            if summary.get("status") not in (None, "ok"):
+                run.message = str(summary.get("message", ""))
     bar.close()
     record = {
         "suite": suite.get("name", suite_path or "custom"), "suite_file": suite_path,
@@ -287,7 +331,7 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
         "entries": [{**{k: v for k, v in asdict(e).items() if k != "runs"},
                      "runs": [asdict(r) for r in e.runs]} for e in entries],
     }
-    write_atomic(out_dir / "bench.json", json.dumps(record, indent=2) + "\n")
+    write_json(out_dir / "bench.json", record)
     write_report(out_dir, record)
     return record
 
@@ -303,16 +347,26 @@ def add_bench_arguments(parser) -> None:
                         help="output directory (default results/bench/<UTC timestamp>)")
     parser.add_argument("--resume", action="store_true",
                         help="skip runs whose complete output exists (default DIR: the latest)")
-    parser.add_argument("--jobs", type=int, default=1, metavar="J",
+    parser.add_argument("--force", action="store_true",
+                        help="run every run again over an existing DIR")
+    parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
                         help="worker processes per evaluation, and trainings run at once "
                              "(default 1)")
+    parser.add_argument("--strict", action="store_true",
+                        help="exit 1 if a planning policy's plan failed in any episode")
 
 
 def run_bench_command(args) -> int:
-    """Run ``bench`` from parsed flags; 0 if every available run ran without errors, else 1.
-    User errors raise ``ValueError``."""
-    if args.jobs < 1:
-        raise ValueError(f"--jobs must be an integer >= 1, got {args.jobs}")
+    """Run ``bench`` from parsed flags and print its summary line.
+
+    Returns:
+        0 if every available run ran without errored episodes (and, with ``--strict``,
+        without failed plans).
+
+    Raises:
+        UsageError: a bad suite or flag, before any work.
+        ComputationFailed: a failed training or evaluation, naming the runs.
+    """
     suite = load_suite(args.suite)
     out = Path(args.out) if args.out else None
     if out is None and args.resume:
@@ -320,7 +374,7 @@ def run_bench_command(args) -> int:
     if out is None:
         out = DEFAULT_RESULTS_DIR / time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     record = run_bench(suite, out, quick=args.quick, resume=args.resume, jobs=args.jobs,
-                       suite_path=args.suite)
+                       suite_path=args.suite, force=args.force)
     runs = [r for e in record["entries"] for r in e["runs"]]
     counts = {s: sum(r["status"] == s for r in runs) for s in ("ran", "resumed", "unavailable",
                                                                "failed")}
@@ -332,7 +386,16 @@ def run_bench_command(args) -> int:
         trained = (f" ({len(trainings)} training(s): {done['ran']} ran, {done['continued']} "
                    f"continued, {done['resumed']} kept, {done['failed']} failed, "
                    f"{record['training_wall_s']:.1f} s)")
+    errors = sum(r["n_errors"] for r in runs)
+    failed_plans = sum(r["n_failed_plans"] for r in runs)
     print(f"bench: {counts['ran']} ran, {counts['resumed']} resumed, "
           f"{counts['unavailable']} unavailable, {counts['failed']} failed in "
-          f"{record['wall_s']:.1f} s{trained} -> {out / 'REPORT.md'}")
-    return 0 if counts["failed"] == 0 else 1
+          f"{record['wall_s']:.1f} s{trained}; {errors} errored episode(s), {failed_plans} "
+          f"failed plan(s) -> {out / 'REPORT.md'}", flush=True)
+    failures = _failures(runs, args.strict)
+    if failures:
+        raise ComputationFailed(f"{len(failures)} of {len(runs)} runs failed: "
+                                + "; ".join(failures[:5])
+                                + ("; ..." if len(failures) > 5 else "")
+                                + f" (see {out / 'REPORT.md'})")
+    return 0

@@ -29,6 +29,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from baselines.common.errors import UsageError
+from baselines.common.jsonio import dumps
+
 __all__ = ["TRAINING_KEYS", "TrainingRun", "expand_training_item", "model_timesteps",
            "train_all", "training_state", "training_unavailable", "validate_training_item"]
 
@@ -74,7 +77,7 @@ def _is_int(value, minimum: int) -> bool:
 def _check_seeds(seeds, where: str) -> None:
     if (not isinstance(seeds, list) or not seeds or not all(_is_int(s, 0) for s in seeds)
             or len(set(seeds)) != len(seeds)):
-        raise ValueError(f"{where}: 'seeds' must be a non-empty list of distinct integers "
+        raise UsageError(f"{where}: 'seeds' must be a non-empty list of distinct integers "
                          f">= 0, got {seeds!r}")
 
 
@@ -83,52 +86,52 @@ def validate_training_item(item: dict, where: str, suite_dir: Path | None) -> di
     resolved against ``suite_dir`` (the suite file's directory; None: the working directory).
 
     Raises:
-        ValueError: one line naming ``where`` (the entry) and the key.
+        UsageError: one line naming ``where`` (the entry) and the key.
     """
     where = f"{where} training item {item.get('train')!r}"
     unknown = sorted(set(item) - TRAINING_KEYS)
     if unknown:
-        raise ValueError(f"{where} has unknown keys {unknown}; allowed: {sorted(TRAINING_KEYS)}")
+        raise UsageError(f"{where} has unknown keys {unknown}; allowed: {sorted(TRAINING_KEYS)}")
     item = dict(item)
     algo = str(item["train"]).lower()
     if algo not in ALGORITHMS:
-        raise ValueError(f"{where}: 'train' must be one of {', '.join(ALGORITHMS)}")
+        raise UsageError(f"{where}: 'train' must be one of {', '.join(ALGORITHMS)}")
     item["train"] = algo
     if not _is_int(item.get("timesteps"), 1):
-        raise ValueError(f"{where}: 'timesteps' must be a positive integer, "
+        raise UsageError(f"{where}: 'timesteps' must be a positive integer, "
                          f"got {item.get('timesteps')!r}")
     _check_seeds(item.get("seeds", [0]), where)
     for key, minimum in (("eval_freq", 0), ("eval_episodes", 1), ("episodes", 1)):
         if key in item and not _is_int(item[key], minimum):
-            raise ValueError(f"{where}: {key!r} must be an integer >= {minimum}, "
+            raise UsageError(f"{where}: {key!r} must be an integer >= {minimum}, "
                              f"got {item[key]!r}")
     if "env_kwargs" in item and not isinstance(item["env_kwargs"], dict):
-        raise ValueError(f"{where}: 'env_kwargs' must be a mapping, got {item['env_kwargs']!r}")
+        raise UsageError(f"{where}: 'env_kwargs' must be a mapping, got {item['env_kwargs']!r}")
     if "label" in item and not re.fullmatch(r"[A-Za-z0-9_.-]+", str(item["label"])):
-        raise ValueError(f"{where}: 'label' must be a name of letters, digits, '_', '.', '-'")
+        raise UsageError(f"{where}: 'label' must be a name of letters, digits, '_', '.', '-'")
     if "hyperparams" in item:
         path = Path(str(item["hyperparams"])).expanduser()
         if not path.is_absolute() and suite_dir is not None:
             path = suite_dir / path
         if not path.is_file():
-            raise ValueError(f"{where}: 'hyperparams' file {str(path)!r} not found")
+            raise UsageError(f"{where}: 'hyperparams' file {str(path)!r} not found")
         item["hyperparams"] = str(path)
     quick = item.get("quick", True)
     if isinstance(quick, dict):
         unknown = sorted(set(quick) - _QUICK_KEYS)
         if unknown:
-            raise ValueError(f"{where}: 'quick' has unknown keys {unknown}; allowed: "
+            raise UsageError(f"{where}: 'quick' has unknown keys {unknown}; allowed: "
                              f"{sorted(_QUICK_KEYS)} (or quick: false)")
         if "timesteps" in quick and not _is_int(quick["timesteps"], 1):
-            raise ValueError(f"{where}: 'quick.timesteps' must be a positive integer, "
+            raise UsageError(f"{where}: 'quick.timesteps' must be a positive integer, "
                              f"got {quick['timesteps']!r}")
         if "seeds" in quick:
             _check_seeds(quick["seeds"], f"{where} (quick)")
         if "eval_freq" in quick and not _is_int(quick["eval_freq"], 0):
-            raise ValueError(f"{where}: 'quick.eval_freq' must be an integer >= 0, "
+            raise UsageError(f"{where}: 'quick.eval_freq' must be an integer >= 0, "
                              f"got {quick['eval_freq']!r}")
     elif not isinstance(quick, bool):
-        raise ValueError(f"{where}: 'quick' must be a mapping or false, got {quick!r}")
+        raise UsageError(f"{where}: 'quick' must be a mapping or false, got {quick!r}")
     return item
 
 
@@ -239,7 +242,7 @@ def _command(run: TrainingRun, train_dir: Path, resume: bool) -> list[str]:
     command = [sys.executable, "-m", "training.train", "--env", run.env, "--algo", run.algo,
                "--timesteps", str(run.timesteps), "--seed", str(run.seed),
                "--out", str(train_dir), "--hyperparams", run.hyperparams,
-               "--env-kwargs", json.dumps(run.env_kwargs), "--no-progress"]
+               "--env-kwargs", dumps(run.env_kwargs), "--no-progress"]
     if run.eval_freq is not None:
         command += ["--eval-freq", str(run.eval_freq)]
     if run.eval_episodes is not None:

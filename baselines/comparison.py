@@ -35,11 +35,13 @@ import csv
 import json
 import math
 import re
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.errors import UsageError, one_line
 from baselines.evaluate import FIXED_COLUMNS, TIMING_COLUMNS, make_env
 
 __all__ = [
@@ -60,6 +62,7 @@ __all__ = [
 ]
 
 BASELINE_POLICIES = ("zero", "random")
+_REQUIRED_COLUMNS = ("env", "policy", "seed", "return", "success")
 SB3_PREFIX = "sb3:"
 
 
@@ -168,16 +171,20 @@ def _expand(dirs, marker: str, flag: str, other_marker: str, other_flag: str) ->
     for text in dirs:
         path = Path(text)
         if not path.is_dir():
-            raise ValueError(f"{flag}: {text}: not a directory")
+            raise UsageError(f"{flag}: {text}: not a directory")
         if (path / marker).is_file():
             found.append(path)
             continue
-        nested = sorted(p.parent for p in path.rglob(marker))
+        try:
+            nested = sorted(p.parent for p in path.rglob(marker))
+        except OSError as exc:
+            raise UsageError(f"{flag}: {text}: cannot search it ({exc.strerror or exc})") \
+                from None
         if not nested and (path / other_marker).is_file():
-            raise ValueError(f"{flag}: {text} holds {other_marker}, not {marker}; "
+            raise UsageError(f"{flag}: {text} holds {other_marker}, not {marker}; "
                              f"pass it with {other_flag}")
         if not nested:
-            raise ValueError(f"{flag}: {text}: no {marker} in it or below it")
+            raise UsageError(f"{flag}: {text}: no {marker} in it or below it")
         found += nested
     unique = list(dict.fromkeys(p.resolve() for p in found))
     return unique
@@ -187,9 +194,9 @@ def _read_json(path: Path) -> dict:
     try:
         value = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
-        raise ValueError(f"{path}: unreadable ({type(exc).__name__})") from None
+        raise UsageError(f"{path}: unreadable ({type(exc).__name__})") from None
     if not isinstance(value, dict):
-        raise ValueError(f"{path}: not a JSON object")
+        raise UsageError(f"{path}: not a JSON object")
     return value
 
 
@@ -197,26 +204,31 @@ def load_eval_runs(dirs) -> list[EvalRun]:
     """Read the evaluation runs in (or under) ``dirs``.
 
     Raises:
-        ValueError: a missing directory, a training directory, an incomplete or unreadable
+        UsageError: a missing directory, a training directory, an incomplete or unreadable
             evaluation, or rows naming another env or policy than the config (one line).
     """
     runs = []
     for path in _expand(dirs, "episodes.csv", "--runs", "evaluations.npz", "--training-runs"):
         if not (path / "summary.json").is_file():
-            raise ValueError(f"--runs: {path}: incomplete evaluation (no summary.json)")
+            raise UsageError(f"--runs: {path}: incomplete evaluation (no summary.json)")
         config = _read_json(path / "config.json")
         if config.get("command") != "evaluate" or "env" not in config:
-            raise ValueError(f"--runs: {path}/config.json is not an evaluate config")
+            raise UsageError(f"--runs: {path}/config.json is not an evaluate config")
         try:
-            with (path / "episodes.csv").open(newline="") as stream:
+            with (path / "episodes.csv").open(newline="", encoding="utf-8") as stream:
                 rows = list(csv.DictReader(stream))
-        except (OSError, csv.Error) as exc:
-            raise ValueError(f"--runs: {path}/episodes.csv unreadable ({exc})") from None
+        except (OSError, csv.Error, UnicodeDecodeError) as exc:
+            raise UsageError(f"--runs: {path}/episodes.csv unreadable "
+                             f"({type(exc).__name__}: {one_line(exc)})") from None
         if not rows:
-            raise ValueError(f"--runs: {path}/episodes.csv has no episode")
+            raise UsageError(f"--runs: {path}/episodes.csv has no episode")
+        missing = [c for c in _REQUIRED_COLUMNS if c not in rows[0]]
+        if missing:
+            raise UsageError(f"--runs: {path}/episodes.csv lacks the column(s) "
+                             f"{', '.join(missing)}")
         for row in rows:
             if (row.get("env"), row.get("policy")) != (config["env"], config["policy"]):
-                raise ValueError(f"--runs: {path}: episodes.csv rows of "
+                raise UsageError(f"--runs: {path}: episodes.csv rows of "
                                  f"{row.get('policy')} on {row.get('env')} but config.json "
                                  f"says {config['policy']} on {config['env']}")
         runs.append(EvalRun(path, config["env"], config["policy"],
@@ -232,9 +244,9 @@ def _read_training_config(directory: Path) -> dict | None:
     import yaml
 
     try:
-        config = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ValueError(f"{path}: unreadable ({type(exc).__name__})") from None
+        config = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise UsageError(f"{path}: unreadable ({type(exc).__name__})") from None
     return config if isinstance(config, dict) else None
 
 
@@ -262,7 +274,7 @@ def _sb3_identity(run: EvalRun) -> tuple[str, str]:
     if config and config.get("algo"):
         env = config.get("env") or config.get("env_id")
         if env and env != run.env:
-            raise ValueError(f"--runs: {run.path}: model {model} was trained on {env}, "
+            raise UsageError(f"--runs: {run.path}: model {model} was trained on {env}, "
                              f"evaluated on {run.env}")
         seed = config.get("seed")
         return f"sb3:{config['algo']}{suffix}", f"seed {seed}" if seed is not None else \
@@ -277,7 +289,7 @@ def group_policies(runs: list[EvalRun]) -> dict[tuple[str, str], list[PolicyGrou
     """Per task, (env id, env kwargs as sorted JSON), the policy groups in first-seen order.
 
     Raises:
-        ValueError: an episode seed of a unit present twice (the same evaluation passed
+        UsageError: an episode seed of a unit present twice (the same evaluation passed
             twice, e.g. under two directory names).
     """
     groups: dict[tuple[str, str], dict[str, PolicyGroup]] = {}
@@ -297,7 +309,7 @@ def group_policies(runs: list[EvalRun]) -> dict[tuple[str, str], list[PolicyGrou
             label = unit if unit is not None else f"episode seed {row['seed']}"
             rows = group.units.setdefault(label, [])
             if any(r["seed"] == row["seed"] for r in rows):
-                raise ValueError(f"--runs: {name} on {run.env}: episode seed {row['seed']} "
+                raise UsageError(f"--runs: {name} on {run.env}: episode seed {row['seed']} "
                                  f"({label}) appears twice (again in {run.path})")
             rows.append(row)
     return {task: list(by_name.values()) for task, by_name in groups.items()}
@@ -339,7 +351,7 @@ def load_training_runs(dirs) -> list[TrainingRun]:
     """Read the training runs in (or under) ``dirs``.
 
     Raises:
-        ValueError: a missing directory, an evaluation directory, a run without
+        UsageError: a missing directory, an evaluation directory, a run without
             ``config.yml`` (algo, env) or with an unreadable ``evaluations.npz`` (one line).
     """
     out: list[TrainingRun] = []
@@ -347,25 +359,25 @@ def load_training_runs(dirs) -> list[TrainingRun]:
         config = _read_training_config(path)
         env = (config or {}).get("env") or (config or {}).get("env_id")
         if not config or not config.get("algo") or not env:
-            raise ValueError(f"--training-runs: {path}: no config.yml with algo and env")
+            raise UsageError(f"--training-runs: {path}: no config.yml with algo and env")
         try:
             with np.load(path / "evaluations.npz") as data:
                 timesteps = np.asarray(data["timesteps"], dtype=float).ravel()
                 results = np.asarray(data["results"], dtype=float)
-        except (OSError, KeyError, ValueError) as exc:
-            raise ValueError(f"--training-runs: {path}/evaluations.npz unreadable "
-                             f"({type(exc).__name__}: {exc})") from None
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise UsageError(f"--training-runs: {path}/evaluations.npz unreadable "
+                             f"({type(exc).__name__}: {one_line(exc)})") from None
         if results.ndim == 1:
             results = results[:, None]
         if results.shape[0] != timesteps.size or timesteps.size == 0:
-            raise ValueError(f"--training-runs: {path}/evaluations.npz: {timesteps.size} "
+            raise UsageError(f"--training-runs: {path}/evaluations.npz: {timesteps.size} "
                              f"timesteps for {results.shape[0]} result rows")
         order = np.argsort(timesteps, kind="stable")
         twin = next((t for t in out if (t.env, t.agent, t.seed, t.env_kwargs) == (
             env, f"sb3:{config['algo']}", config.get("seed"), config.get("env_kwargs") or {})),
             None)
         if twin is not None:
-            raise ValueError(f"--training-runs: {path} and {twin.path}: the same agent, env "
+            raise UsageError(f"--training-runs: {path} and {twin.path}: the same agent, env "
                              f"and seed {twin.seed} twice")
         mean_return = results.mean(axis=1) * _agents_per_episode(path, config, env)
         out.append(TrainingRun(path, env, f"sb3:{config['algo']}", config.get("seed"),
@@ -382,7 +394,7 @@ def _agents_per_episode(path: Path, config: dict, env: str) -> int:
     try:
         return len(make_env(env, kwargs).possible_agents)
     except ValueError as exc:
-        raise ValueError(f"--training-runs: {path}: {exc}") from None
+        raise UsageError(f"--training-runs: {path}: {exc}") from None
 
 
 def threshold_90(reference_return: float) -> float:

@@ -1,7 +1,8 @@
 """``sc-baselines evaluate``: run a policy on an env over seeded episodes and write the results.
 
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR
-                          [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON]
+                          [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON] [--strict]
+                          [--force]
 
 Episode i uses seed S + i for ``env.reset(seed=...)`` and the policy's ``reset``; each
 episode gets a fresh env and a fresh policy, so an episode's row depends only on its seed and
@@ -11,96 +12,120 @@ written to a temporary name and then renamed:
 - ``config.json``: resolved arguments, seeds, package versions, git revision (or null);
 - ``episodes.csv``: one row per episode (``FIXED_COLUMNS``, then the env's final-step
   ``info`` scalars, nested keys joined by ".", a key clashing with a fixed column prefixed
-  ``env_``, then the policy's planning record);
+  ``env_``, then the policy's planning record and, for a planning policy, ``plan_failed``);
 - ``trajectory.csv``: the per-step scalar ``info`` of the first episode (plots), every
   step, or every k-th (and the last) when the episode limit exceeds 2000 steps;
-- ``summary.json`` (last, so its presence marks a complete evaluation): mean, std (ddof=1;
-  0 for one episode), min, max and count of every numeric column over the episodes with
-  finite values, the success rate and the number of errored episodes.
+- ``summary.json`` (last, so its presence marks a complete evaluation; strict JSON): see
+  ``baselines.evaluate_records.summarize``, with the number of failed plans.
+
+Everything is checked before the first episode runs (``check_request``): the env and policy
+names (the error lists the valid ones), the env and policy keyword arguments (the env is
+built and reset with the first seed, the policy built), the seed range, the output directory
+(not a file, not under a file, and not holding another evaluation unless ``overwrite``), and
+the memory the rows and worker processes will take. These are ``UsageError``s.
 
 An episode whose policy or env raises is recorded with termination "error" and its message;
-the evaluation goes on. For the multi-agent ``areostationary_phasing_v0`` each agent gets its
-own policy instance acting on its own observation; the return is the team's (sum over
-agents), success requires every agent's ``is_success``, a final-info scalar that differs
-between agents is reported as its mean (``key``) and maximum (``key_max``), and a numeric
-array entry as its largest magnitude over agents and components (``key_absmax``).
+the evaluation goes on. A plan that failed (the policy flies its fallback) is recorded in
+``plan_failed`` and counted in the summary. For the multi-agent ``areostationary_phasing_v0``
+each agent gets its own policy instance acting on its own observation; the return is the
+team's (sum over agents), success requires every agent's ``is_success``, a final-info scalar
+that differs between agents is reported as its mean (``key``) and maximum (``key_max``), and
+a numeric array entry as its largest magnitude over agents and components (``key_absmax``).
+The command line (exit codes, ``--strict``) is in ``baselines.evaluate_cli``.
 """
 
 from __future__ import annotations
 
-import csv
-import io
+import itertools
 import json
 import math
+import numbers
 import os
 import platform
-import subprocess
 import sys
-import tempfile
 import time
+from collections import deque
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from importlib import metadata
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from baselines.common.errors import UsageError, one_line
+from baselines.common.jsonio import atomic_write, write_json
+from baselines.common.preflight import check_memory, check_output_dir
+from baselines.evaluate_records import (
+    FIXED_COLUMNS,
+    SKIP,
+    TIMING_COLUMNS,
+    TRAJECTORY_MAX_ROWS,
+    csv_text,
+    flatten_info,
+    git_revision,
+    merge_agent_infos,
+    scalar,
+    subsample,
+    summarize,
+    versions,
+)
 from baselines.policies import (
     MULTI_AGENT_ENV_IDS,
     make_policy,
+    planning_failure,
     policy_episode_info,
     resolve_env_id,
 )
 
 __all__ = [
+    "EVALUATION_FILES",
     "FIXED_COLUMNS",
+    "MAX_SEED",
     "TIMING_COLUMNS",
     "AgentView",
-    "add_evaluate_arguments",
+    "EvaluationResult",
+    "check_evaluation_dir",
+    "check_request",
     "evaluate",
+    "git_revision",
     "make_env",
     "parse_json_object",
     "run_episode",
-    "run_evaluate_command",
-    "write_atomic",
 ]
 
-FIXED_COLUMNS = ("env", "policy", "seed", "return", "length", "success", "termination",
-                 "error", "policy_reset_s", "policy_predict_s_per_step",
-                 "policy_compute_s_per_step", "episode_wall_s")
-#: Columns that measure wall time (they differ between runs; everything else must not).
-TIMING_COLUMNS = ("policy_reset_s", "policy_predict_s_per_step", "policy_compute_s_per_step",
-                  "episode_wall_s", "planning_s")
-_TRAJECTORY_MAX_ROWS = 2000
-_VERSIONED = ("sc-envs", "numpy", "scipy", "gymnasium", "pettingzoo", "cvxpy", "qoco",
-              "clarabel", "stable-baselines3", "torch")
+#: Largest episode seed: seeds are stored as 64-bit integers by the CSV readers downstream.
+MAX_SEED = 2**63 - 1
+#: Files of an evaluation directory (``summary.json`` last).
+EVALUATION_FILES = ("config.json", "episodes.csv", "trajectory.csv", "summary.json")
+#: Memory per episode kept until the end: its row (~7 kB measured for Slew-v0 with a
+#: planning policy, 26 columns), its task and its CSV line, with margin [bytes].
+EPISODE_BYTES = 8e3
+#: Memory of one worker process (spawned: it imports numpy, cvxpy, the envs; ~110 MB
+#: measured, ~290 MB with torch for an sb3 policy), with margin for a planner's solve [bytes].
+WORKER_BYTES = 4e8
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same directory + rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as stream:
-            stream.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
 
 
 def parse_json_object(text: str | None, flag: str) -> dict:
-    """A JSON object from a flag value ('' or None: {}); ValueError naming the flag."""
+    """A JSON object from a flag value ('' or None: {}), strict (no NaN or Infinity).
+
+    Raises:
+        UsageError: invalid JSON or not an object, naming the flag (one line).
+    """
     if not text:
         return {}
     try:
-        value = json.loads(text)
+        value = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{flag}: invalid JSON ({exc.msg} at column {exc.colno})") from None
+        raise UsageError(f"{flag}: invalid JSON ({exc.msg} at column {exc.colno})") from None
+    except ValueError as exc:
+        raise UsageError(f"{flag}: invalid JSON ({exc})") from None
     if not isinstance(value, dict):
-        raise ValueError(f"{flag}: expected a JSON object, got {type(value).__name__}")
+        raise UsageError(f"{flag}: expected a JSON object, got {type(value).__name__}")
     return value
 
 
@@ -108,9 +133,12 @@ def make_env(env_id: str, env_kwargs: dict | None = None):
     """The env for a canonical id: ``gym.make`` (Gymnasium) or ``parallel_env`` (PettingZoo).
 
     Raises:
-        ValueError: an id not registered (yet) or bad env keyword arguments (one line).
+        UsageError: an id not registered (yet) or bad env keyword arguments (one line).
     """
-    env_kwargs = env_kwargs or {}
+    env_kwargs = {} if env_kwargs is None else env_kwargs
+    if not isinstance(env_kwargs, dict):
+        raise UsageError(f"--env-kwargs for {env_id}: expected a mapping, got "
+                         f"{type(env_kwargs).__name__}")
     if env_id in MULTI_AGENT_ENV_IDS:
         from sc_envs import areostationary_phasing_v0
 
@@ -121,14 +149,14 @@ def make_env(env_id: str, env_kwargs: dict | None = None):
         import sc_envs  # noqa: F401  (registers the ids)
 
         if env_id not in gym.registry:
-            raise ValueError(f"env {env_id} is not registered by this sc_envs version")
+            raise UsageError(f"env {env_id} is not registered by this sc_envs version")
 
         def make(**kwargs):
             return gym.make(env_id, **kwargs)
     try:
         return make(**env_kwargs)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"--env-kwargs for {env_id}: {' '.join(str(exc).split())}") from None
+        raise UsageError(f"--env-kwargs for {env_id}: {one_line(exc)}") from None
 
 
 class AgentView:
@@ -142,60 +170,22 @@ class AgentView:
         self.observation_space = env.observation_space(agent)
 
 
-def _scalar(value: Any):
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value)
-    if isinstance(value, str) or value is None:
-        return value
-    if isinstance(value, np.ndarray) and value.size == 1:
-        return _scalar(value.reshape(()).item())
-    return _SKIP
-
-
-_SKIP = object()
-
-
-def flatten_info(info: dict, prefix: str = "") -> dict:
-    """Scalar entries of an info dict; nested dicts flattened with "."; arrays dropped."""
-    out = {}
-    for key, value in info.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(flatten_info(value, f"{name}."))
-            continue
-        value = _scalar(value)
-        if value is not _SKIP:
-            out[name] = value
-    return out
-
-
-def _merge_agent_infos(infos: dict) -> dict:
-    flats = [flatten_info(i) for i in infos.values()]
-    merged: dict = {}
-    for key in sorted(set().union(*flats)) if flats else ():
-        values = [f[key] for f in flats if key in f]
-        if all(v == values[0] for v in values):
-            merged[key] = values[0]
-        elif all(isinstance(v, (int, float)) for v in values):
-            merged[key] = float(np.mean(values))
-            merged[f"{key}_max"] = float(np.max(values))
-    arrays: dict = {}
-    for info in infos.values():
-        for key, value in info.items():
-            if isinstance(value, np.ndarray) and value.size > 1 and value.dtype.kind in "fi":
-                arrays.setdefault(key, []).append(np.abs(value).max())
-    for key, peaks in arrays.items():
-        merged[f"{key}_absmax"] = float(max(peaks))
-    merged["is_success"] = all(bool(i.get("is_success", False)) for i in infos.values())
-    return merged
-
-
 def _agent_seed(seed: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
+def _planning_columns(policies: dict) -> dict:
+    """The first agent's planning record, and ``plan_failed`` (any agent's plan failed)."""
+    if not policies:
+        return {}
+    out = {}
+    for key, raw in policy_episode_info(next(iter(policies.values()))).items():
+        value = scalar(raw)
+        out[key] = one_line(raw) if value is SKIP or isinstance(value, str) else value
+    failures = [planning_failure(p) for p in policies.values()]
+    if "planning_status" in out or any(f is not None for f in failures):
+        out["plan_failed"] = any(f is not None for f in failures)
+    return out
 
 
 def run_episode(env_id: str, policy_name: str, seed: int, env_kwargs: dict | None = None,
@@ -209,7 +199,7 @@ def run_episode(env_id: str, policy_name: str, seed: int, env_kwargs: dict | Non
     trajectory = [] if record_trajectory else None
     spec = getattr(env, "spec", None)
     max_steps = getattr(env, "max_cycles", None) or getattr(spec, "max_episode_steps", None)
-    stride = math.ceil(max_steps / _TRAJECTORY_MAX_ROWS) if max_steps else 1
+    stride = math.ceil(max_steps / TRAJECTORY_MAX_ROWS) if max_steps else 1
     reset_s = predict_s = 0.0
     final_info: dict = {}
     policies: dict = {}
@@ -249,7 +239,7 @@ def run_episode(env_id: str, policy_name: str, seed: int, env_kwargs: dict | Non
             row["length"] += 1
             record = trajectory is not None and (row["length"] % stride == 0 or done)
             if record or done:  # flattening costs: only when needed
-                step_info = _merge_agent_infos(infos) if multi else flatten_info(info)
+                step_info = merge_agent_infos(infos) if multi else flatten_info(info)
             if record:
                 trajectory.append({"step": row["length"], "reward": float(reward), **step_info})
             if done:
@@ -258,7 +248,7 @@ def run_episode(env_id: str, policy_name: str, seed: int, env_kwargs: dict | Non
                     else "truncated"
                 break
     except Exception as exc:  # recorded, the evaluation goes on
-        row["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        row["error"] = f"{type(exc).__name__}: {one_line(exc)}"
     finally:
         env.close()
     steps = max(row["length"], 1)
@@ -268,9 +258,7 @@ def run_episode(env_id: str, policy_name: str, seed: int, env_kwargs: dict | Non
                episode_wall_s=time.perf_counter() - start)
     for key, value in final_info.items():
         row[f"env_{key}" if key in FIXED_COLUMNS else key] = value
-    planning = policy_episode_info(next(iter(policies.values()))) if policies else {}
-    for key, value in planning.items():
-        row[key] = _scalar(value) if _scalar(value) is not _SKIP else str(value)
+    row.update(_planning_columns(policies))
     return row, trajectory
 
 
@@ -278,68 +266,79 @@ def _episode_task(args: tuple):
     return run_episode(*args)
 
 
-def _csv_text(rows: list[dict], leading: tuple[str, ...] = FIXED_COLUMNS) -> str:
-    columns = list(leading)
-    for row in rows:
-        columns += [k for k in row if k not in columns]
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: ("" if row.get(k) is None else row.get(k, "")) for k in columns})
-    return buffer.getvalue()
+def _is_int(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
-def _subsample(rows: list[dict]) -> list[dict]:
-    stride = max(1, math.ceil(len(rows) / _TRAJECTORY_MAX_ROWS))
-    picked = rows[::stride]
-    if rows and picked[-1] is not rows[-1]:
-        picked.append(rows[-1])
-    return picked
+def check_evaluation_dir(out_dir, overwrite: bool = False, flag: str = "--out") -> Path:
+    """``out_dir`` usable for an evaluation: new, empty, or (with ``overwrite``) holding
+    only an earlier evaluation's files. Raises ``UsageError`` otherwise."""
+    out_dir = check_output_dir(out_dir, flag)
+    if not out_dir.is_dir():
+        return out_dir
+    names = sorted(p.name for p in out_dir.iterdir() if not p.name.startswith("."))
+    others = [n for n in names if n not in EVALUATION_FILES]
+    if others:
+        shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+        raise UsageError(f"{flag}: {str(out_dir)!r} is a directory holding other files "
+                         f"({shown}); give a new or empty directory")
+    if names and not overwrite:
+        what = "an evaluation" if "summary.json" in names else "an incomplete evaluation"
+        raise UsageError(f"{flag}: {str(out_dir)!r} holds {what} already; pass --force to "
+                         "replace it")
+    return out_dir
 
 
-def summarize(rows: list[dict]) -> dict:
-    """Statistics of every numeric column (bools count as 0/1) over finite values."""
-    metrics = {}
-    columns = []
-    for row in rows:
-        columns += [k for k in row if k not in columns]
-    for column in columns:
-        values = [row[column] for row in rows if column in row]
-        if not values or not all(isinstance(v, (int, float, bool)) for v in values):
-            continue
-        arr = np.array([float(v) for v in values])
-        arr = arr[np.isfinite(arr)]
-        if column == "seed" or arr.size == 0:
-            continue
-        metrics[column] = {"mean": float(arr.mean()),
-                           "std": float(arr.std(ddof=1)) if arr.size > 1 else 0.0,
-                           "min": float(arr.min()), "max": float(arr.max()),
-                           "count": int(arr.size)}
-    n = len(rows)
-    return {"episodes": n,
-            "success_rate": float(np.mean([bool(r["success"]) for r in rows])) if n else 0.0,
-            "n_errors": sum(r["termination"] == "error" for r in rows), "metrics": metrics}
+def check_request(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *,
+                  jobs: int = 1, env_kwargs: dict | None = None,
+                  policy_kwargs: dict | None = None, overwrite: bool = False
+                  ) -> tuple[str, Path]:
+    """Check an evaluation request before any episode runs (see the module docstring).
 
+    Returns:
+        (canonical env id, output directory).
 
-def _versions() -> dict:
-    out = {"python": platform.python_version()}
-    for name in _VERSIONED:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def git_revision() -> str | None:
-    """``git rev-parse HEAD`` of the source tree, or None (no git, not a checkout)."""
+    Raises:
+        UsageError: one line naming what was wrong.
+    """
+    env_id = resolve_env_id(env_id)
+    if not _is_int(episodes) or episodes < 1:
+        raise UsageError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    if not _is_int(seed) or not 0 <= seed <= MAX_SEED:
+        raise UsageError(f"--seed must be an integer in [0, 2**63 - 1], got {seed!r}")
+    if seed + episodes - 1 > MAX_SEED:
+        raise UsageError(f"--seed {seed} with --episodes {episodes} runs past the largest "
+                         f"seed 2**63 - 1")
+    if not _is_int(jobs) or jobs < 1:
+        raise UsageError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    workers = min(jobs, episodes) if jobs > 1 else 0
+    check_memory(episodes * EPISODE_BYTES + workers * WORKER_BYTES,
+                 f"--episodes {episodes}" + (f" with --jobs {jobs}" if workers else ""))
+    out_dir = check_evaluation_dir(out_dir, overwrite)
+    if not isinstance(policy_kwargs or {}, dict):
+        raise UsageError(f"--policy-kwargs: expected a mapping, got "
+                         f"{type(policy_kwargs).__name__}")
+    make_policy(policy_name, env_id, **(policy_kwargs or {}))
+    env = make_env(env_id, env_kwargs)
     try:
-        done = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent,
-                              capture_output=True, text=True, timeout=10, check=False)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return done.stdout.strip() or None if done.returncode == 0 else None
+        env.reset(seed=int(seed))
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"--env-kwargs for {env_id}: {one_line(exc)}") from None
+    finally:
+        env.close()
+    return env_id, out_dir
+
+
+def _ordered_map(pool: ProcessPoolExecutor, tasks, window: int):
+    """``pool.map`` with at most ``window`` tasks submitted at a time (memory stays bounded
+    for any number of tasks), results in task order."""
+    tasks = iter(tasks)
+    pending = deque(pool.submit(_episode_task, t) for t in itertools.islice(tasks, window))
+    while pending:
+        result = pending.popleft().result()
+        for task in itertools.islice(tasks, 1):
+            pending.append(pool.submit(_episode_task, task))
+        yield result
 
 
 @dataclass
@@ -353,40 +352,36 @@ class EvaluationResult:
 
 def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *,
              jobs: int = 1, env_kwargs: dict | None = None, policy_kwargs: dict | None = None,
-             progress: bool | None = None, extra_config: dict | None = None
-             ) -> EvaluationResult:
+             progress: bool | None = None, extra_config: dict | None = None,
+             overwrite: bool = False) -> EvaluationResult:
     """Run and record ``episodes`` episodes (seeds ``seed`` ... ``seed + episodes - 1``).
 
+    ``overwrite``: replace an earlier evaluation in ``out_dir`` (default: refuse).
+
     Raises:
-        ValueError: unknown env or policy, policy not applicable, bad kwargs, episodes < 1,
-            jobs < 1 (one line each).
+        UsageError: anything ``check_request`` refuses, before any episode runs.
     """
-    env_id = resolve_env_id(env_id)
-    if int(episodes) != episodes or episodes < 1:
-        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
-    if int(jobs) != jobs or jobs < 1:
-        raise ValueError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    env_id, out_dir = check_request(env_id, policy_name, episodes, seed, out_dir, jobs=jobs,
+                                    env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
+                                    overwrite=overwrite)
     env_kwargs, policy_kwargs = dict(env_kwargs or {}), dict(policy_kwargs or {})
-    make_policy(policy_name, env_id, **policy_kwargs)  # validate name and kwargs up front
-    make_env(env_id, env_kwargs).close()
-    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "summary.json").unlink(missing_ok=True)  # incomplete until rewritten
-    seeds = [int(seed) + i for i in range(int(episodes))]
+    episodes, seed = int(episodes), int(seed)
     config = {"command": "evaluate", "env": env_id, "policy": policy_name,
-              "episodes": int(episodes), "seed": int(seed), "seeds": seeds, "jobs": int(jobs),
-              "env_kwargs": env_kwargs, "policy_kwargs": policy_kwargs,
-              "versions": _versions(), "git_revision": git_revision(),
+              "episodes": episodes, "seed": seed, "seeds": list(range(seed, seed + episodes)),
+              "jobs": int(jobs), "env_kwargs": env_kwargs, "policy_kwargs": policy_kwargs,
+              "versions": versions(), "git_revision": git_revision(),
               "platform": platform.platform(), "cpu_count": os.cpu_count(),
               "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
               **(extra_config or {})}
-    write_atomic(out_dir / "config.json", json.dumps(config, indent=2) + "\n")
-    tasks = [(env_id, policy_name, s, env_kwargs, policy_kwargs, i == 0)
-             for i, s in enumerate(seeds)]
+    write_json(out_dir / "config.json", config)
+    tasks = ((env_id, policy_name, seed + i, env_kwargs, policy_kwargs, i == 0)
+             for i in range(episodes))
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=len(tasks), desc=f"{policy_name} on {env_id}", unit="ep",
+    bar = tqdm(total=episodes, desc=f"{policy_name} on {env_id}", unit="ep",
                disable=not show, leave=False)
     results = []
     try:
@@ -395,53 +390,23 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *
                 results.append(_episode_task(task))
                 bar.update()
         else:
-            with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
+            workers = min(jobs, episodes)
+            with ProcessPoolExecutor(max_workers=workers,
                                      mp_context=get_context("spawn")) as pool:
-                for result in pool.map(_episode_task, tasks):
-                    results.append(result)
-                    bar.update()
+                try:
+                    for result in _ordered_map(pool, tasks, 2 * workers):
+                        results.append(result)
+                        bar.update()
+                except BaseException:
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    raise
     finally:
         bar.close()
     rows = [row for row, _ in results]
     trajectory = results[0][1] or []
-    write_atomic(out_dir / "episodes.csv", _csv_text(rows))
-    trajectory_text = _csv_text(_subsample(trajectory), ("step",)) if trajectory else "step\n"
-    write_atomic(out_dir / "trajectory.csv", trajectory_text)
+    atomic_write(out_dir / "episodes.csv", csv_text(rows))
+    trajectory_text = csv_text(subsample(trajectory), ("step",)) if trajectory else "step\n"
+    atomic_write(out_dir / "trajectory.csv", trajectory_text)
     summary = {"env": env_id, "policy": policy_name, **summarize(rows)}
-    write_atomic(out_dir / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    write_json(out_dir / "summary.json", summary)
     return EvaluationResult(rows, summary, out_dir)
-
-
-# ----------------------------------------------------------------------------- CLI
-def add_evaluate_arguments(parser) -> None:
-    """Flags of ``sc-baselines evaluate`` (validated in ``run_evaluate_command``)."""
-    parser.add_argument("--env", required=True, metavar="ID",
-                        help="environment id, e.g. sc_envs/Slew-v0 or areostationary_phasing_v0")
-    parser.add_argument("--policy", required=True, metavar="NAME",
-                        help="policy name (scp-openloop, scp-lqr, eigenaxis-pd, ..., sb3:PATH)")
-    parser.add_argument("--episodes", type=int, default=10, metavar="N",
-                        help="number of episodes (default 10)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S",
-                        help="first seed; episodes use S..S+N-1 (default 0)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    parser.add_argument("--jobs", type=int, default=1, metavar="J",
-                        help="worker processes (default 1)")
-    parser.add_argument("--env-kwargs", default="", metavar="JSON",
-                        help="JSON object of env keyword arguments")
-    parser.add_argument("--policy-kwargs", default="", metavar="JSON",
-                        help="JSON object of policy keyword arguments")
-
-
-def run_evaluate_command(args) -> int:
-    """Run ``evaluate`` from parsed flags; prints a one-line summary. User errors raise
-    ``ValueError``. Exit code 0 if no episode errored, else 1."""
-    result = evaluate(args.env, args.policy, args.episodes, args.seed, args.out,
-                      jobs=args.jobs,
-                      env_kwargs=parse_json_object(args.env_kwargs, "--env-kwargs"),
-                      policy_kwargs=parse_json_object(args.policy_kwargs, "--policy-kwargs"))
-    s = result.summary
-    ret = s["metrics"].get("return", {})
-    print(f"{s['policy']} on {s['env']}: {s['episodes']} episodes, success rate "
-          f"{s['success_rate']:.2f}, return {ret.get('mean', float('nan')):.4g} "
-          f"± {ret.get('std', float('nan')):.2g}, errors {s['n_errors']} -> {result.out_dir}")
-    return 0 if s["n_errors"] == 0 else 1

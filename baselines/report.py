@@ -6,15 +6,17 @@
 - ``REPORT.md``: the machine, load and wall time, then one table per environment: policy,
   episodes, success rate, return mean ± std, each listed metric mean ± std (over all
   episodes of the run, failures included), policy compute time per step (reset, i.e.
-  planning, included), the number of plans whose status is not "converged" (such a plan
-  may still be flown, see the policy) and of errored episodes. A trained agent has one row
+  planning, included), the number of failed plans (episodes in which a planning policy
+  flew its fallback because its plan failed: ``plan_failed`` of ``episodes.csv``) and of
+  errored episodes. A trained agent has one row
   per training seed and, with two seeds or more, a row "<name> (N seeds)" whose cells are
   the mean ± std (ddof=1) across seeds of the per-seed means; a list of the trainings
   (steps, wall time, step rate) follows the table;
 - ``<env>_<main metric>.png``: bars of the main metric per policy (± one std);
 - ``<env>_trajectory.png``: the first episode (same seed for every policy) of each policy.
 
-Plots use matplotlib's Agg canvas directly (no pyplot, no display needed).
+Plots use matplotlib's Agg canvas directly (no pyplot, no display needed). Every file is
+written to a temporary name and renamed (``baselines.common.jsonio.atomic_path``).
 """
 
 from __future__ import annotations
@@ -24,11 +26,11 @@ import json
 import math
 from pathlib import Path
 
-from baselines.evaluate import write_atomic
+from baselines.common.jsonio import atomic_path, atomic_write
+from baselines.policies import PLAN_OK_STATUSES
 
-__all__ = ["format_mean_std", "new_figure", "read_rows", "trajectory_plot", "write_report"]
-
-_PLANNING_OK = ("", "converged", "trivial")
+__all__ = ["format_mean_std", "new_figure", "read_rows", "save_figure", "trajectory_plot",
+           "write_report"]
 
 
 def format_mean_std(stats: dict | None) -> str:
@@ -58,8 +60,17 @@ def read_rows(path: Path) -> list[dict]:
 
 
 def _planning_failures(run_dir: Path) -> int:
+    """Episodes whose plan failed: ``plan_failed`` where recorded, else (evaluations made
+    before it was) a planning status outside ``PLAN_OK_STATUSES``."""
     rows = read_rows(run_dir / "episodes.csv")
-    return sum(r.get("planning_status", "") not in _PLANNING_OK for r in rows)
+    return sum(r["plan_failed"] == "True" if r.get("plan_failed") else
+               r.get("planning_status", "") not in ("", *PLAN_OK_STATUSES) for r in rows)
+
+
+def save_figure(fig, path: Path) -> None:
+    """``fig.savefig`` to a temporary PNG beside ``path``, renamed onto it."""
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp)
 
 
 def new_figure(width: float = 6.4, height: float = 3.6):
@@ -82,7 +93,7 @@ def _bar_plot(path: Path, env: str, metric: str, bars: list[tuple[str, dict]]) -
     ax.set_ylabel(metric)
     ax.set_title(f"{env}: {metric} (mean ± std)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
 
 
 def _float(text: str) -> float:
@@ -115,7 +126,7 @@ def trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, li
     ax.set_title(f"{env}: first episode per policy", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return True
 
 
@@ -165,7 +176,7 @@ def _env_section(bench_dir: Path, entry: dict) -> list[str]:
     if entry.get("env_kwargs"):
         lines += [f"Env arguments: `{json.dumps(entry['env_kwargs'])}`", ""]
     header = ["policy", "episodes", "success", "return", *metrics, "compute [ms/step]",
-              "plans not converged", "errors"]
+              "failed plans", "errors"]
     table = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     bars, curves, notes, groups = [], [], [], {}
     for run in entry["runs"]:
@@ -236,5 +247,5 @@ def write_report(bench_dir: str | Path, record: dict) -> Path:
     for entry in record["entries"]:
         lines += _env_section(bench_dir, entry)
     path = bench_dir / "REPORT.md"
-    write_atomic(path, "\n".join(lines).rstrip() + "\n")
+    atomic_write(path, "\n".join(lines).rstrip() + "\n")
     return path

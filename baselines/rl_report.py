@@ -20,20 +20,25 @@ receives ``<env-slug>.md`` (``Slew-v0.md``, ``areostationary_phasing_v0.md``) wi
 - the commands behind it: each training run's ``command.txt``, an ``sc-baselines evaluate``
   line per evaluation rebuilt from its ``config.json``, and the report command itself.
 
-Every input is read and checked before anything is written.
+Every input is read and checked before anything is written: a missing, unreadable or empty
+``--runs``/``--training-runs`` directory, an ``--out`` that is a file or lies under one, and
+a ``--resamples`` count whose bootstrap would not fit in memory are ``UsageError``s (exit 2,
+one line).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import shlex
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.argtypes import int_at_least
+from baselines.common.errors import UsageError
+from baselines.common.jsonio import atomic_write
+from baselines.common.preflight import check_memory, check_output_dir
 from baselines.comparison import (
     TRAJECTORY_SPECS,
     PolicyGroup,
@@ -48,9 +53,8 @@ from baselines.comparison import (
     threshold_90,
     to_float,
 )
-from baselines.evaluate import write_atomic
-from baselines.report import format_mean_std, new_figure, read_rows, trajectory_plot
-from baselines.stats import DEFAULT_RESAMPLES, stratified_bootstrap_ci
+from baselines.report import format_mean_std, new_figure, read_rows, save_figure, trajectory_plot
+from baselines.stats import DEFAULT_RESAMPLES, bootstrap_memory_bytes, stratified_bootstrap_ci
 
 __all__ = ["add_report_arguments", "run_report_command", "write_reports"]
 
@@ -80,16 +84,9 @@ def _column(group: PolicyGroup, column: str) -> np.ndarray:
 
 
 def _save_png(path: Path, draw) -> bool:
-    """``draw(tmp_path) -> bool`` saves a figure; renamed onto ``path`` if it drew one."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        drawn = draw(Path(tmp))
-        if drawn:
-            os.replace(tmp, path)
-        return bool(drawn)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    """``draw(path) -> bool`` saves a figure atomically (``report.save_figure``) if it has
+    something to draw; returns whether it did."""
+    return bool(draw(path))
 
 
 def _bars(path: Path, title: str, label: str, bars: list) -> bool:
@@ -104,7 +101,7 @@ def _bars(path: Path, title: str, label: str, bars: list) -> bool:
     ax.set_ylabel(label)
     ax.set_title(f"{title}: {label}, IQM with 95 % bootstrap CI", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return True
 
 
@@ -141,7 +138,7 @@ def _learning_plot(path: Path, title: str, agents: dict, lines: list,
     ax.set_title(f"{title}: learning curves (mean ± 1 std across seeds)", fontsize=10)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return True
 
 
@@ -304,21 +301,28 @@ def write_reports(run_dirs, out_dir, training_dirs=(), n_resamples: int = DEFAUL
         The report paths, in env order of first appearance.
 
     Raises:
-        ValueError: unreadable or mixed-up inputs (one line), before anything is written.
+        UsageError: unreadable or mixed-up inputs, an unusable ``out_dir``, a bad or too
+            large ``n_resamples``, a negative ``seed`` (one line), before anything is written.
     """
-    if int(n_resamples) != n_resamples or n_resamples < 1:
-        raise ValueError(f"--resamples must be an integer >= 1, got {n_resamples!r}")
+    if isinstance(n_resamples, bool) or int(n_resamples) != n_resamples or n_resamples < 1:
+        raise UsageError(f"--resamples must be an integer >= 1, got {n_resamples!r}")
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
+        raise UsageError(f"--bootstrap-seed must be an integer >= 0, got {seed!r}")
+    out_dir = check_output_dir(out_dir, "--out")
     groups = group_policies(load_eval_runs(run_dirs))
     trainings = load_training_runs(training_dirs) if training_dirs else []
     task_of = {}
     for run in trainings:
         task_of[run.path] = (run.env, json.dumps(run.env_kwargs, sort_keys=True))
         if task_of[run.path] not in groups:
-            raise ValueError(f"--training-runs: {run.path} trained on {run.env} with env "
+            raise UsageError(f"--training-runs: {run.path} trained on {run.env} with env "
                              f"kwargs {task_of[run.path][1]}, which no --runs directory "
                              "evaluates")
+    largest = max((bootstrap_memory_bytes([np.ones(len(rows)) for rows in g.units.values()],
+                                          int(n_resamples))
+                    for task_groups in groups.values() for g in task_groups), default=0)
+    check_memory(largest, f"--resamples {n_resamples}")
     slugs = task_slugs(groups)
-    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for task, task_groups in groups.items():
@@ -326,7 +330,7 @@ def write_reports(run_dirs, out_dir, training_dirs=(), n_resamples: int = DEFAUL
                             [t for t in trainings if task_of[t.path] == task], out_dir,
                             int(n_resamples), int(seed), report_command)
         path = out_dir / f"{slugs[task]}.md"
-        write_atomic(path, "\n".join(lines).rstrip() + "\n")
+        atomic_write(path, "\n".join(lines).rstrip() + "\n")
         paths.append(path)
     return paths
 
@@ -338,14 +342,15 @@ def add_report_arguments(parser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="report directory")
     parser.add_argument("--training-runs", nargs="+", default=[], metavar="DIR",
                         help="training directories with evaluations.npz (learning curves)")
-    parser.add_argument("--resamples", type=int, default=DEFAULT_RESAMPLES, metavar="B",
-                        help=f"bootstrap resamples (default {DEFAULT_RESAMPLES})")
-    parser.add_argument("--bootstrap-seed", type=int, default=0, metavar="S",
-                        help="seed of the bootstrap resampling (default 0)")
+    parser.add_argument("--resamples", type=int_at_least(1), default=DEFAULT_RESAMPLES,
+                        metavar="B", help=f"bootstrap resamples (default {DEFAULT_RESAMPLES})")
+    parser.add_argument("--bootstrap-seed", type=int_at_least(0), default=0, metavar="S",
+                        help="seed of the bootstrap resampling, >= 0 (default 0)")
 
 
 def run_report_command(args) -> int:
-    """Write the reports from parsed flags and list them; user errors raise ``ValueError``."""
+    """Write the reports from parsed flags and list them; user errors raise ``UsageError``
+    before anything is written."""
     words = ["sc-baselines", "report", "--runs", *args.runs]
     if args.training_runs:
         words += ["--training-runs", *args.training_runs]

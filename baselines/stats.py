@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DEFAULT_RESAMPLES", "IntervalEstimate", "iqm", "stratified_bootstrap_ci",
-           "trimmed_mean_rows"]
+__all__ = ["DEFAULT_RESAMPLES", "IntervalEstimate", "bootstrap_memory_bytes", "iqm",
+           "stratified_bootstrap_ci", "trimmed_mean_rows"]
 
 DEFAULT_RESAMPLES = 2000
 _TRIM = {"iqm": 0.25, "mean": 0.0}
@@ -81,6 +81,22 @@ def trimmed_mean_rows(samples: np.ndarray, proportion: float) -> np.ndarray:
     total = cumulative[rows, count - cut] - cumulative[rows, cut]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(kept > 0, total / np.maximum(kept, 1), np.nan)
+
+
+#: Peak bytes per element of the (B, N, W) resample arrays of ``stratified_bootstrap_ci``
+#: (draws, episode indices, values, then the sorted copy and cumulative sums of
+#: ``trimmed_mean_rows``): 49 measured with tracemalloc (B = 2000, N = 20, W = 10), with margin.
+_BOOTSTRAP_BYTES_PER_ELEMENT = 64
+
+
+def bootstrap_memory_bytes(runs: Sequence, n_resamples: int) -> float:
+    """Peak memory of ``stratified_bootstrap_ci(runs, n_resamples=n_resamples)`` [bytes]:
+    the resample arrays hold B x N x W elements (N runs, W the largest run)."""
+    sizes = [np.asarray(r).size for r in runs]
+    sizes = [n for n in sizes if n]
+    if not sizes:
+        return 0.0
+    return float(n_resamples) * len(sizes) * max(sizes) * _BOOTSTRAP_BYTES_PER_ELEMENT
 
 
 def stratified_bootstrap_ci(runs: Sequence, statistic: str = "iqm",

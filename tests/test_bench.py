@@ -1,10 +1,10 @@
 """``sc-baselines bench``: a tiny quick suite end to end (report files and contents), resume,
-unavailable policies, suite validation, and the packaged default suite; training items
+unavailable policies, suite validation before any work (exit 2 naming the item), failing
+evaluations (exit 1 naming the runs), and the packaged default suite; training items
 (validation, plan expansion, a tiny PPO training evaluated end to end, resume)."""
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import json
 import shutil
@@ -12,8 +12,11 @@ from dataclasses import replace
 
 import pytest
 
-from baselines.bench import add_bench_arguments, load_suite, plan_runs, run_bench_command
+from baselines import policies
+from baselines.bench import load_suite, plan_runs
 from baselines.bench_training import TrainingRun, training_state
+from baselines.cli import main
+from baselines.common.errors import UsageError
 from baselines.policies import ENV_IDS
 
 TINY_SUITE = """
@@ -31,19 +34,28 @@ entries:
       - zero
       - eigenaxis-pd
       - {name: random, quick: false}
-      - tangential-thrust
+      - scp-lqr
 """
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.fixture(autouse=True)
+def _scp_lqr_unavailable_on_slew(monkeypatch):
+    """Make ``scp-lqr`` on Slew-v0 need a module that is not installed, as a planner still
+    being written does, so that the tiny suite has an unavailable policy."""
+    key = ("scp-lqr", "sc_envs/Slew-v0")
+    monkeypatch.setitem(policies._FACTORIES, key,
+                        replace(policies._FACTORIES[key], requires=("no_such_planner_module",)))
+
+
 def bench(tmp_path, *flags):
+    """``sc-baselines bench`` on ``tmp_path/suite.yaml`` (the tiny suite unless written)
+    into ``tmp_path/out``: (exit code, output directory)."""
     suite = tmp_path / "suite.yaml"
     if not suite.exists():
         suite.write_text(TINY_SUITE)
-    parser = argparse.ArgumentParser()
-    add_bench_arguments(parser)
-    args = parser.parse_args(["--suite", str(suite), "--out", str(tmp_path / "out"), *flags])
-    return run_bench_command(args), tmp_path / "out"
+    code = main(["bench", "--suite", str(suite), "--out", str(tmp_path / "out"), *flags])
+    return code, tmp_path / "out"
 
 
 def statuses(out):
@@ -55,7 +67,7 @@ def test_quick_bench_writes_the_report_tables_and_plots(tmp_path):
     code, out = bench(tmp_path, "--quick")
     assert code == 0
     assert statuses(out) == {"zero": "ran", "eigenaxis-pd": "ran",
-                             "tangential-thrust": "unavailable"}  # random is not quick
+                             "scp-lqr": "unavailable"}  # random is not quick
     report = (out / "REPORT.md").read_text()
     assert "## sc_envs/Slew-v0" in report
     assert "| policy | episodes | success | return | final_time_s | energy_J |" in report
@@ -64,7 +76,8 @@ def test_quick_bench_writes_the_report_tables_and_plots(tmp_path):
     assert rows["`zero`"][:4] == ["2", "0.00", "-120", "120"]  # never reaches the target
     assert rows["`eigenaxis-pd`"][:2] == ["2", "1.00"]
     assert float(rows["`eigenaxis-pd`"][3].split(" ± ")[0]) < 120.0
-    assert "`tangential-thrust`: unavailable" in report
+    assert "`scp-lqr`: unavailable (planner or policy module missing)" in report
+    assert "| failed plans | errors |" in report
     for name in ("Slew-v0_final_time_s.png", "Slew-v0_trajectory.png"):
         assert f"]({name})" in report
         assert (out / name).read_bytes()[:8] == PNG_MAGIC
@@ -81,26 +94,126 @@ def test_resume_skips_complete_runs_and_reruns_changed_ones(tmp_path):
     code, out = bench(tmp_path, "--quick", "--resume")
     assert code == 0
     assert statuses(out) == {"zero": "resumed", "eigenaxis-pd": "ran",
-                             "tangential-thrust": "unavailable"}
+                             "scp-lqr": "unavailable"}
     assert csv_path.stat().st_mtime_ns == before
     # A different episode count is a different run: not skipped.
     _, out = bench(tmp_path, "--resume")
     assert statuses(out)["zero"] == "ran" and statuses(out)["random"] == "ran"
 
 
+ENTRY = "entries:\n  - {env: sc_envs/Slew-v0, %s}\n"
+
+
 @pytest.mark.parametrize("text, fragment", [
     ("entries: [", "invalid YAML"),
     ("name: x\n", "entries"),
-    ("entries:\n  - {env: sc_envs/Slew-v0, policies: [zero], colour: red}\n", "unknown keys"),
-    ("entries:\n  - {env: Nope-v0, policies: [zero]}\n", "unknown env"),
+    ("entries: []\n", "'entries' is empty"),
+    ("colour: red\nentries:\n  - {env: Slew-v0, policies: [zero]}\n", "unknown keys ['colour']"),
+    ("seed: -1\nentries:\n  - {env: Slew-v0, policies: [zero]}\n", "'seed' must be"),
+    (ENTRY % "policies: [zero], colour: red", "entry 0 (sc_envs/Slew-v0) has unknown keys"),
+    ("entries:\n  - {env: Nope-v0, policies: [zero]}\n", "entry 0: unknown env 'Nope-v0'"),
+    ("entries:\n  - {env: [1], policies: [zero]}\n", "unknown env [1]"),
     ("entries:\n  - {env: Slew-v0, policies: [zero]}\n  - {env: Slew-v0, policies: [zero]}\n",
      "label"),
+    (ENTRY % "policies: [nope]", "unknown policy 'nope'; valid for sc_envs/Slew-v0:"),
+    (ENTRY % "policies: [tangential-thrust]", "'tangential-thrust' does not apply"),
+    (ENTRY % "policies: ['sb3:']", "needs a model path"),
+    (ENTRY % "policies: []", "'policies' must be a non-empty list"),
+    (ENTRY % "policies: zero", "'policies' must be a non-empty list"),
+    (ENTRY % "policies: [3]", "a policy item must be a name or a mapping"),
+    (ENTRY % "policies: [{kwargs: {}}]", "needs a 'name'"),
+    (ENTRY % "policies: [{name: zero, colour: red}]", "policy item 'zero' has unknown keys"),
+    (ENTRY % "policies: [{name: zero, kwargs: [1]}]", "'kwargs' must be a mapping"),
+    (ENTRY % "policies: [{name: zero, episodes: 0}]", "'episodes' must be an integer >= 1"),
+    (ENTRY % "policies: [{name: zero, quick: 2}]", "'quick' must be true or false"),
+    (ENTRY % "episodes: 2.5, policies: [zero]", "'episodes' must be an integer >= 1, got 2.5"),
+    (ENTRY % "episodes: true, policies: [zero]", "'episodes' must be an integer >= 1"),
+    (ENTRY % "seed: x, policies: [zero]", "'seed' must be an integer >= 0"),
+    (ENTRY % "label: a/b, policies: [zero]", "'label' must be a name"),
+    (ENTRY % "env_kwargs: [1], policies: [zero]", "'env_kwargs' must be a mapping"),
+    (ENTRY % "metrics: final_time_s, policies: [zero]", "'metrics' must be a list"),
+    (ENTRY % "main_metric: [a], policies: [zero]", "'main_metric' must be a name"),
+    (ENTRY % "trajectory: {y: a, z: b}, policies: [zero]", "'trajectory' has unknown keys"),
+    (ENTRY % "trajectory: {log_y: 1}, policies: [zero]", "'trajectory.log_y' must be true"),
+    (ENTRY % "quick: {episodes: 0}, policies: [zero]", "'quick.episodes' must be"),
+    (ENTRY % "quick: {seeds: [1]}, policies: [zero]", "'quick' has unknown keys"),
+    (ENTRY % "env_kwargs: {target_angle_deg: .nan}, policies: [zero]",
+     "suite.entries[0].env_kwargs.target_angle_deg is not a finite number"),
+    # checked by building the env and the policies, still before any work
+    (ENTRY % "env_kwargs: {wobble: 1}, policies: [zero]", "unknown option(s) ['wobble']"),
+    (ENTRY % "quick: {env_kwargs: {control_step_s: 0}}, policies: [zero]", "control_step_s"),
+    (ENTRY % "policies: [{name: eigenaxis-pd, kwargs: {gain: 3}}]", "bad keyword arguments"),
+    (ENTRY % "policies: ['sb3:missing/model.zip']", "no model file"),
 ])
-def test_bad_suites_raise_one_line_value_errors(tmp_path, text, fragment):
+def test_bad_suites_exit_2_naming_the_item_before_any_work(tmp_path, capsys, text, fragment):
     (tmp_path / "suite.yaml").write_text(text)
-    with pytest.raises(ValueError, match=fragment) as err:
-        bench(tmp_path)
-    assert "\n" not in str(err.value)
+    code, out = bench(tmp_path, "--quick")
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("sc-baselines: error: bench: --suite")
+    assert fragment in err
+    assert not out.exists()
+
+
+def test_suite_errors_are_usage_errors_for_python_callers(tmp_path):
+    (tmp_path / "suite.yaml").write_text(ENTRY % "policies: [nope]")
+    with pytest.raises(UsageError, match="unknown policy 'nope'"):
+        load_suite(tmp_path / "suite.yaml")
+    with pytest.raises(UsageError, match="cannot read"):
+        load_suite(tmp_path / "missing.yaml")
+    with pytest.raises(UsageError, match="cannot read"):
+        load_suite(tmp_path)  # a directory
+    (tmp_path / "latin1.yaml").write_bytes(b"name: caf\xe9\n")
+    with pytest.raises(UsageError, match="not UTF-8"):
+        load_suite(tmp_path / "latin1.yaml")
+
+
+@pytest.mark.parametrize("flags, fragment", [
+    ((), "holds an earlier bench; pass --resume to continue it, --force"),
+    (("--resume", "--force"), "--resume and --force exclude each other"),
+])
+def test_an_existing_bench_is_resumed_or_forced_not_overwritten(tmp_path, capsys, flags,
+                                                                 fragment):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "bench.json").write_text("{}")
+    code, _ = bench(tmp_path, "--quick", *flags)
+    assert code == 2 and fragment in capsys.readouterr().err
+    assert (tmp_path / "out" / "bench.json").read_text() == "{}"
+
+
+@pytest.mark.parametrize("out, fragment", [("file", "is a file"),
+                                           ("file/below", "which is a file")])
+def test_bench_out_that_is_or_lies_under_a_file_is_refused(tmp_path, capsys, out, fragment):
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "suite.yaml").write_text(TINY_SUITE)
+    code = main(["bench", "--suite", str(tmp_path / "suite.yaml"), "--out",
+                 str(tmp_path / out)])
+    err = capsys.readouterr().err
+    assert code == 2 and fragment in err and err.count("\n") == 1
+
+
+def test_failing_evaluations_exit_1_naming_the_runs(tmp_path, capsys, monkeypatch):
+    from baselines.policies import heuristics
+
+    def broken(self, observation, *args, **kwargs):
+        raise FloatingPointError("boom")
+
+    monkeypatch.setattr(heuristics.ZeroPolicy, "predict", broken)
+    code, out = bench(tmp_path, "--quick")
+    stdout, err = capsys.readouterr()
+    assert code == 1
+    assert err.count("\n") == 1
+    assert "1 of 3 runs failed: Slew-v0/zero had 2 errored episode(s)" in err
+    assert "2 errored episode(s), 0 failed plan(s)" in stdout
+    record = json.loads((out / "bench.json").read_text())  # written all the same
+    zero = next(r for e in record["entries"] for r in e["runs"] if r["policy"] == "zero")
+    assert (zero["status"], zero["n_errors"]) == ("ran", 2)
+    assert "FloatingPointError: boom" in zero["message"]
+    assert (out / "REPORT.md").is_file()
+    # Resumed, the errored run still fails the bench.
+    monkeypatch.undo()
+    code, _ = bench(tmp_path, "--quick", "--resume")
+    assert code == 1 and "Slew-v0/zero had 2 errored" in capsys.readouterr().err
 
 
 def test_default_suite_covers_every_env_and_quick_is_smaller():
@@ -182,7 +295,7 @@ def trained(entry):
 def test_bad_training_items_raise_one_line_errors_naming_entry_and_key(tmp_path, item,
                                                                         fragment):
     (tmp_path / "suite.yaml").write_text(training_suite(f"      - {item}\n"))
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(UsageError) as err:
         load_suite(tmp_path / "suite.yaml")
     message = str(err.value)
     assert fragment in message and "\n" not in message
@@ -191,7 +304,7 @@ def test_bad_training_items_raise_one_line_errors_naming_entry_and_key(tmp_path,
 
 def test_training_items_sharing_a_directory_are_refused(tmp_path):
     items = "      - {train: ppo, timesteps: 100}\n      - {train: ppo, timesteps: 200}\n"
-    with pytest.raises(ValueError, match=r"sharing the directories .*ppo-seed0.*'label's"):
+    with pytest.raises(UsageError, match=r"sharing the directories .*ppo-seed0.*'label's"):
         plan_of(tmp_path, training_suite(items))
     items += "      - {train: PPO, timesteps: 300, label: long}\n"
     entry = plan_of(tmp_path, training_suite(items.split("\n", 1)[1]))[0]  # second + third

@@ -6,16 +6,22 @@ One contract for every ``sc-baselines`` subcommand and ``python -m training.trai
 * exit 1: the computation failed (not converged, solver error, simulation diverged): a
   one-line reason on stderr, and a ``status``/``message`` in the JSON where there is one
   (``ComputationFailed``);
-* exit 2: a usage error, one line on stderr, before any work starts (``UsageError``).
+* exit 2: a usage error, one line on stderr, before any work starts (``UsageError``);
+* exit 130: interrupted (Ctrl-C), one line on stderr.
+
+Any other exception escaping a command is a bug or an unforeseen failure: the command line
+reports it as exit 1 with one line naming its type (``baselines.cli``).
 """
 
 from __future__ import annotations
 
-__all__ = ["EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "ComputationFailed", "UsageError"]
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "ComputationFailed",
+           "UsageError", "one_line"]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's convention
 
 
 class UsageError(ValueError):
@@ -27,3 +33,8 @@ class UsageError(ValueError):
 
 class ComputationFailed(RuntimeError):
     """The job ran and failed (solver error, divergence, ...): exit code 1, one line."""
+
+
+def one_line(text: object) -> str:
+    """``str(text)`` with every run of whitespace (newlines included) made one space."""
+    return " ".join(str(text).split())

@@ -54,15 +54,45 @@ def check_output_dir(path: str | os.PathLike, flag: str) -> Path:
 
 def available_memory_bytes() -> int:
     """Memory this process can still take: MemAvailable of /proc/meminfo where there is
-    one, else the physical memory (``os.sysconf``)."""
+    one, else the physical memory (``os.sysconf``); lowered to what a cgroup memory limit
+    (a container's, v2 ``memory.max`` or v1 ``memory.limit_in_bytes``) leaves free."""
+    available = None
     try:
         with open("/proc/meminfo", encoding="ascii") as handle:
             for line in handle:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
+                    available = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
         pass
-    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    if available is None:
+        available = int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    limit = _cgroup_free_bytes()
+    return available if limit is None else min(available, limit)
+
+
+_CGROUP_FILES = (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                 ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                  "/sys/fs/cgroup/memory/memory.usage_in_bytes"))
+
+
+def _cgroup_free_bytes() -> int | None:
+    """Limit minus usage of this process's memory cgroup, None without a finite limit."""
+    for limit_path, usage_path in _CGROUP_FILES:
+        try:
+            with open(limit_path, encoding="ascii") as handle:
+                text = handle.read().strip()
+            if text == "max":
+                return None
+            limit = int(text)
+            with open(usage_path, encoding="ascii") as handle:
+                usage = int(handle.read().strip())
+        except (OSError, ValueError):
+            continue
+        if limit >= 1 << 60:  # cgroup v1 reports "no limit" as a huge number
+            return None
+        return max(limit - usage, 0)
+    return None
 
 
 def check_memory(estimate_bytes: float, what: str, *, fraction: float = 0.8) -> None:

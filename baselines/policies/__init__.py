@@ -14,6 +14,13 @@ modules, so they appear as soon as the modules exist. Adding a policy: write a c
 
 For the multi-agent ``areostationary_phasing_v0`` a policy is per agent: the evaluator makes
 one instance per agent and resets it with an ``AgentView`` of the env (``baselines.evaluate``).
+
+A planning policy (the SCP ones) records ``planning_status`` and ``planning_message`` in its
+``episode_info`` after ``reset``; ``planning_failure`` says whether that plan failed, i.e.
+whether the policy flies its fallback instead of a plan (see ``PLAN_OK_STATUSES``).
+
+User mistakes (an unknown env or policy name, a policy that does not apply, bad keyword
+arguments) raise ``baselines.common.errors.UsageError``, a ``ValueError``, with one line.
 """
 
 from __future__ import annotations
@@ -24,15 +31,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from baselines.common.errors import UsageError, one_line
 from baselines.policy import Policy
 
 __all__ = [
     "ENV_IDS",
     "MULTI_AGENT_ENV_IDS",
+    "PLAN_OK_STATUSES",
     "POLICY_NAMES",
+    "applicable_policies",
     "available_policies",
+    "check_policy_name",
     "env_available",
     "make_policy",
+    "planning_failure",
+    "policy_applies",
     "policy_episode_info",
     "resolve_env_id",
 ]
@@ -46,6 +59,11 @@ MULTI_AGENT_ENV_IDS = (PHASING,)
 POLICY_NAMES = ("scp-openloop", "scp-lqr", "passivity", "eigenaxis-pd", "tangential-thrust",
                 "random", "zero", "sb3:PATH")
 SB3_PREFIX = "sb3:"
+#: Planning statuses of a plan the policy flies: a converged plan, or no plan needed (the
+#: target already within tolerance). "max_iterations" is flown only by a policy whose
+#: ``accept_unconverged`` is true; any other status ("solver_error", "infeasible",
+#: "unbounded", "discretization_error", "error" for an exception) means the fallback flies.
+PLAN_OK_STATUSES = ("converged", "trivial")
 
 
 @dataclass(frozen=True)
@@ -104,14 +122,15 @@ def resolve_env_id(env_id: str) -> str:
     """Canonical env id: ``Slew-v0`` is accepted for ``sc_envs/Slew-v0``.
 
     Raises:
-        ValueError: for an unknown id (one line, listing the known ones).
+        UsageError: for an unknown id (one line, listing the known ones).
     """
-    if env_id in ENV_IDS:
-        return env_id
-    for known in ENV_IDS:
-        if known.split("/")[-1] == env_id:
-            return known
-    raise ValueError(f"unknown env {env_id!r}; known: {', '.join(ENV_IDS)}")
+    if isinstance(env_id, str):
+        if env_id in ENV_IDS:
+            return env_id
+        for known in ENV_IDS:
+            if known.split("/")[-1] == env_id:
+                return known
+    raise UsageError(f"unknown env {env_id!r}; known: {', '.join(ENV_IDS)}")
 
 
 def env_available(env_id: str) -> bool:
@@ -139,37 +158,85 @@ def available_policies(env_id: str) -> list[str]:
     return names
 
 
+def applicable_policies(env_id: str) -> list[str]:
+    """Every policy name that applies to ``env_id`` (sorted, then ``sb3:PATH``), whether or
+    not its modules are installed yet."""
+    env_id = resolve_env_id(env_id)
+    return [*sorted(name for name, env in _FACTORIES if env == env_id), "sb3:PATH"]
+
+
+def policy_applies(name: str, env_id: str) -> bool:
+    """Whether ``name`` is a policy of ``env_id`` (``sb3:PATH`` applies to every env)."""
+    if not isinstance(name, str):
+        return False
+    env_id = resolve_env_id(env_id)
+    return (name.startswith(SB3_PREFIX) and len(name) > len(SB3_PREFIX)) \
+        or (name, env_id) in _FACTORIES
+
+
+def check_policy_name(name: str, env_id: str) -> None:
+    """Raise ``UsageError`` unless ``name`` is a policy of ``env_id``, naming the valid ones."""
+    env_id = resolve_env_id(env_id)
+    if policy_applies(name, env_id):
+        return
+    valid = ", ".join(applicable_policies(env_id))
+    if name == SB3_PREFIX:
+        raise UsageError(f"policy 'sb3:' needs a model path (sb3:PATH); valid for {env_id}: "
+                         f"{valid}")
+    if name not in {n for n, _ in _FACTORIES}:
+        raise UsageError(f"unknown policy {name!r}; valid for {env_id}: {valid}")
+    raise UsageError(f"policy {name!r} does not apply to {env_id}; valid for it: {valid}")
+
+
 def make_policy(name: str, env_id: str, **kwargs) -> Policy:
     """A fresh policy ``name`` for ``env_id`` built with ``kwargs``.
 
     Raises:
-        ValueError: unknown name, a name not applicable to the env (or whose planner or env
-            module is missing), or bad keyword arguments; one line.
+        UsageError: unknown name, a name not applicable to the env (or whose planner or env
+            module is missing), a missing model file, or bad keyword arguments; one line.
     """
     env_id = resolve_env_id(env_id)
+    check_policy_name(name, env_id)
     if name.startswith(SB3_PREFIX):
-        from baselines.policies.sb3 import SB3Policy
-
-        return SB3Policy(name[len(SB3_PREFIX):], **kwargs)
-    known = {n for n, _ in _FACTORIES}
-    if name not in known:
-        raise ValueError(f"unknown policy {name!r}; known: {', '.join(POLICY_NAMES)}")
-    factory = _FACTORIES.get((name, env_id))
-    if factory is None:
-        raise ValueError(f"policy {name!r} does not apply to {env_id}; available: "
-                         f"{', '.join(available_policies(env_id))}")
-    if not factory.available():
-        missing = [m for m in factory.requires if importlib.util.find_spec(m) is None]
-        raise ValueError(f"policy {name!r} on {env_id} needs module(s) {', '.join(missing)}, "
-                         f"not installed yet")
+        factory = _Factory("baselines.policies.sb3:SB3Policy",
+                           (("path", name[len(SB3_PREFIX):]),))
+    else:
+        factory = _FACTORIES[(name, env_id)]
+        if not factory.available():
+            missing = [m for m in factory.requires if importlib.util.find_spec(m) is None]
+            raise UsageError(f"policy {name!r} on {env_id} needs module(s) "
+                             f"{', '.join(missing)}, not installed yet")
     try:
         return factory.build(**kwargs)
     except TypeError as exc:  # unknown or missing keyword
-        raise ValueError(f"policy {name!r}: bad keyword arguments {sorted(kwargs)}: "
-                         f"{' '.join(str(exc).split())}") from None
+        raise UsageError(f"policy {name!r}: bad keyword arguments {sorted(kwargs)}: "
+                         f"{one_line(exc)}") from None
+    except ValueError as exc:  # a constructor's validation (one line naming the field)
+        raise UsageError(f"policy {name!r}: {one_line(exc)}") from None
 
 
 def policy_episode_info(policy: Any) -> dict:
     """The policy's per-episode record (planning status, message, plan metrics), or {}."""
     info = getattr(policy, "episode_info", None)
     return dict(info) if isinstance(info, dict) else {}
+
+
+def planning_failure(policy: Any) -> str | None:
+    """The planning status of a failed plan of ``policy``'s last ``reset``, or None.
+
+    None for a policy that does not plan (no ``planning_status`` in its ``episode_info``)
+    and for a plan it flies: a status in ``PLAN_OK_STATUSES``, or "max_iterations" when the
+    policy's ``accept_unconverged`` is true. Anything else is a failed plan, and so is a
+    message marked "(fallback: ...)" (the policy says it flies its fallback) or an empty
+    status (planning never finished); the empty status is reported as "unfinished".
+    """
+    info = policy_episode_info(policy)
+    if "planning_status" not in info:
+        return None
+    status = str(info.get("planning_status") or "")
+    message = str(info.get("planning_message") or "")
+    accepted = status in PLAN_OK_STATUSES or (
+        status == "max_iterations" and bool(getattr(policy, "accept_unconverged", False)))
+    if accepted and "(fallback: " not in message:
+        return None
+    return status or "unfinished"
