@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.common.errors import UsageError, one_line
+from baselines.common.jsonio import dumps
 from baselines.evaluate import FIXED_COLUMNS, TIMING_COLUMNS, make_env
 
 __all__ = [
@@ -298,11 +299,11 @@ def group_policies(runs: list[EvalRun]) -> dict[tuple[str, str], list[PolicyGrou
             name, unit = _sb3_identity(run)
             kind = "agent"
         else:
-            name = run.policy + (f" {json.dumps(run.policy_kwargs, sort_keys=True)}"
+            name = run.policy + (f" {dumps(run.policy_kwargs, sort_keys=True)}"
                                  if run.policy_kwargs else "")
             kind = "baseline" if run.policy in BASELINE_POLICIES else "reference"
             unit = None
-        task = (run.env, json.dumps(run.env_kwargs, sort_keys=True))
+        task = (run.env, dumps(run.env_kwargs, sort_keys=True))
         group = groups.setdefault(task, {}).setdefault(name, PolicyGroup(name, kind))
         group.runs.append(run)
         for row in run.rows:

@@ -318,10 +318,21 @@ def check_request(env_id: str, policy_name: str, episodes: int, seed: int, out_d
     if not isinstance(policy_kwargs or {}, dict):
         raise UsageError(f"--policy-kwargs: expected a mapping, got "
                          f"{type(policy_kwargs).__name__}")
-    make_policy(policy_name, env_id, **(policy_kwargs or {}))
+    policy = make_policy(policy_name, env_id, **(policy_kwargs or {}))
     env = make_env(env_id, env_kwargs)
     try:
         env.reset(seed=int(seed))
+        check_spaces = getattr(policy, "check_spaces", None)
+        if check_spaces is not None:  # e.g. a trained model of another env
+            agent = env.possible_agents[0] if env_id in MULTI_AGENT_ENV_IDS else None
+            spaces = (env.observation_space(agent), env.action_space(agent)) if agent \
+                else (env.observation_space, env.action_space)
+            try:
+                check_spaces(*spaces)
+            except ValueError as exc:
+                raise UsageError(f"--policy {policy_name}: {one_line(exc)}") from None
+    except UsageError:
+        raise
     except (TypeError, ValueError) as exc:
         raise UsageError(f"--env-kwargs for {env_id}: {one_line(exc)}") from None
     finally:

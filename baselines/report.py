@@ -26,7 +26,7 @@ import json
 import math
 from pathlib import Path
 
-from baselines.common.jsonio import atomic_path, atomic_write
+from baselines.common.jsonio import atomic_path, atomic_write, dumps
 from baselines.policies import PLAN_OK_STATUSES
 
 __all__ = ["format_mean_std", "new_figure", "read_rows", "save_figure", "trajectory_plot",
@@ -174,7 +174,7 @@ def _env_section(bench_dir: Path, entry: dict) -> list[str]:
     title = env if slug == env.split("/")[-1] else slug
     lines = [f"## {title}" + ("" if title == env else f" ({env})"), ""]
     if entry.get("env_kwargs"):
-        lines += [f"Env arguments: `{json.dumps(entry['env_kwargs'])}`", ""]
+        lines += [f"Env arguments: `{dumps(entry['env_kwargs'])}`", ""]
     header = ["policy", "episodes", "success", "return", *metrics, "compute [ms/step]",
               "failed plans", "errors"]
     table = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]

@@ -37,7 +37,7 @@ import numpy as np
 
 from baselines.common.argtypes import int_at_least
 from baselines.common.errors import UsageError
-from baselines.common.jsonio import atomic_write
+from baselines.common.jsonio import atomic_write, dumps
 from baselines.common.preflight import check_memory, check_output_dir
 from baselines.comparison import (
     TRAJECTORY_SPECS,
@@ -157,7 +157,7 @@ def _evaluate_command(run_dir: Path) -> str:
              "--episodes", str(config["episodes"]), "--seed", str(config["seed"])]
     for flag, key in (("--env-kwargs", "env_kwargs"), ("--policy-kwargs", "policy_kwargs")):
         if config.get(key):
-            words += [flag, json.dumps(config[key], sort_keys=True)]
+            words += [flag, dumps(config[key], sort_keys=True)]
     return shlex.join([*words, "--out", _shown(run_dir)])
 
 
@@ -313,7 +313,7 @@ def write_reports(run_dirs, out_dir, training_dirs=(), n_resamples: int = DEFAUL
     trainings = load_training_runs(training_dirs) if training_dirs else []
     task_of = {}
     for run in trainings:
-        task_of[run.path] = (run.env, json.dumps(run.env_kwargs, sort_keys=True))
+        task_of[run.path] = (run.env, dumps(run.env_kwargs, sort_keys=True))
         if task_of[run.path] not in groups:
             raise UsageError(f"--training-runs: {run.path} trained on {run.env} with env "
                              f"kwargs {task_of[run.path][1]}, which no --runs directory "

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from baselines.cli import main
-from baselines.common.errors import ComputationFailed, UsageError
+from baselines.common.errors import UsageError
 from baselines.evaluate import TIMING_COLUMNS, evaluate, run_episode
 from baselines.evaluate_cli import add_evaluate_arguments, run_evaluate_command
 
@@ -98,7 +98,7 @@ def test_out_must_be_a_new_or_empty_directory_or_forced(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(UsageError, match="is a file"):
         evaluate(SLEW, "zero", 1, 0, tmp_path / "file")
-    with pytest.raises(UsageError, match="lies under .* which is a file"):
+    with pytest.raises(UsageError, match=r"lies under .* which is a file"):
         evaluate(SLEW, "zero", 1, 0, tmp_path / "file" / "run")
     other = tmp_path / "other"
     other.mkdir()
@@ -278,3 +278,29 @@ def test_non_planning_policies_have_no_plan_record(tmp_path):
     assert "plan_failed" not in result.rows[0]
     assert (result.summary["n_failed_plans"], result.summary["planning_statuses"]) == (0, {})
     assert result.summary["status"] == "ok"
+
+
+def test_a_model_of_another_env_or_device_is_refused_up_front(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    import sc_envs  # noqa: F401
+
+    model = PPO("MlpPolicy", gym.make(SLEW), n_steps=64, batch_size=32,
+                policy_kwargs={"net_arch": [8]}, device="cpu")
+    (tmp_path / "slew").mkdir()
+    model.save(tmp_path / "slew" / "model.zip")
+    policy = f"sb3:{tmp_path / 'slew' / 'model.zip'}"
+    result = evaluate(SLEW, policy, 1, 0, tmp_path / "ok")  # its own env: runs
+    assert result.rows[0]["termination"] != "error"
+    with pytest.raises(UsageError, match=r"takes actions of shape \(4,\), the env's are "
+                                         r"\(3,\) \(a model of another env\?\)"):
+        evaluate("OrbitRaise-v0", policy, 1, 0, tmp_path / "other")
+    with pytest.raises(UsageError, match="device 'warp-drive' is not a torch device"):
+        evaluate(SLEW, policy, 1, 0, tmp_path / "device",
+                 policy_kwargs={"device": "warp-drive"})
+    (tmp_path / "slew" / "vecnormalize.pkl").write_bytes(b"not a pickle")
+    with pytest.raises(UsageError, match=r"vecnormalize.pkl' does not unpickle"):
+        evaluate(SLEW, policy, 1, 0, tmp_path / "pickle")
+    assert not any((tmp_path / name).exists() for name in ("other", "device", "pickle"))

@@ -21,6 +21,7 @@ import yaml
 from scipy.stats import trim_mean
 
 from baselines.cli import main as cli_main
+from baselines.common.errors import UsageError
 from baselines.comparison import (
     group_policies,
     load_eval_runs,
@@ -181,10 +182,30 @@ def test_input_errors_are_one_line_and_write_nothing(report, tmp_path):
     _relabel(moved, f"sb3:{tmp_path / 'elsewhere_model' / 'model.zip'}")
     cases.append(([moved], [], "was trained on sc_envs/OrbitRaise-v0"))
     for runs, trainings, message in cases:
-        with pytest.raises(ValueError, match=message) as info:
+        with pytest.raises(UsageError, match=message) as info:
             write_reports(runs, out, trainings, n_resamples=10)
         assert "\n" not in str(info.value)
         assert not out.exists()
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"n_resamples": 0}, "--resamples must be an integer >= 1"),
+    ({"n_resamples": 10**12}, r"--resamples 1000000000000 needs about .* of memory"),
+    ({"seed": -1}, "--bootstrap-seed must be an integer >= 0"),
+])
+def test_bad_bootstrap_settings_are_refused_before_writing(report, tmp_path, kwargs, message):
+    base, _, _, _ = report
+    with pytest.raises(UsageError, match=message):
+        write_reports([base / "pd"], tmp_path / "out", **kwargs)
+    assert not (tmp_path / "out").exists()
+
+
+def test_report_out_that_is_a_file_is_refused(report, tmp_path):
+    base, _, _, _ = report
+    (tmp_path / "file").write_text("x")
+    for out in (tmp_path / "file", tmp_path / "file" / "below"):
+        with pytest.raises(UsageError, match=r"--out: .*file"):
+            write_reports([base / "pd"], out, n_resamples=10)
 
 
 def test_env_kwargs_variants_get_separate_reports(report, tmp_path):

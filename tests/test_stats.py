@@ -106,3 +106,21 @@ def test_degenerate_inputs():
 def test_bad_arguments_raise(kwargs, message):
     with pytest.raises(ValueError, match=message):
         stratified_bootstrap_ci([[1.0, 2.0]], **kwargs)
+
+
+def test_bootstrap_memory_estimate_bounds_the_measured_peak():
+    import tracemalloc
+
+    from baselines.stats import bootstrap_memory_bytes
+
+    rng = np.random.default_rng(0)
+    runs = [rng.normal(size=n) for n in (12, 7, 12, 3, 9)]
+    tracemalloc.start()
+    try:
+        stratified_bootstrap_ci(runs, n_resamples=3000, seed=1)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    estimate = bootstrap_memory_bytes(runs, 3000)
+    assert estimate == 3000 * 5 * 12 * 64
+    assert peak <= estimate <= 2.5 * peak  # an upper bound, and not a wild one

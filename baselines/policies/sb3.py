@@ -67,7 +67,12 @@ class SB3Policy:
 
     Args:
         path: ``model.zip`` or a directory containing it.
-        device: torch device for inference (default "cpu").
+        device: torch device for inference (default "cpu"), e.g. "cuda:0".
+
+    Raises:
+        ValueError: no model at ``path``, a file that does not load as a model of a
+            supported algorithm (or a ``vecnormalize.pkl`` that does not unpickle), a device
+            torch does not know, or stable-baselines3 not installed; one line.
     """
 
     def __init__(self, path: str, device: str = "cpu") -> None:
@@ -75,21 +80,50 @@ class SB3Policy:
         self.algorithm = detect_algorithm(self.path)
         try:
             import stable_baselines3
+            import torch
         except ImportError:
             raise ValueError("sb3 policy: stable-baselines3 is not installed "
                              "(pip install 'sc-envs[train]')") from None
+        try:
+            torch.device(device)
+        except (RuntimeError, TypeError):
+            raise ValueError(f"sb3 policy: device {device!r} is not a torch device (e.g. "
+                             "'cpu', 'cuda:0')") from None
         algorithm_class = getattr(stable_baselines3, self.algorithm)
-        self.model = algorithm_class.load(str(self.path), device=device)
+        try:
+            self.model = algorithm_class.load(str(self.path), device=device)
+        except Exception as exc:  # a damaged or foreign file: the user's input, not a bug
+            raise ValueError(f"sb3 policy: {str(self.path)!r} does not load as a "
+                             f"{self.algorithm} model ({type(exc).__name__}: "
+                             f"{' '.join(str(exc).split())})") from None
         self._obs_mean = self._obs_var = None
         stats_path = self.path.parent / VECNORMALIZE_FILE
         if stats_path.is_file():
-            with stats_path.open("rb") as stream:
-                stats = pickle.load(stream)  # a VecNormalize without its venv
+            try:
+                with stats_path.open("rb") as stream:
+                    stats = pickle.load(stream)  # a VecNormalize without its venv
+            except (OSError, EOFError, pickle.UnpicklingError, AttributeError,
+                    ImportError) as exc:
+                raise ValueError(f"sb3 policy: {str(stats_path)!r} does not unpickle "
+                                 f"({type(exc).__name__})") from None
             if getattr(stats, "norm_obs", False):
                 self._obs_mean = np.asarray(stats.obs_rms.mean, dtype=np.float64)
                 self._obs_var = np.asarray(stats.obs_rms.var, dtype=np.float64)
                 self._epsilon = float(stats.epsilon)
                 self._clip = float(stats.clip_obs)
+
+    def check_spaces(self, observation_space, action_space) -> None:
+        """Raise ``ValueError`` unless the model's observation and action shapes are the
+        env's (a model trained on another env), naming both."""
+        for what, model_space, env_space in (
+                ("observation", self.model.observation_space, observation_space),
+                ("action", self.model.action_space, action_space)):
+            model_shape = getattr(model_space, "shape", None)
+            env_shape = getattr(env_space, "shape", None)
+            if model_shape != env_shape:
+                raise ValueError(f"sb3 policy: {str(self.path)!r} takes {what}s of shape "
+                                 f"{model_shape}, the env's are {env_shape} (a model of "
+                                 "another env?)")
 
     def normalize_observation(self, observation) -> np.ndarray:
         """The observation the model was trained on: (o - μ) / sqrt(σ² + ε), clipped."""
