@@ -333,8 +333,8 @@ def task_slugs(tasks) -> dict[tuple[str, str], str]:
 
 def numeric_columns(groups: list[PolicyGroup]) -> list[str]:
     """Episode-metric columns with a number in some row: env metrics and planning figures
-    (fixed, timing and success columns excluded), in first-seen order."""
-    skip = {*FIXED_COLUMNS, *TIMING_COLUMNS, "is_success", "env_termination"}
+    (fixed, timing, success and plan_failed columns excluded), in first-seen order."""
+    skip = {*FIXED_COLUMNS, *TIMING_COLUMNS, "is_success", "env_termination", "plan_failed"}
     columns: dict[str, bool] = {}
     for group in groups:
         for row in group.rows:

@@ -224,6 +224,12 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
             ci[metric.column][g.name].format(), _fmt(ratio, 3),
             _fmt(1e3 * compute["mean"], 3) if compute else "–"]) + " |")
     lines += ["## Policies", "", *table, ""]
+    failed = [(g.name, sum(r.get("plan_failed") == "True" for r in g.rows), len(g.rows))
+              for g in groups]
+    failed = [f"`{name}` {k} of {n} episodes" for name, k, n in failed if k]
+    if failed:
+        lines += ["Failed plans (the policy flew its fallback instead of a plan; these episodes "
+                  "are in the table): " + ", ".join(failed) + ".", ""]
     columns = numeric_columns(groups)
     if columns:
         lines += ["## Episode metrics", "", "Mean ± std (ddof=1) over every episode with a "

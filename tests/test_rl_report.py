@@ -298,3 +298,20 @@ def test_multi_agent_learning_curve_is_the_team_return(tmp_path, env_kwargs, n_a
              ep_lengths=np.ones_like(per_agent))
     (loaded,) = load_training_runs([run])
     np.testing.assert_allclose(loaded.mean_return, [-3.0 * n_agents, -1.0 * n_agents - 1.0])
+
+
+def test_failed_plans_are_named_under_the_policy_table(report, tmp_path):
+    base, _, _, _ = report
+    failed = shutil.copytree(base / "pd", tmp_path / "failed")
+    rows = _rows(failed)
+    for row, flag in zip(rows, ("True", "False")):
+        row["plan_failed"] = flag
+    with (failed / "episodes.csv").open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    (path,) = write_reports([failed], tmp_path / "out", n_resamples=10)
+    text = path.read_text()
+    assert "Failed plans (the policy flew its fallback" in text
+    assert "`eigenaxis-pd` 1 of 2 episodes" in text
+    assert "| `plan_failed` |" not in text  # not an episode metric
