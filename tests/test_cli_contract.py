@@ -363,13 +363,16 @@ def _guarded():
         raise _RowTimeout(f"row still running after {ROW_TIMEOUT_S} s")
 
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    with open("/proc/self/statm") as handle:
-        size = int(handle.read().split()[0]) * resource.getpagesize()
-    cap = size + 3 * 1024**3
-    if hard != resource.RLIM_INFINITY:
-        cap = min(cap, hard)
+    try:  # Linux; elsewhere only the alarm guards
+        with open("/proc/self/statm") as handle:
+            size = int(handle.read().split()[0]) * resource.getpagesize()
+    except OSError:
+        size = None
     previous = signal.signal(signal.SIGALRM, on_alarm)
-    resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+    if size is not None:
+        cap = size + 3 * 1024**3
+        resource.setrlimit(resource.RLIMIT_AS,
+                           (cap if hard == resource.RLIM_INFINITY else min(cap, hard), hard))
     signal.alarm(ROW_TIMEOUT_S)
     try:
         with warnings.catch_warnings():
