@@ -167,13 +167,40 @@ def _check_outputs(args) -> None:
         check_output_file(args.save_reference, "--save-reference")
 
 
+def _instance(args):
+    """(task, scenario, schedule) the flags name; ``UsageError`` if the first ``--nodes``
+    nodes hold no observation (checked before any solve)."""
+    from baselines.scp.pointing_task import random_pointing_task, task_from_schedule
+    from sc_envs.dynamics.quaternion import quat_to_rotation_matrix
+    from sc_envs.scenarios.earth_observation import EarthObservationPass
+    from sc_envs.scenarios.pointing_schedule import build_schedule
+    from sc_envs.spacecraft import AgileImager
+
+    if args.random_task is not None:
+        drawn = random_pointing_task(args.random_task)
+        task, scenario, schedule = drawn.task, drawn.scenario, drawn.schedule
+        task = task.first_nodes(min(args.nodes, task.nodes))
+    else:
+        from baselines.scp.pointing_task import nadir_attitude_quat
+
+        scenario = EarthObservationPass()
+        schedule = build_schedule(scenario, None,
+                                  quat_to_rotation_matrix(nadir_attitude_quat(scenario)))
+        task = task_from_schedule(scenario, schedule, AgileImager(),
+                                  min(args.nodes, scenario.geometry.n_nodes))
+    if not task.targets.q_mask.any():
+        raise UsageError(f"--nodes: the first {args.nodes} nodes ({task.t_f_s:g} s) of "
+                         f"{_scenario_name(args)} hold no observation")
+    return task, scenario, schedule
+
+
 def _solve(args):
     """Solve the instance the flags name; returns (``PointingResult``, settings)."""
     import dataclasses
 
     from baselines.scp.pointing import POINTING_SETTINGS, solve_pointing
-    from baselines.scp.pointing_task import random_pointing_task
 
+    task, scenario, schedule = _instance(args)
     settings = dataclasses.replace(
         POINTING_SETTINGS, solver=getattr(args, "solver", "qoco").upper(),
         max_iterations=getattr(args, "max_iterations", POINTING_SETTINGS.max_iterations))
@@ -185,11 +212,8 @@ def _solve(args):
                    energy_max_J=getattr(args, "energy_max", None),
                    omega_max_rad_s=getattr(args, "omega_max", None),
                    initial_rates=args.initial_rates, settings=settings)
-    if args.random_task is None:
-        return solve_pointing(nodes=args.nodes, **options), settings
-    drawn = random_pointing_task(args.random_task)
-    result = solve_pointing(task=drawn.task.first_nodes(args.nodes), **options)
-    return dataclasses.replace(result, scenario=drawn.scenario, schedule=drawn.schedule), settings
+    result = solve_pointing(task=task, **options)
+    return dataclasses.replace(result, scenario=scenario, schedule=schedule), settings
 
 
 def _scenario_name(args) -> str:
