@@ -4,9 +4,12 @@ step schedule with fixed seeds, and a tqdm progress bar.
 A checkpoint at N env steps is the set of files ``checkpoints/rl_model_N_steps.zip`` (the
 model), ``rl_model_vecnormalize_N_steps.pkl`` (VecNormalize statistics, when normalizing) and
 ``rl_model_replay_buffer_N_steps.pkl`` (off-policy algorithms), SB3's CheckpointCallback
-names. Every file is written to a temporary name and renamed, the model last, so a model file
-on disk means its companions are complete: a run killed at any moment resumes from the
-newest complete checkpoint.
+names, plus ``rl_model_state_N_steps.pkl`` (random streams, env states and the rest of
+``training.resume_state``). Every file is written to a temporary name and renamed, the model
+last, so a model file on disk means its companions are complete: a run killed at any moment
+resumes from the newest complete checkpoint. A checkpoint is never written from a model
+whose parameters (or normalization statistics) are no longer finite: training stops with
+``ComputationFailed`` instead, and the previous checkpoint stays the newest.
 """
 
 from __future__ import annotations
@@ -19,8 +22,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from tqdm import tqdm
+
+from baselines.common.errors import ComputationFailed
+from training import resume_state
 
 __all__ = [
     "CHECKPOINT_PREFIX",
@@ -30,6 +37,7 @@ __all__ = [
     "SeededEvalCallback",
     "TqdmProgressCallback",
     "atomic_save",
+    "check_finite",
     "latest_checkpoint",
     "restore_eval_history",
 ]
@@ -59,6 +67,7 @@ class Checkpoint:
     model_path: Path
     vecnormalize_path: Path
     replay_buffer_path: Path
+    state_path: Path
 
     @classmethod
     def at(cls, directory: str | Path, num_timesteps: int) -> Checkpoint:
@@ -67,7 +76,8 @@ class Checkpoint:
         return cls(num_timesteps=num_timesteps,
                    model_path=directory / f"{CHECKPOINT_PREFIX}_{stem}.zip",
                    vecnormalize_path=directory / f"{CHECKPOINT_PREFIX}_vecnormalize_{stem}.pkl",
-                   replay_buffer_path=directory / f"{CHECKPOINT_PREFIX}_replay_buffer_{stem}.pkl")
+                   replay_buffer_path=directory / f"{CHECKPOINT_PREFIX}_replay_buffer_{stem}.pkl",
+                   state_path=directory / f"{CHECKPOINT_PREFIX}_state_{stem}.pkl")
 
 
 def latest_checkpoint(directory: str | Path, *, needs_vecnormalize: bool,
@@ -92,46 +102,72 @@ def latest_checkpoint(directory: str | Path, *, needs_vecnormalize: bool,
 
 class AtomicCheckpointCallback(CheckpointCallback):
     """SB3's CheckpointCallback (same file names, VecNormalize statistics and replay buffer
-    included), with three changes:
+    included), with these changes:
 
     - ``save_freq`` counts env steps (``num_timesteps``), not callback calls, so the schedule
       is the same for any number of envs and survives a resume;
     - the checkpoint is taken at the start of the next rollout, after the policy update that
       used the samples up to that step (and, for off-policy algorithms, once the step's
-      transition is in the replay buffer), so the saved state is consistent;
+      transition is in the replay buffer), so the saved state is consistent; for PPO this is
+      a rollout boundary;
+    - the training state of ``training.resume_state`` is saved with it, and a resumed run
+      gives that state back as ``resume_state``: it is re-applied at the point of the loop
+      where it was captured, so the resumed run continues as the uninterrupted one would;
     - files are written atomically, the model last; a final checkpoint is written at the end
-      of training.
+      of training; non-finite parameters raise ``ComputationFailed`` instead of a save.
+
+    Args:
+        save_freq: checkpoint every ``save_freq`` env steps, > 0.
+        save_path: the checkpoint directory.
+        resume_state: the state read from the checkpoint being resumed, or None.
+        companions: the other callbacks of the run, whose counters go into the state.
     """
 
-    def __init__(self, save_freq: int, save_path: str) -> None:
+    def __init__(self, save_freq: int, save_path: str, *, resume_state: dict | None = None,
+                 companions=()) -> None:
         super().__init__(save_freq=save_freq, save_path=save_path, name_prefix=CHECKPOINT_PREFIX,
                          save_replay_buffer=True, save_vecnormalize=True)
         self._next_due: int | None = None
+        self._pending = resume_state
+        self.companions = tuple(companions)
         self.saved: list[int] = []
 
     def _on_training_start(self) -> None:
         self._next_due = self._following(self.model.num_timesteps)
+        if self._pending is not None and self._pending["point"] == "training_end":
+            self._restore()
 
     def _on_step(self) -> bool:
         return True
 
     def _on_rollout_start(self) -> None:
+        if self._pending is not None:  # the first rollout start of a resumed run
+            self._restore()
+            return
         if self._next_due is not None and self.model.num_timesteps >= self._next_due:
             self.save_now()
             self._next_due = self._following(self.model.num_timesteps)
 
     def _on_training_end(self) -> None:
         if not self.saved or self.saved[-1] != self.model.num_timesteps:
-            self.save_now()
+            self.save_now(point="training_end")
+
+    def _restore(self) -> None:
+        resume_state.restore(self.model, self._pending, (self, *self.companions))
+        self._pending = None
 
     def _following(self, num_timesteps: int) -> int:
         """The first multiple of ``save_freq`` above ``num_timesteps``."""
         return (num_timesteps // self.save_freq + 1) * self.save_freq
 
-    def save_now(self) -> Checkpoint:
-        """Write the checkpoint at the model's current ``num_timesteps``."""
+    def save_now(self, point: str = "rollout_start") -> Checkpoint:
+        """Write the checkpoint at the model's current ``num_timesteps``, its training state
+        captured at ``point`` (see ``training.resume_state.POINTS``)."""
         num_timesteps = self.model.num_timesteps
+        check_finite(self.model)
         checkpoint = Checkpoint.at(self.save_path, num_timesteps)
+        state = resume_state.capture(self.model, point, (self, *self.companions))
+        atomic_save(checkpoint.state_path, lambda path: resume_state.write_state(path, state))
         if getattr(self.model, "replay_buffer", None) is not None:
             atomic_save(checkpoint.replay_buffer_path, self.model.save_replay_buffer)
         vec_normalize = self.model.get_vec_normalize_env()
@@ -142,6 +178,25 @@ class AtomicCheckpointCallback(CheckpointCallback):
         if self.verbose >= 1:
             print(f"checkpoint at {num_timesteps} steps: {checkpoint.model_path}")
         return checkpoint
+
+
+def check_finite(model) -> None:
+    """Raise ``ComputationFailed`` if a policy parameter or a VecNormalize statistic of
+    ``model`` is NaN or infinite (training has diverged)."""
+    for name, parameter in model.policy.named_parameters():
+        if not bool(torch.isfinite(parameter).all()):
+            raise ComputationFailed(f"training diverged: policy parameter {name} is not "
+                                    f"finite at {model.num_timesteps} steps")
+    vec_normalize = model.get_vec_normalize_env()
+    if vec_normalize is not None:
+        obs_rms = vec_normalize.obs_rms
+        statistics = [("observation", rms) for rms in (
+            obs_rms.values() if isinstance(obs_rms, dict) else [obs_rms])]
+        for label, rms in [*statistics, ("return", vec_normalize.ret_rms)]:
+            if not (np.all(np.isfinite(rms.mean)) and np.all(np.isfinite(rms.var))):
+                raise ComputationFailed(f"training diverged: the {label} normalization "
+                                        f"statistics are not finite at "
+                                        f"{model.num_timesteps} steps")
 
 
 class SeededEvalCallback(EvalCallback):

@@ -34,6 +34,8 @@ from typing import Any
 
 import yaml
 
+from training.hyperparam_checks import check_ranges
+
 __all__ = [
     "ALGORITHMS",
     "DEFAULT_KEY",
@@ -161,6 +163,7 @@ def resolve_hyperparams(raw: Mapping[str, Any], algo: str) -> Hyperparams:
     algo_cls = algorithm_class(algo)
     signature = inspect.signature(algo_cls.__init__).parameters
     entry = {key: _coerce_number(value) for key, value in raw.items()}
+    check_ranges(entry, HyperparamsError)
 
     policy = entry.get("policy", "MlpPolicy")
     if not isinstance(policy, str):

@@ -1,11 +1,16 @@
 """The text files a training run writes beside its model: ``config.yml``, ``command.txt`` and
-``versions.json``, each written to a temporary file and renamed."""
+``versions.json``, each written to a temporary file and renamed; what a run directory holds,
+and how ``--overwrite`` clears one.
+
+``config.yml`` is written first and marks the directory as a training run of ours:
+``clear_run`` deletes only in a directory whose ``config.yml`` has the keys below, and only
+the files the training script writes (anything else there is left alone).
+"""
 
 from __future__ import annotations
 
-import json
-import os
 import platform
+import re
 import shlex
 from datetime import datetime, timezone
 from importlib import metadata
@@ -14,15 +19,28 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from baselines.common.jsonio import atomic_write, write_json
+
 if TYPE_CHECKING:
     from training.train import RunPlan
 
-__all__ = ["append_command", "atomic_write_text", "read_config", "run_record", "versions",
-           "write_config", "write_versions"]
+__all__ = ["CONFIG_KEYS", "append_command", "atomic_write_text", "clear_run", "finish_run",
+           "is_run_config", "read_config", "run_record", "versions", "write_config",
+           "write_versions"]
 
 CONFIG_NAME = "config.yml"
 COMMAND_NAME = "command.txt"
 VERSIONS_NAME = "versions.json"
+#: Keys every config.yml of ours has (the marker of a run directory).
+CONFIG_KEYS = frozenset({"env", "algo", "seed", "env_kwargs", "total_timesteps", "hyperparams",
+                         "hyperparams_key", "hyperparams_file"})
+_TOP_NAMES = (CONFIG_NAME, COMMAND_NAME, VERSIONS_NAME, "model.zip", "vecnormalize.pkl",
+              "best_model.zip", "best_vecnormalize.pkl", "evaluations.npz")
+_TOP_FILE = re.compile(rf"^(?:{'|'.join(map(re.escape, _TOP_NAMES))}|evaluations_until_\d+\.npz)$")
+_TOP_TEMPORARY = re.compile(rf"^\.(?:{'|'.join(map(re.escape, _TOP_NAMES))}|evaluations)\."
+                            rf"[^/]*\.tmp(?:\.npz)?$")
+_CHECKPOINT_FILE = re.compile(r"^\.?rl_model_(?:(?:vecnormalize|replay_buffer|state)_)?\d+"
+                              r"_steps\.(?:zip|pkl)(?:\.[^/]*\.tmp)?$")
 _DISTRIBUTIONS = {"torch": "torch", "stable_baselines3": "stable-baselines3",
                   "gymnasium": "gymnasium", "numpy": "numpy", "pettingzoo": "pettingzoo",
                   "sc_envs": "sc-envs"}
@@ -30,13 +48,7 @@ _DISTRIBUTIONS = {"torch": "torch", "stable_baselines3": "stable-baselines3",
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to a temporary file beside ``path``, then rename it to ``path``."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write(path, text)
 
 
 def versions() -> dict[str, str]:
@@ -52,13 +64,14 @@ def versions() -> dict[str, str]:
 
 
 def write_versions(out_dir: Path) -> None:
-    atomic_write_text(out_dir / VERSIONS_NAME, json.dumps(versions(), indent=2) + "\n")
+    write_json(out_dir / VERSIONS_NAME, versions())
 
 
-def append_command(out_dir: Path, argv: list[str]) -> None:
-    """Add this invocation's command line to ``command.txt`` (one line per (re)start)."""
+def append_command(out_dir: Path, argv: list[str], *, new_run: bool = False) -> None:
+    """Add this invocation's command line to ``command.txt`` (one line per (re)start; a
+    new run starts the file afresh)."""
     path = out_dir / COMMAND_NAME
-    previous = path.read_text(encoding="utf-8") if path.is_file() else ""
+    previous = "" if new_run or not path.is_file() else path.read_text(encoding="utf-8")
     line = shlex.join(["python", "-m", "training.train", *argv])
     atomic_write_text(path, previous + line + "\n")
 
@@ -71,16 +84,60 @@ def read_config(out_dir: Path) -> dict[str, Any] | None:
     return yaml.safe_load(path.read_text(encoding="utf-8"))
 
 
-def run_record(plan: RunPlan, start_timesteps: int) -> dict[str, Any]:
-    """What one (re)start of the run did: when, from which step and checkpoint, to what total."""
+def is_run_config(config: Any) -> bool:
+    """Whether ``config`` (a parsed config.yml) is a training run's."""
+    return isinstance(config, dict) and CONFIG_KEYS <= config.keys()
+
+
+def clear_run(out_dir: Path) -> list[Path]:
+    """Delete the training run in ``out_dir`` (for ``--overwrite``): only if its config.yml
+    marks it as one of ours (ValueError otherwise, nothing deleted), and only the files the
+    training script writes, config.yml last. Returns the deleted paths."""
+    try:
+        config = read_config(out_dir)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        config = None
+    if not is_run_config(config):
+        raise ValueError(f"{out_dir} has no training config.yml; not deleting anything there")
+    checkpoints = out_dir / "checkpoints"
+    doomed = [p for p in sorted(checkpoints.iterdir()) if p.is_file()
+              and _CHECKPOINT_FILE.match(p.name)] if checkpoints.is_dir() else []
+    doomed += [p for p in sorted(out_dir.iterdir()) if p.is_file() and p.name != CONFIG_NAME
+               and (_TOP_FILE.match(p.name) or _TOP_TEMPORARY.match(p.name))]
+    for path in [*doomed, out_dir / CONFIG_NAME]:
+        path.unlink()
+    if checkpoints.is_dir() and not any(checkpoints.iterdir()):
+        checkpoints.rmdir()
+    return [*doomed, out_dir / CONFIG_NAME]
+
+
+def run_record(plan: RunPlan, start_timesteps: int, device: str) -> dict[str, Any]:
+    """What one (re)start of the run did: when, from which step and checkpoint, to what
+    total, on which torch device (the one the model actually uses), and how it ended
+    (``status`` ``running`` until ``finish_run``)."""
     checkpoint = plan.checkpoint
     return {
         "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "start_timesteps": int(start_timesteps),
         "target_timesteps": plan.total_timesteps,
         "resumed_from": None if checkpoint is None else str(checkpoint.model_path),
+        "device": device,
+        "status": "running",
         "versions": versions(),
     }
+
+
+def finish_run(out_dir: Path, status: str, num_timesteps: int, message: str | None = None
+               ) -> None:
+    """Record how the latest (re)start ended in config.yml: ``status`` (``done`` or
+    ``failed``), the step count reached and, for a failure, the one-line reason."""
+    config = read_config(out_dir)
+    record = config["runs"][-1]
+    record.update(status=status, end_timesteps=int(num_timesteps),
+                  ended_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+    if message is not None:
+        record["message"] = message
+    atomic_write_text(out_dir / CONFIG_NAME, yaml.safe_dump(config, sort_keys=False))
 
 
 def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
@@ -115,7 +172,7 @@ def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
             "eval_episodes": args.eval_episodes,
             "checkpoint_freq": args.checkpoint_freq,
             "vec_env": args.vec_env,
-            "device": args.device,
+            "device": args.device,  # as requested; runs[*].device: the one used
             "torch_threads": args.torch_threads,
         },
         "runs": runs,

@@ -4,8 +4,8 @@ Usage::
 
     python -m training.train --env sc_envs/Slew-v0 --algo ppo --timesteps 1000000 \\
         --seed 0 --out runs/slew_ppo_0
-    python -m training.train --env sc_envs/Slew-v0 --algo ppo --timesteps 2000000 \\
-        --seed 0 --out runs/slew_ppo_0 --resume        # continue to 2e6 steps in total
+    python -m training.train --env sc_envs/Slew-v0 --algo ppo --timesteps 1000000 \\
+        --seed 0 --out runs/slew_ppo_0 --resume        # continue a killed run
 
 ``--env`` is any registered Gymnasium id (``import sc_envs`` registers ours) or a multi-agent
 id of ``training.env_ids.MULTI_AGENT_ENVS`` (``areostationary_phasing_v0``), trained with
@@ -15,27 +15,43 @@ another file), keyed by env id with a ``default`` entry; ``--n-envs`` overrides 
 and ``--timesteps`` overrides ``n_timesteps``.
 
 Files written in ``--out`` (text files and models atomically, via a temporary file):
-``config.yml`` (arguments, hyperparameter entry, resolved values, one record per (re)start),
-``command.txt`` (one command line per (re)start), ``versions.json``, ``model.zip`` and
-``vecnormalize.pkl`` (final), ``evaluations.npz``, ``best_model.zip`` and
-``best_vecnormalize.pkl`` (EvalCallback on an env seeded ``seed + 10000``), and
-``checkpoints/`` (model, VecNormalize statistics, replay buffer; see ``training.callbacks``).
+``config.yml`` (written first: arguments, hyperparameter entry, resolved values, one record
+per (re)start with the torch device actually used and how it ended), ``command.txt`` (one
+command line per (re)start), ``versions.json``, ``model.zip`` and ``vecnormalize.pkl``
+(final), ``evaluations.npz``, ``best_model.zip`` and ``best_vecnormalize.pkl`` (EvalCallback
+on an env seeded ``seed + 10000``), and ``checkpoints/`` (model, VecNormalize statistics,
+replay buffer and training state; see ``training.callbacks``).
 
-``--resume`` continues the run in ``--out`` from its newest complete checkpoint, with the step
-counter, VecNormalize statistics and replay buffer restored, until ``--timesteps`` in total;
-the run's saved configuration is reused (conflicting ``--hyperparams``, ``--n-envs``,
-``--env-kwargs`` or ``--seed`` are refused). Usage errors print one line on stderr and exit 2.
+``--resume`` continues the run in ``--out`` from its newest complete checkpoint until
+``--timesteps`` in total; the run's saved configuration is reused (conflicting
+``--hyperparams``, ``--n-envs``, ``--env-kwargs`` or ``--seed`` are refused). The checkpoint's
+training state (random streams, env states, noise; ``training.resume_state``) is restored,
+so a run killed after a checkpoint and resumed with the same ``--timesteps`` ends with the
+same weights as the uninterrupted run on the same machine and thread count.
+
+``--overwrite`` starts the run in ``--out`` over (e.g. one that crashed before its first
+checkpoint, which cannot be resumed): it deletes the files of the previous run, and only in
+a directory whose ``config.yml`` marks it as a training run (``training.run_files``). The
+name is the one output-directory flags usually have in ML tools (``overwrite_output_dir``);
+rl-baselines3-zoo has none because it numbers its run directories.
+
+Exit status (``baselines.common.errors``): 0 done; 2 usage error (a bad flag, hyperparameter
+file or output directory), one line on stderr before any work starts; 1 training failed
+(diverged, env error), one line on stderr, the reason also in config.yml; 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from baselines.common.argtypes import int_at_least
+from baselines.common.errors import EXIT_FAILED, ComputationFailed, UsageError
+from baselines.common.preflight import check_output_dir
+from training import arguments
 from training.hyperparameters import (
     ALGORITHMS,
     Hyperparams,
@@ -45,24 +61,18 @@ from training.hyperparameters import (
     resolve_hyperparams,
 )
 from training.run_files import (
-    append_command,
+    CONFIG_KEYS,
+    is_run_config,
     read_config,
-    run_record,
-    write_config,
-    write_versions,
 )
 
-__all__ = ["EVAL_SEED_OFFSET", "RunPlan", "RunResult", "build_parser", "main", "prepare", "run"]
+__all__ = ["EVAL_SEED_OFFSET", "RunPlan", "RunResult", "UsageError", "build_parser", "main",
+           "prepare", "run"]
 
 #: The evaluation env is seeded ``seed + EVAL_SEED_OFFSET`` (never a training seed).
 EVAL_SEED_OFFSET = 10_000
 CHECKPOINT_DIR = "checkpoints"
-_CONFIG_KEYS = {"env", "algo", "seed", "env_kwargs", "total_timesteps", "hyperparams",
-                "hyperparams_key", "hyperparams_file"}
-
-
-class UsageError(Exception):
-    """A mistake in the command line or its inputs; reported in one line, exit status 2."""
+PROG = "python -m training.train"
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -70,65 +80,40 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
-
-
-def _json_object(text: str) -> dict[str, Any]:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not valid JSON ({exc.msg}): {text!r}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(prog="python -m training.train",
+    parser = _OneLineParser(prog=PROG,
                             description="Train an SB3 agent on an env made with gymnasium.make.")
     parser.add_argument("--env", required=True, help="env id, e.g. sc_envs/Slew-v0")
     parser.add_argument("--algo", required=True, choices=ALGORITHMS)
-    parser.add_argument("--timesteps", type=_positive_int, default=None,
-                        help="total env steps (default: the entry's n_timesteps)")
-    parser.add_argument("--seed", type=_non_negative_int, default=None,
-                        help="random seed (default 0)")
+    parser.add_argument("--timesteps", type=arguments.step_count(1), default=None,
+                        help="total env steps, e.g. 1e6 (default: the entry's n_timesteps)")
+    parser.add_argument("--seed", type=arguments.seed, default=None,
+                        help=f"random seed in [0, {arguments.MAX_SEED}] (default 0)")
     parser.add_argument("--out", required=True, type=Path, help="output directory")
     parser.add_argument("--hyperparams", type=Path, default=None,
                         help="YAML file (default training/hyperparams/<algo>.yml)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue the run in --out from its latest checkpoint")
-    parser.add_argument("--n-envs", type=_positive_int, default=None,
+    restart = parser.add_mutually_exclusive_group()
+    restart.add_argument("--resume", action="store_true",
+                         help="continue the run in --out from its latest checkpoint")
+    restart.add_argument("--overwrite", action="store_true",
+                         help="delete the run in --out (only a training run's files) and "
+                              "start over")
+    parser.add_argument("--n-envs", type=int_at_least(1), default=None,
                         help="parallel envs (default: the entry's n_envs)")
     parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy",
                         help="DummyVecEnv (default) or SubprocVecEnv")
-    parser.add_argument("--eval-freq", type=_non_negative_int, default=10_000,
+    parser.add_argument("--eval-freq", type=arguments.step_count(0), default=10_000,
                         help="evaluate every F env steps (0: no evaluation)")
-    parser.add_argument("--eval-episodes", type=_positive_int, default=5)
-    parser.add_argument("--checkpoint-freq", type=_positive_int, default=50_000,
+    parser.add_argument("--eval-episodes", type=int_at_least(1), default=5)
+    parser.add_argument("--checkpoint-freq", type=arguments.step_count(1), default=50_000,
                         help="checkpoint every C env steps")
-    parser.add_argument("--env-kwargs", type=_json_object, default=None,
+    parser.add_argument("--env-kwargs", type=arguments.json_object, default=None,
                         help='JSON object of env arguments, e.g. \'{"n_satellites": 4}\'')
-    parser.add_argument("--eval-env-kwargs", type=_json_object, default=None,
+    parser.add_argument("--eval-env-kwargs", type=arguments.json_object, default=None,
                         help="JSON object of the eval env's arguments (default: --env-kwargs)")
-    parser.add_argument("--device", default="auto", help="torch device (default auto)")
-    parser.add_argument("--torch-threads", type=_positive_int, default=1,
+    parser.add_argument("--device", default="auto",
+                        help="torch device: auto (default), cpu, cuda, cuda:N or mps")
+    parser.add_argument("--torch-threads", type=int_at_least(1), default=1,
                         help="torch CPU threads (small MLPs run fastest on one)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--verbose", type=int, default=0, choices=(0, 1, 2))
@@ -137,7 +122,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 @dataclass
 class RunPlan:
-    """Everything a run needs, validated."""
+    """Everything a run needs, validated. ``device``: the torch device the model is put
+    on; ``overwrite``: clear the previous run in ``out_dir`` before writing;
+    ``resume_state``: the training state of ``checkpoint`` (None for a new run or a
+    checkpoint written without one)."""
 
     env_id: str
     algo: str
@@ -153,8 +141,11 @@ class RunPlan:
     hyperparams: Hyperparams
     args: argparse.Namespace
     argv: list[str]
+    device: str = "cpu"
     previous_config: dict[str, Any] | None = None
     checkpoint: Any = None  # training.callbacks.Checkpoint when resuming
+    resume_state: dict[str, Any] | None = None
+    overwrite: bool = False
 
 
 @dataclass(frozen=True)
@@ -168,7 +159,8 @@ class RunResult:
 
 
 def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
-    """Validate the arguments and resolve the configuration; raises UsageError."""
+    """Validate the arguments and resolve the configuration; raises UsageError. Reads
+    files only (torch is imported for the device check)."""
     from training.env_ids import MULTI_AGENT_ENVS, unknown_env_message
 
     message = unknown_env_message(args.env)
@@ -177,7 +169,10 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
     multi_agent = args.env in MULTI_AGENT_ENVS
     if multi_agent and args.vec_env == "subproc":
         raise UsageError("--vec-env subproc is not available for multi-agent envs")
-    previous = _previous_run(args)
+    check_output_dir(args.out, "--out")
+    device = arguments.resolve_device(args.device)
+    arguments.torch_threads(args.torch_threads)
+    previous, overwrite = _previous_run(args)
     try:
         raw, key, path = _hyperparams_entry(args, previous)
         hyperparams = resolve_hyperparams(raw, args.algo)
@@ -191,14 +186,14 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
             raise UsageError(f"--resume: the run in {args.out} has --seed {previous['seed']}")
         if args.env_kwargs is not None and env_kwargs != previous["env_kwargs"]:
             raise UsageError(f"--resume: the run in {args.out} has --env-kwargs "
-                             f"{json.dumps(previous['env_kwargs'])}")
+                             f"{_json(previous['env_kwargs'])}")
         seed, env_kwargs = previous["seed"], dict(previous["env_kwargs"])
     eval_env_kwargs = env_kwargs if args.eval_env_kwargs is None else dict(args.eval_env_kwargs)
     if previous is not None:
         saved = previous.get("eval_env_kwargs", previous["env_kwargs"])
         if args.eval_env_kwargs is not None and eval_env_kwargs != saved:
             raise UsageError(f"--resume: the run in {args.out} has --eval-env-kwargs "
-                             f"{json.dumps(saved)}")
+                             f"{_json(saved)}")
         eval_env_kwargs = dict(saved)
     total = args.timesteps or (previous or {}).get("total_timesteps") or hyperparams.n_timesteps
     if total is None:
@@ -209,42 +204,94 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
                    env_kwargs=env_kwargs, eval_env_kwargs=eval_env_kwargs,
                    hyperparams_file=str(path), hyperparams_key=key,
                    raw_hyperparams=raw, hyperparams=hyperparams, args=args, argv=argv,
-                   previous_config=previous)
+                   device=device, previous_config=previous, overwrite=overwrite)
     if args.resume:
-        from training.callbacks import latest_checkpoint
-
-        plan.checkpoint = latest_checkpoint(
-            args.out / CHECKPOINT_DIR, needs_vecnormalize=hyperparams.normalize_kwargs is not None,
-            needs_replay_buffer=args.algo != "ppo")
-        if plan.checkpoint is None:
-            raise UsageError(f"--resume: no complete checkpoint in {args.out / CHECKPOINT_DIR}")
-        if plan.checkpoint.num_timesteps > plan.total_timesteps:
-            raise UsageError(f"--resume: the checkpoint is at {plan.checkpoint.num_timesteps} "
-                             f"steps, beyond --timesteps {plan.total_timesteps}")
+        _plan_resume(plan)
     return plan
 
 
-def _previous_run(args: argparse.Namespace) -> dict[str, Any] | None:
-    """The saved config of the run to resume (None for a new run, whose --out must not hold
-    one already)."""
+def _plan_resume(plan: RunPlan) -> None:
+    """Find the checkpoint to resume from and read its training state."""
+    from training.resume_state import read_state
+
+    out = plan.out_dir
+    plan.checkpoint = newest_checkpoint(out, plan.hyperparams, plan.algo)
+    if plan.checkpoint is None:
+        raise UsageError(f"--resume: the run in {out} has no complete checkpoint in "
+                         f"{out / CHECKPOINT_DIR} (it stopped before the first one); pass "
+                         f"--overwrite instead of --resume to start it over")
+    if plan.checkpoint.num_timesteps > plan.total_timesteps:
+        raise UsageError(f"--resume: the checkpoint is at {plan.checkpoint.num_timesteps} "
+                         f"steps, beyond --timesteps {plan.total_timesteps}")
+    if plan.checkpoint.state_path.is_file():
+        try:
+            plan.resume_state = read_state(plan.checkpoint.state_path)
+        except ValueError as exc:
+            raise UsageError(f"--resume: {exc}") from None
+
+
+def newest_checkpoint(out: Path, hyperparams: Hyperparams, algo: str):
+    from training.callbacks import latest_checkpoint
+
+    return latest_checkpoint(out / CHECKPOINT_DIR,
+                             needs_vecnormalize=hyperparams.normalize_kwargs is not None,
+                             needs_replay_buffer=algo != "ppo")
+
+
+def _json(value: Any) -> str:
+    from baselines.common.jsonio import dumps
+
+    return dumps(value)
+
+
+def _read_config(out_dir: Path) -> tuple[bool, Any]:
+    """(config.yml exists, its content or None if unreadable)."""
+    if not (out_dir / "config.yml").exists():
+        return False, None
+    try:
+        return True, read_config(out_dir)
+    except Exception:  # any unreadable file is "not a training config"
+        return True, None
+
+
+def _previous_run(args: argparse.Namespace) -> tuple[dict[str, Any] | None, bool]:
+    """(the saved config of the run to resume or None for a new run, whether the run in
+    --out is to be cleared first). Refuses an --out that holds a run unless --resume or
+    --overwrite says what to do with it."""
     out_dir = args.out
+    exists, config = _read_config(out_dir)
     if not args.resume:
-        if (out_dir / "config.yml").exists() or any((out_dir / CHECKPOINT_DIR).glob("*.zip")):
-            raise UsageError(f"{out_dir} already holds a run; pass --resume to continue it or "
+        if exists and not is_run_config(config):
+            raise UsageError(f"--out {out_dir}: its config.yml is not a training run's; "
                              f"choose another --out")
-        return None
-    previous = read_config(out_dir)
-    if previous is None:
-        raise UsageError(f"--resume: no run in {out_dir} (config.yml missing)")
-    missing = sorted(_CONFIG_KEYS - set(previous if isinstance(previous, dict) else ()))
+        if exists and args.overwrite:
+            return None, True
+        checkpoints = sorted((out_dir / CHECKPOINT_DIR).glob("rl_model_*_steps.zip"))
+        if exists and checkpoints:
+            raise UsageError(f"{out_dir} already holds a run with checkpoints; pass --resume "
+                             f"to continue it, --overwrite to start it over, or choose "
+                             f"another --out")
+        if exists:
+            raise UsageError(f"{out_dir} holds a run that stopped before its first "
+                             f"checkpoint (nothing to resume); pass --overwrite to start it "
+                             f"over, or choose another --out")
+        if checkpoints or (out_dir / "model.zip").exists():
+            raise UsageError(f"{out_dir} holds a model or checkpoints but no config.yml; "
+                             f"--overwrite clears only a directory whose config.yml marks it "
+                             f"as a training run: remove them or choose another --out")
+        return None, False
+    if not exists:
+        raise UsageError(f"--resume: no run in {out_dir} (config.yml missing); start it "
+                         f"without --resume")
+    missing = sorted(CONFIG_KEYS - set(config if isinstance(config, dict) else ()))
     if missing:
         raise UsageError(f"--resume: {out_dir / 'config.yml'} is not a training config "
                          f"(missing {', '.join(missing)})")
     for name, value in (("env", args.env), ("algo", args.algo)):
-        if previous[name] != value:
-            raise UsageError(f"--resume: the run in {out_dir} has --{name} {previous[name]}, "
+        if config[name] != value:
+            raise UsageError(f"--resume: the run in {out_dir} has --{name} {config[name]}, "
                              f"not {value}")
-    return previous
+    return config, False
 
 
 def _hyperparams_entry(args: argparse.Namespace,
@@ -273,70 +320,13 @@ def _without_n_envs(entry: dict[str, Any]) -> dict[str, Any]:
 
 
 def run(plan: RunPlan) -> RunResult:
-    """Build the envs and the model (or load the checkpoint), train, save. Configuration
-    problems found while building (bad env kwargs, an algorithm that cannot handle the env's
-    spaces) raise UsageError before any file is written."""
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList
+    """Build the envs and the model (or load the checkpoint), train, save
+    (``training.runner.run_plan``). Configuration problems found while building raise
+    UsageError before any file is written; a failure while training raises
+    ComputationFailed."""
+    from training.runner import run_plan
 
-    from training import envs
-    from training.callbacks import (
-        AtomicCheckpointCallback,
-        SaveVecNormalizeCallback,
-        SeededEvalCallback,
-        TqdmProgressCallback,
-        atomic_save,
-        restore_eval_history,
-    )
-
-    args, out_dir = plan.args, plan.out_dir
-    torch.set_num_threads(args.torch_threads)
-    try:
-        venv = envs.make_training_env(plan)
-        eval_venv = envs.make_eval_env(plan) if args.eval_freq > 0 else None
-        if plan.checkpoint is None:
-            model = envs.new_model(plan, venv)
-        else:
-            model = envs.load_checkpoint(plan.checkpoint, plan, venv)
-    except (TypeError, ValueError, AssertionError, KeyError) as exc:
-        raise UsageError(f"cannot set up {plan.algo.upper()} on {plan.env_id}: "
-                         f"{' '.join(str(exc).split())}") from None
-    start = model.num_timesteps
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_versions(out_dir)
-    append_command(out_dir, plan.argv)
-    write_config(out_dir, plan, run_record(plan, start))
-
-    callbacks = [AtomicCheckpointCallback(save_freq=args.checkpoint_freq,
-                                          save_path=str(out_dir / CHECKPOINT_DIR))]
-    if eval_venv is not None:
-        eval_episodes = args.eval_episodes * envs.agents_per_copy(eval_venv)
-        evaluation = SeededEvalCallback(
-            eval_venv, eval_freq_steps=args.eval_freq, eval_seed=plan.seed + EVAL_SEED_OFFSET,
-            n_eval_episodes=eval_episodes, log_path=str(out_dir),
-            best_model_save_path=str(out_dir), deterministic=True, verbose=args.verbose,
-            callback_on_new_best=SaveVecNormalizeCallback(out_dir / "best_vecnormalize.pkl"))
-        if plan.checkpoint is not None:
-            restore_eval_history(evaluation, out_dir / "evaluations.npz", start)
-        callbacks.append(evaluation)
-    if not args.no_progress and sys.stdout.isatty() and sys.stderr.isatty():
-        callbacks.append(TqdmProgressCallback())
-
-    remaining = plan.total_timesteps - start
-    if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                    reset_num_timesteps=plan.checkpoint is None, progress_bar=False)
-    model_path = out_dir / "model.zip"
-    atomic_save(model_path, model.save)
-    vec_normalize = model.get_vec_normalize_env()
-    if vec_normalize is not None:
-        atomic_save(out_dir / "vecnormalize.pkl", vec_normalize.save)
-    venv.close()
-    if eval_venv is not None:
-        eval_venv.close()
-    return RunResult(model_path=model_path, start_timesteps=start,
-                     num_timesteps=model.num_timesteps)
+    return run_plan(plan)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -348,12 +338,22 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         parser.error(str(exc))
     except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted; --resume continues from the last checkpoint in "
+        print(f"{PROG}: interrupted; --resume continues from the last checkpoint in "
               f"{args.out / CHECKPOINT_DIR}", file=sys.stderr)
         return 130
+    except ComputationFailed as exc:
+        print(f"{PROG}: failed: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILED
+    except Exception as exc:  # the contract: one line, never a traceback
+        print(f"{PROG}: failed: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILED
     print(f"{args.algo.upper()} on {args.env}: {result.num_timesteps} steps "
           f"(started at {result.start_timesteps}); model {result.model_path}")
     return 0
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

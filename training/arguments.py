@@ -1,0 +1,124 @@
+"""Checks of the training script's flags, made before any work starts: argparse ``type=``
+parsers (one-line messages) and the device and thread-count checks that need torch.
+
+Light on imports: torch is imported only by the functions that need it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+from typing import Any
+
+from baselines.common.errors import UsageError
+
+__all__ = ["MAX_SEED", "MAX_STEPS", "json_object", "resolve_device", "seed", "step_count",
+           "torch_threads"]
+
+#: Seeds are used as ``seed + k`` for the envs and ``seed + 10000`` for the eval env, and
+#: numpy's legacy global seeding takes values below 2**32: the bound keeps all of them valid.
+MAX_SEED = 2**31 - 1
+#: Step counts are compared with float progress fractions: keep them exact in a float64.
+MAX_STEPS = 2**53
+_DEVICE = re.compile(r"^(auto|cpu|mps|cuda)(?::(\d+))?$")
+
+
+def step_count(minimum: int):
+    """An integer number of steps >= ``minimum`` (and <= ``MAX_STEPS``); scientific
+    notation of an integer is fine (``1e6``), as in the hyperparameter files."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            try:
+                number = float(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+            if not (math.isfinite(number) and number.is_integer()):
+                raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+            value = int(number)
+        if not minimum <= value <= MAX_STEPS:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{minimum}, 2**53], "
+                                             f"got {text!r}")
+        return value
+
+    parse.__name__ = f"integer >= {minimum}"
+    return parse
+
+
+def seed(text: str) -> int:
+    """A seed in [0, MAX_SEED]."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"expected a seed in [0, {MAX_SEED}], got {text!r}")
+    return value
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a finite number")
+
+
+def json_object(text: str) -> dict[str, Any]:
+    """A strict JSON object (no NaN or Infinity)."""
+    try:
+        value = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not valid JSON ({exc.msg}): {text!r}") from None
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not strict JSON ({exc}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
+
+
+def resolve_device(text: str) -> str:
+    """The torch device ``--device`` names, checked against this machine: ``auto`` (CUDA if
+    available, else CPU, as SB3 picks it), ``cpu``, ``cuda``/``cuda:N`` or ``mps``. A device
+    this machine does not have is a usage error, not a silent fall-back to the CPU: whoever
+    asks for a GPU by name plans the run's time and memory for one (``auto`` is the way to
+    say "a GPU if there is one"). Returns the canonical name (``cuda:0``...)."""
+    match = _DEVICE.match(text.strip().lower())
+    if match is None:
+        raise UsageError(f"--device: unknown device {text!r}; choose auto, cpu, cuda, cuda:N "
+                         f"or mps")
+    kind, index = match.group(1), match.group(2)
+    if kind in ("auto", "cpu", "mps") and index is not None:
+        raise UsageError(f"--device: {kind} takes no index, got {text!r}")
+    import torch
+
+    if kind == "auto":
+        return "cuda:0" if torch.cuda.is_available() else "cpu"
+    if kind == "cpu":
+        return "cpu"
+    if kind == "mps":
+        if not torch.backends.mps.is_available():
+            raise UsageError(f"--device mps: this machine has no MPS device "
+                             f"(torch {torch.__version__}); use --device cpu or auto")
+        return "mps"
+    if not torch.cuda.is_available():
+        raise UsageError(f"--device {text}: torch.cuda.is_available() is False on this machine "
+                         f"(torch {torch.__version__}); use --device cpu or auto")
+    count = torch.cuda.device_count()
+    number = 0 if index is None else int(index)
+    if number >= count:
+        raise UsageError(f"--device {text}: this machine has {count} CUDA device(s), "
+                         f"cuda:0 to cuda:{count - 1}")
+    return f"cuda:{number}"
+
+
+def torch_threads(value: int) -> int:
+    """``--torch-threads``: at most the number of CPUs (more only oversubscribes them)."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    if value > cpus:
+        raise UsageError(f"--torch-threads {value}: this process may use {cpus} CPUs")
+    return value
