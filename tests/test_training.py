@@ -502,7 +502,14 @@ def test_bad_env_kwargs_and_existing_run_are_usage_errors(tmp_path, capsys):
     (tmp_path / "b" / "config.yml").write_text("env: Pendulum-v1\n")
     with pytest.raises(SystemExit):
         train.main(_argv("Pendulum-v1", "ppo", tmp_path / "b", hyperparams, 256))
-    assert "already holds a run" in capsys.readouterr().err
+    assert "its config.yml is not a training run's" in capsys.readouterr().err
+    argv = _argv("Pendulum-v1", "ppo", tmp_path / "c", hyperparams, 256, "--eval-freq", "0")
+    assert train.main(argv) == 0
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        train.main(argv)
+    assert "already holds a run with checkpoints; pass --resume to continue it, " \
+           "--overwrite to start it over" in capsys.readouterr().err
 
 
 def test_cli_process_exit_status_and_stderr():

@@ -15,8 +15,9 @@ import pytest
 import yaml
 
 pytest.importorskip("stable_baselines3")
-torch = pytest.importorskip("torch")
+pytest.importorskip("torch")
 
+import torch
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -211,3 +212,20 @@ def test_state_refuses_envs_of_another_layout():
     plain = make_monitored_vec_env("Pendulum-v1", 1, 0, {}, multi_agent=False)
     with pytest.raises(ValueError, match="ResumableEnv"):
         resume_state._capture_venv(plain)
+
+
+def test_checkpoint_without_training_state_still_resumes_with_a_warning(tmp_path, capsys):
+    """Checkpoints written before the state file existed: resumed with the envs reset and
+    fresh seeds, and a warning that the result will differ from an uninterrupted run."""
+    hyperparams = _hyperparams(tmp_path, "ppo")
+    out = tmp_path / "run"
+    argv = [*_argv("ppo", out, hyperparams), "--timesteps", "256", "--eval-freq", "0",
+            "--checkpoint-freq", "128"]
+    assert train.main(argv) == 0
+    for state in (out / "checkpoints").glob("rl_model_state_*_steps.pkl"):
+        state.unlink()
+    capsys.readouterr()
+    assert train.main([*argv, "--timesteps", "384", "--resume"]) == 0
+    err = capsys.readouterr().err
+    assert "has no training-state file" in err and err.count("\n") == 1
+    assert PPO.load(out / "model.zip", device="cpu").num_timesteps == 384

@@ -159,8 +159,14 @@ def _capture_venv(venv: VecEnv) -> dict[str, Any]:
         except AttributeError:
             raise ValueError("the training envs are not wrapped in ResumableEnv; their state "
                              "cannot be saved") from None
-    return {"base": type(base).__name__, "num_envs": int(base.num_envs), "layers": layers,
+    return {"base": _kind(base), "num_envs": int(base.num_envs), "layers": layers,
             "envs": envs}
+
+
+def _kind(base: VecEnv) -> str:
+    """DummyVecEnv and SubprocVecEnv hold the same ResumableEnv states (a run may resume
+    with the other ``--vec-env``); the multi-agent adapter holds PettingZoo envs."""
+    return type(base).__name__ if isinstance(base, ParallelEnvVecEnv) else "ResumableEnv"
 
 
 # --- restore --------------------------------------------------------------------------------
@@ -192,7 +198,7 @@ def restore(model, state: dict[str, Any], callbacks=()) -> None:
 
 def _restore_venv(venv: VecEnv, saved: dict[str, Any]) -> None:
     wrappers, base = _layers(venv)
-    if type(base).__name__ != saved["base"] or base.num_envs != saved["num_envs"] \
+    if _kind(base) != saved["base"] or base.num_envs != saved["num_envs"] \
             or [type(w).__name__ for w in wrappers] != [s["class"] for s in saved["layers"]]:
         raise ValueError(f"the training envs ({_describe(wrappers, base)}) differ from the "
                          f"saved ones ({' < '.join(s['class'] for s in saved['layers'])} < "
@@ -214,7 +220,7 @@ def _restore_venv(venv: VecEnv, saved: dict[str, Any]) -> None:
 
 def _describe(wrappers, base) -> str:
     return " < ".join([*(type(w).__name__ for w in wrappers),
-                       f"{type(base).__name__} of {base.num_envs}"])
+                       f"{_kind(base)} of {base.num_envs}"])
 
 
 def _restore_rng(state: dict[str, Any]) -> None:

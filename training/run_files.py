@@ -114,7 +114,8 @@ def clear_run(out_dir: Path) -> list[Path]:
 def run_record(plan: RunPlan, start_timesteps: int, device: str) -> dict[str, Any]:
     """What one (re)start of the run did: when, from which step and checkpoint, to what
     total, on which torch device (the one the model actually uses), and how it ended
-    (``status`` ``running`` until ``finish_run``)."""
+    (``status`` ``running`` until ``finish_run``: a record that stays ``running`` after its
+    process is gone is a run that was killed)."""
     checkpoint = plan.checkpoint
     return {
         "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
