@@ -27,6 +27,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback,
 from tqdm import tqdm
 
 from baselines.common.errors import ComputationFailed
+from baselines.common.jsonio import atomic_path
 from training import resume_state
 
 __all__ = [
@@ -48,15 +49,10 @@ _MODEL_NAME = re.compile(rf"^{CHECKPOINT_PREFIX}_(\d+)_steps\.zip$")
 
 def atomic_save(path: str | Path, save: Callable[[str], None]) -> None:
     """Call ``save(temporary_path)`` then rename the result to ``path`` (same directory, so
-    the rename is atomic); on any failure the temporary file is removed."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    the rename is atomic); on any failure the temporary file is removed
+    (``baselines.common.jsonio.atomic_path``)."""
+    with atomic_path(path) as tmp:
         save(str(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,10 @@ a directory whose ``config.yml`` marks it as a training run (``training.run_file
 name is the one output-directory flags usually have in ML tools (``overwrite_output_dir``);
 rl-baselines3-zoo has none because it numbers its run directories.
 
+``--device``: ``auto`` (CUDA if available, else CPU), ``cpu``, ``cuda``, ``cuda:N`` or
+``mps``. Naming a device this machine does not have is a usage error, not a silent run on
+the CPU; config.yml records the device the model was actually put on.
+
 Exit status (``baselines.common.errors``): 0 done; 2 usage error (a bad flag, hyperparameter
 file or output directory), one line on stderr before any work starts; 1 training failed
 (diverged, env error), one line on stderr, the reason also in config.yml; 130 interrupted.
