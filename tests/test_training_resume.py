@@ -189,10 +189,10 @@ def test_env_state_moves_into_a_fresh_vec_env(kind):
         rng = np.random.default_rng(0)
         shape = (source.num_envs, *source.action_space.shape)
         _roll(source, rng.uniform(-1, 1, (7, *shape)).astype(np.float32))
-        state = resume_state._capture_venv(source)
+        state = resume_state.capture_venv(source)
         actions = rng.uniform(-1, 1, (40, *shape)).astype(np.float32)
         expected = _roll(source, actions)
-        resume_state._restore_venv(target, state)
+        resume_state.restore_venv(target, state)
         got = _roll(target, actions)
         assert any(done.any() for _, _, done in expected)  # an episode ended and reset
         for (obs_a, rew_a, done_a), (obs_b, rew_b, done_b) in zip(expected, got):
@@ -208,10 +208,10 @@ def test_state_refuses_envs_of_another_layout():
                                        resumable=True) for n in (1, 2))
     one.reset()
     with pytest.raises(ValueError, match="differ from the saved ones"):
-        resume_state._restore_venv(two, resume_state._capture_venv(one))
+        resume_state.restore_venv(two, resume_state.capture_venv(one))
     plain = make_monitored_vec_env("Pendulum-v1", 1, 0, {}, multi_agent=False)
     with pytest.raises(ValueError, match="ResumableEnv"):
-        resume_state._capture_venv(plain)
+        resume_state.capture_venv(plain)
 
 
 def test_checkpoint_without_training_state_still_resumes_with_a_warning(tmp_path, capsys):

@@ -49,8 +49,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, 
 
 from training.multiagent import ParallelEnvVecEnv
 
-__all__ = ["POINTS", "STATE_FORMAT", "ResumableEnv", "capture", "read_state", "restore",
-           "write_state"]
+__all__ = ["POINTS", "STATE_FORMAT", "ResumableEnv", "capture", "capture_venv", "read_state",
+           "restore", "restore_venv", "write_state"]
 
 STATE_FORMAT = 1
 #: Where in SB3's loop a state was captured (and is re-applied).
@@ -103,7 +103,7 @@ def capture(model, point: str, callbacks=()) -> dict[str, Any]:
         else cloudpickle.dumps(model.action_noise),
         "sde": {name: {key: getattr(dist, key) for key in _SDE_ATTRIBUTES if hasattr(dist, key)}
                 for name, dist in _sde_distributions(model)},
-        "venv": _capture_venv(model.get_env()),
+        "venv": capture_venv(model.get_env()),
         "callbacks": [{"class": type(cb).__name__, "n_calls": int(cb.n_calls)}
                       for cb in callbacks],
     }
@@ -138,7 +138,8 @@ def _layers(venv: VecEnv) -> tuple[list[VecEnvWrapper], VecEnv]:
     return wrappers, venv
 
 
-def _capture_venv(venv: VecEnv) -> dict[str, Any]:
+def capture_venv(venv: VecEnv) -> dict[str, Any]:
+    """The state of the training envs ``venv`` (see the module docstring)."""
     wrappers, base = _layers(venv)
     layers = []
     for layer in wrappers:
@@ -179,7 +180,7 @@ def restore(model, state: dict[str, Any], callbacks=()) -> None:
     if state["num_timesteps"] != model.num_timesteps:
         raise ValueError(f"training state at {state['num_timesteps']} steps, model at "
                          f"{model.num_timesteps}")
-    _restore_venv(model.get_env(), state["venv"])
+    restore_venv(model.get_env(), state["venv"])
     if state["action_noise"] is not None:
         saved = pickle.loads(state["action_noise"])
         if model.action_noise is None or type(model.action_noise) is not type(saved):
@@ -196,7 +197,9 @@ def restore(model, state: dict[str, Any], callbacks=()) -> None:
     _restore_rng(state["rng"])
 
 
-def _restore_venv(venv: VecEnv, saved: dict[str, Any]) -> None:
+def restore_venv(venv: VecEnv, saved: dict[str, Any]) -> None:
+    """Put the env state ``saved`` (from ``capture_venv``) into ``venv``, which must have
+    the same layers and number of envs (ValueError otherwise)."""
     wrappers, base = _layers(venv)
     if _kind(base) != saved["base"] or base.num_envs != saved["num_envs"] \
             or [type(w).__name__ for w in wrappers] != [s["class"] for s in saved["layers"]]:
