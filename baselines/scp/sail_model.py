@@ -22,6 +22,7 @@ from sc_envs.spacecraft import SolarSail
 __all__ = [
     "DEFAULT_POSITION_TOL_M",
     "DEFAULT_VELOCITY_TOL_M_S",
+    "GUESS_HORIZON_DAYS",
     "SEMI_MAJOR_AXIS_OPTIMAL_CONE_RAD",
     "CircularTarget",
     "angular_momentum_time_bound_s",
@@ -38,6 +39,8 @@ DEFAULT_VELOCITY_TOL_M_S = 0.1
 SEMI_MAJOR_AXIS_OPTIMAL_CONE_RAD = float(np.arctan(1.0 / np.sqrt(2.0)))
 #: Largest transverse SRP fraction sin α cos^2 α = 2 / (3√3) [-].
 _MAX_TRANSVERSE_FRACTION = 2.0 / (3.0 * np.sqrt(3.0))
+#: Longest propagation of the initial guess before it is declared unable to reach R_T [d].
+GUESS_HORIZON_DAYS = 20_000.0
 #: RK4 steps per day of the guess propagation.
 _GUESS_STEPS_PER_DAY = 1.0
 _DAY_S = 86_400.0
@@ -102,7 +105,7 @@ def _propagate_rk4(sail: SolarSail, x0: np.ndarray, u: np.ndarray, t_f: float,
 
 def steering_guess(sail: SolarSail, target_radius_m: float, nodes: int,
                    cone_rad: float = SEMI_MAJOR_AXIS_OPTIMAL_CONE_RAD,
-                   max_days: float = 20_000.0) -> Guess:
+                   max_days: float = GUESS_HORIZON_DAYS) -> Guess:
     """S^0: the locally a-optimal steering (α = 35.26°, β = 90°) until |r| = R_T.
 
     Returns:

@@ -1,0 +1,112 @@
+"""The exit-code contract of ``solve orbit-raise``, ``solve leo-phasing`` and ``solve sail``.
+
+Every handler (``run_solve_*``) does, in this order:
+
+1. validate the flags (``UsageError``: exit 2, one stderr line, from the dispatcher) and
+   check the output paths (``check_outputs``) and the memory estimate, before any work;
+2. run the computation through ``compute``: any exception it raises (solver, integrator,
+   a ``ValueError`` from inside cvxpy) is a failed computation, not a usage error;
+3. ``finish``: write ``--out`` atomically and print the record (strict JSON with ``--json``,
+   text otherwise); exit 0 if converged, else 1 with one stderr line naming the status and
+   the reason. The record always carries ``status`` and ``message``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+from baselines.common.errors import EXIT_FAILED, EXIT_OK
+from baselines.common.jsonio import dumps, write_json
+from baselines.common.preflight import check_output_dir, check_output_file
+
+__all__ = ["ComputationError", "check_outputs", "compute", "failure_record", "finish",
+           "one_line", "write_figures"]
+
+#: Longest stderr line [characters] (a message joining N satellites' reasons can be long).
+_MAX_LINE = 600
+
+
+class ComputationError(Exception):
+    """A computation that raised: carries the failure record for ``finish``."""
+
+    def __init__(self, record: dict) -> None:
+        super().__init__(record["message"])
+        self.record = record
+
+
+def one_line(text: Any) -> str:
+    """``text`` on one line (whitespace collapsed), at most ``_MAX_LINE`` characters."""
+    line = " ".join(str(text).split())
+    return line if len(line) <= _MAX_LINE else line[:_MAX_LINE - 3] + "..."
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """``--out FILE`` and ``--plots DIR`` usable (``UsageError`` otherwise), before work."""
+    if getattr(args, "out", None) is not None:
+        check_output_file(args.out, "--out")
+    if getattr(args, "plots", None) is not None:
+        check_output_dir(args.plots, "--plots")
+
+
+def failure_record(problem: str, status: str, message: str, **fields: Any) -> dict:
+    """The record of a computation that produced no result."""
+    return {"problem": problem, "converged": False, "status": status,
+            "message": one_line(message), **fields}
+
+
+def compute(problem: str, fn: Callable[[], Any], captured: list | None = None,
+            **fields: Any) -> Any:
+    """``fn()``; any ``Exception`` becomes a ``ComputationError`` whose record has status
+    "error" and the exception's type and message. Warnings raised inside (e.g. cvxpy's
+    backend notices) are appended to ``captured`` as one-line strings instead of being
+    printed, so stderr keeps one line; the handler puts them in the record."""
+    captured = [] if captured is None else captured
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            try:
+                return fn()
+            finally:
+                for w in caught:
+                    line = one_line(f"{w.category.__name__}: {w.message}")
+                    if line not in captured:
+                        captured.append(line)
+    except Exception as exc:  # every failure inside the computation is exit 1, not 2
+        raise ComputationError(failure_record(
+            problem, "error", f"{type(exc).__name__}: {exc}", **fields,
+            **({"warnings": captured} if captured else {}))) from exc
+
+
+def write_figures(make: Callable[[], list], record: dict, key: str = "plots") -> str | None:
+    """Write the figures (``make()`` returns their paths) into ``record[key]``; on failure
+    return the reason and keep it as ``record["plots_error"]`` (the solve stays in the
+    record; the command then exits 1). Warnings go to ``record["warnings"]``."""
+    captured = record.setdefault("warnings", [])
+    try:
+        record[key] = [str(p) for p in compute(record.get("problem", ""), make, captured)]
+    except ComputationError as exc:
+        record["plots_error"] = exc.record["message"]
+        return f"plots: {record['plots_error']}"
+    return None
+
+
+def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
+           error: str | None = None) -> int:
+    """Write ``--out`` (strict JSON, atomically), print the record, return the exit code:
+    0 if ``record["converged"]`` and no ``error`` (e.g. a figure that could not be
+    written), else 1 with ``prog: status: message`` (or ``prog: error``) on stderr."""
+    if getattr(args, "out", None) is not None:
+        write_json(args.out, record)
+    if getattr(args, "json", False):
+        print(dumps(record))
+    elif lines:
+        print("\n".join(lines))
+    if record.get("converged") and error is None:
+        return EXIT_OK
+    reason = error if record.get("converged") else f"{record.get('status')}: " \
+        f"{record.get('message')}"
+    print(one_line(f"{prog}: {reason}"), file=sys.stderr)
+    return EXIT_FAILED
