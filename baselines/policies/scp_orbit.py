@@ -1,5 +1,10 @@
-"""SCP policies for ``OrbitRaise-v0``: the minimum-time orbit-raise plan replayed in RTN, or
+"""SCP policies for ``OrbitRaise-v0``: the minimum-time transfer plan replayed in RTN, or
 followed with element feedback and a terminal correction (``OrbitRaiseSCPPolicy``).
+
+Either direction: an env task whose target lies below the start (a lowering) is planned
+the same way (``solve_orbit_raise_from_problem`` thrusts against the velocity there), and
+nothing below assumes a raise: the replay is the plan's own RTN thrust, the feedback acts
+on signed deviations from the plan, and the trim law past t_f is symmetric in a - a_des.
 
 Notation:
     T_RTN           thrust in the RTN frame (2.12)-(2.13) over T_max [-]
@@ -30,7 +35,7 @@ def _in_plane(vectors_rtn_r, vectors_rtn_t, cos_u, sin_u):
 
 
 class OrbitRaiseSCPPolicy:
-    """Minimum-time orbit-raise plan (``baselines.scp.orbit_raise``) for ``OrbitRaise-v0``.
+    """Minimum-time transfer plan (``baselines.scp.orbit_raise``) for ``OrbitRaise-v0``.
 
     The plan's ECI thrust is expressed in the RTN frame of the plan's own state at each node,
     then averaged over each 300 s control step: held in RTN as the env does, it keeps its
@@ -75,6 +80,9 @@ class OrbitRaiseSCPPolicy:
         self._trim.reset(env, seed)
         self.episode_info = {"planning_status": "", "planning_message": "",
                              "plan_final_time_s": math.nan, "plan_final_time_h": math.nan,
+                             "plan_direction": ("raise" if problem.target_semi_major_axis_m
+                                                >= np.linalg.norm(problem.initial_state[0:3])
+                                                else "lowering"),
                              "planning_s": 0.0}
         start = time.perf_counter()
         try:

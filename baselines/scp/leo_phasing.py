@@ -20,8 +20,9 @@ phase equal to that of a coasting satellite: (5.13) then splits into one final-d
 constraint per satellite and the problem into N 7-state problems sharing t_f
 (``SatellitePhaseProblem``). Why: the engine writes the dynamics as dense (7N x 7N)
 parameter blocks, and cvxpy's compile of the centralized thesis case (N = 4, K = 307) asked
-for a 32.5 GiB array (measured); the centralized form is used for small cases (the tests
-solve N = 3 both ways: t_f 22.59 h centralized, 22.70 h separable).
+for a 32.5 GiB array (measured; ``ptr_memory`` gives the formula the CLI checks before any
+work); the centralized form is used for small cases (the tests solve N = 3 both ways: t_f
+22.59 h centralized, 22.70 h separable). Both subproblems are in ``leo_phasing_problems``.
 
 Choices where the thesis is silent:
     * Initial guess (Fig. 5.2 style): zero radial and normal thrust, a bang-bang tangential
@@ -30,6 +31,8 @@ Choices where the thesis is silent:
       forward first: a higher orbit is slower). Guess t_f = sqrt(4 Δθ_max a / (3 a_T)), the
       bang-bang time of the linearised along-track drift θ'' = -3 a_T / a.
     * (5.13) constrains cos θ, which does not tell θ from -θ; the guess fixes the order.
+    * The altitude band is any 0 < LOW < HIGH [km] (``orbit_transfer.validate_band_km``),
+      default the thesis' 300-900 km, with the orbit strictly inside.
     * Nodes: 12 per revolution (an FOH chord of 30 deg keeps 98.9 % of the mean thrust, and
       the subproblem of the 28-state stack stays small enough to solve in seconds).
 

@@ -62,12 +62,16 @@ Other choices where the thesis is silent (or where cvxpy at large K forces one):
       initial orbit); thrust in units of T_max (T_0 of (2.79) is 23 N here, which would
       make Ū ~ 4e-3 and the trust region blind to it).
     * Nodes: ``nodes_per_revolution`` (default 24) times the revolutions of the guess, at
-      least ``MIN_NODES`` (a short transfer spans a fraction of an orbit). An
-      FOH of an ECI thrust turning 15 deg per interval keeps 99.7 % of its mean magnitude,
-      and RK4 with 10 steps an interval integrates 1.5 deg steps.
+      least ``MIN_NODES``. An FOH of an ECI thrust turning 15 deg per interval keeps 99.7 %
+      of its mean magnitude, and RK4 with 10 steps an interval integrates 1.5 deg steps.
     * Initial guess: the thesis' maximum tangential thrust (against t̂ for a lowering),
       propagated (with J2 and drag in the perturbed case) until a = a_des; that time is
       the first fixed t_f.
+
+Modules: the task and its analytic references ``orbit_transfer``; the subproblem
+``orbit_raise_problem`` built from ``orbit_blocks`` (scaling, settings, thrust facets); the
+guesses ``orbit_guess``; the t_f search ``orbit_min_time``; the open-loop verification
+``orbit_check``. This module solves; every public name of those is importable from here.
 
 Notation:
     x = [r (3), v (3), m] ECI [m, m/s, kg], u = T ECI [N] (C.117)-(C.118)
