@@ -198,7 +198,8 @@ def run_solve_orbit_raise(args: argparse.Namespace) -> int:
         captured: list[str] = []
         result = compute("orbit-raise", lambda: solve_orbit_transfer(
             transfer, nodes=args.nodes, settings=settings), captured, **fields)
-        record = {**orbit_raise_record(result), **fields, "warnings": captured}
+        record = {**compute("orbit-raise", lambda: orbit_raise_record(result), captured,
+                            **fields), **fields, "warnings": captured}
     except ComputationError as exc:
         return finish(args, f"{_PROG} orbit-raise", exc.record, [])
     error = None
@@ -307,7 +308,8 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
         result = compute("leo-phasing", lambda: solve_leo_phasing(
             args.n, altitude_km=args.altitude_km, nodes=args.nodes, settings=settings,
             band_km=band, method=args.method), captured, **fields)
-        record = {**leo_phasing_record(result), **fields, "warnings": captured}
+        record = {**compute("leo-phasing", lambda: leo_phasing_record(result), captured,
+                            **fields), **fields, "warnings": captured}
     except ComputationError as exc:
         return finish(args, f"{_PROG} leo-phasing", exc.record, [])
     error = None

@@ -97,16 +97,22 @@ def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
            error: str | None = None) -> int:
     """Write ``--out`` (strict JSON, atomically), print the record, return the exit code:
     0 if ``record["converged"]`` and no ``error`` (e.g. a figure that could not be
-    written), else 1 with ``prog: status: message`` (or ``prog: error``) on stderr."""
+    written), else 1 with ``prog: status: message`` (and the error) on one stderr line."""
+    reasons = [] if record.get("converged") else [f"{record.get('status')}: "
+                                                  f"{record.get('message')}"]
+    if error:
+        reasons.append(error)
     if getattr(args, "out", None) is not None:
-        write_json(args.out, record)
+        try:
+            write_json(args.out, record)
+        except OSError as exc:  # checked before the work; the disk can still fail
+            record = {**record, "out_error": one_line(exc)}
+            reasons.append(f"--out: cannot write {str(args.out)!r}: {exc}")
     if getattr(args, "json", False):
         print(dumps(record))
     elif lines:
         print("\n".join(lines))
-    if record.get("converged") and error is None:
+    if not reasons:
         return EXIT_OK
-    reason = error if record.get("converged") else f"{record.get('status')}: " \
-        f"{record.get('message')}"
-    print(one_line(f"{prog}: {reason}"), file=sys.stderr)
+    print(one_line(f"{prog}: {'; '.join(reasons)}"), file=sys.stderr)
     return EXIT_FAILED

@@ -95,7 +95,8 @@ def throttled_spiral_guess(x0, t_f: float, throttle: float, target_radius_m: flo
 
 def tangential_spiral_time_s(x0, target_radius_m: float, vehicle: LowThrustSmallsat,
                              perturbed: bool,
-                             radius_band_m: tuple[float, float] | None = None) -> float:
+                             radius_band_m: tuple[float, float] | None = None,
+                             dry_mass_kg: float | None = None) -> float:
     """Time for maximum thrust along +t̂ (2.8) (a raise) or -t̂ (a lowering) from x0, with J2
     and drag when ``perturbed``, to reach a = target_radius_m [s]: the thesis' initial
     guess (Sec. 4.2), in either direction.
@@ -104,7 +105,9 @@ def tangential_spiral_time_s(x0, target_radius_m: float, vehicle: LowThrustSmall
         RuntimeError: if a_des is not reached within three times the Edelbaum/rocket
             time plus one hour, or if the spiral leaves ``radius_band_m`` (r_min, r_max)
             [m] by more than ``_BAND_ESCAPE_M`` (e.g. drag stronger than the thrust: the
-            orbit decays, and the integration would otherwise follow it into the ground).
+            orbit decays, and the integration would otherwise follow it into the ground),
+            or if its mass falls below ``dry_mass_kg`` (the spiral needs more propellant
+            than the vehicle carries, so the guess violates (4.18)).
     """
     t_max = vehicle.thrust_max_N
     sign = transfer_direction(x0, target_radius_m)
@@ -124,11 +127,21 @@ def tangential_spiral_time_s(x0, target_radius_m: float, vehicle: LowThrustSmall
         return min(radius - (low - _BAND_ESCAPE_M), (high + _BAND_ESCAPE_M) - radius)
 
     escaped.terminal = True
+
+    def empty(_t, x):
+        return float(x[6]) - (dry_mass_kg if dry_mass_kg is not None else -math.inf)
+
+    empty.terminal = True
     dv = edelbaum_delta_v(np.linalg.norm(x0[0:3]), target_radius_m, 0.0)
     t_end = 3.0 * rocket_burn_time_s(dv, float(x0[6]), vehicle) + 3600.0
     sol = solve_ivp(rhs, (0.0, t_end), np.asarray(x0, float), method="DOP853", rtol=1e-9,
-                    atol=1e-6, events=(reached, escaped))
+                    atol=1e-6, events=(reached, escaped, empty))
     way = "raise" if sign > 0 else "lowering"
+    if sol.status == 1 and len(sol.t_events[2]):
+        raise RuntimeError(f"tangential_spiral_time_s: the tangential-thrust spiral ({way}) "
+                           f"used up the propellant after {sol.t_events[2][0] / 3600:.1f} h, "
+                           f"before reaching the target semi-major axis (Edelbaum delta-v "
+                           f"{dv:.0f} m/s)")
     if sol.status == 1 and len(sol.t_events[1]):
         raise RuntimeError(f"tangential_spiral_time_s: the tangential-thrust spiral ({way}) "
                            f"left the altitude band after {sol.t_events[1][0] / 3600:.2f} h, "

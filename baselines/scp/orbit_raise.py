@@ -227,7 +227,7 @@ def _solve(x0, target_radius_m: float, vehicle: LowThrustSmallsat, perturbed: bo
     settings = settings or ORBIT_PTR_SETTINGS
     direction = transfer_direction(x0, target_radius_m)
     t_spiral = t_f = tangential_spiral_time_s(x0, target_radius_m, vehicle, perturbed,
-                                              (radius_min_m, radius_max_m))
+                                              (radius_min_m, radius_max_m), dry_mass_kg)
     nodes = nodes or nodes_for(x0, target_radius_m, t_f, nodes_per_revolution, MIN_NODES)
 
     def solve_at(t_f):
