@@ -15,14 +15,16 @@ build and DPP compile included; one process per size):
 
 A fit with margin: resident ≈ 110 MB + 1 kB per parameter entry (the largest of these runs
 is 1.3x below it). Beyond that, cvxpy's coefficient extraction of the quadratic objective
-(the trust-region term (2.116) holds the reference parameters) asks numpy for a dense
-array of (nx (K - 1) + a few) rows by (parameter entries + 1) columns of float64: 74.2 GiB
-(22398 x 444734) for the orbit raise at K = 3200, 58.6 GiB (23998 x 327954) for the sail
-at K = 4000, 32.5 GiB for the stacked N = 4 phasing at K = 307 -- each exactly that
-product. Linux's default overcommit hands out such an array lazily while it fits in
-memory (the K = 1600 orbit raise asked for ~20 GB and peaked at 318 MB), and refuses it
-beyond, so the dense array is compared with the whole available memory
-(``check_ptr_memory``).
+(``extract_quadratic_coeffs``, for the trust-region term (2.116) on the deviation
+variables) densifies a coefficient matrix of (nx K - 2) rows by (all parameter entries + 1)
+columns of float64 although nearly all of it is zero: 74.2 GiB (22398 x 444734) for the
+orbit raise at K = 3200, 58.6 GiB (23998 x 327954) for the sail at K = 4000, 32.5 GiB for
+the stacked N = 4 phasing at K = 307, each exactly that product (cvxpy pull request #3170
+would keep it sparse). Linux's default overcommit hands such an array out lazily while it
+fits in memory (the K = 1600 orbit raise asked for ~20 GB and peaked at 318 MB) and
+refuses it beyond, so the dense array is compared with the whole available memory
+(``check_ptr_memory``). Both terms follow the engine's current subproblem; re-measure
+when it changes.
 """
 
 from __future__ import annotations
