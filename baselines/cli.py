@@ -135,8 +135,9 @@ def _add_solve_pointing(problems) -> None:
 
 
 def _add_solve_orbit_raise(problems) -> None:
-    _add_delegated(problems, "orbit-raise", "minimum-time low-thrust orbit raise and "
-                   "circularization (thesis Sec. 4.2), with or without J2 and drag",
+    _add_delegated(problems, "orbit-raise", "minimum-time low-thrust orbit raise or lowering "
+                   "and circularization (thesis Sec. 4.2), with or without J2 and drag, in a "
+                   "configurable altitude band",
                    "baselines.orbits_cli", "add_solve_orbit_raise_arguments",
                    "run_solve_orbit_raise")
 
