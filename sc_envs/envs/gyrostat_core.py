@@ -1,7 +1,9 @@
 """Float-level attitude simulation shared by the reaction-wheel environments (``Slew-v0``,
 ``MultiTargetPointing-v0``): one zero-order-hold control step of the gyrostat (3.3) with
 an optional external torque (2.71), wheel momentum saturation and the exact ADCS energy
-(B.38)-(B.39); plus the option validators of those environments.
+(B.38)-(B.39); plus the option validators of those environments (the generic ones live in
+``sc_envs.envs.validation``) and the bound on the body rate that the RK4 sub-step must
+resolve.
 
 The functions act on *component sequences*: a state is 11 components, a wheel torque
 command 4 and an external torque 3, each component either a Python float (one environment)
@@ -36,24 +38,30 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sc_envs.envs.validation import bounded_int, fail, is_finite_real, real_vector
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
     "ARRAY_OPS",
+    "MAX_ROTATION_PER_SUBSTEP_RAD",
+    "MAX_SUBSTEPS",
     "N_STATE",
     "N_WHEELS",
     "SCALAR_OPS",
     "GyrostatCoefficients",
     "Ops",
     "actuate",
+    "body_rate_bound_rad_s",
     "control_step",
     "fail",
     "gyrostat_coefficients",
     "gyrostat_rates",
     "is_finite_real",
+    "max_step_energy_J",
     "validate_finite_vector3",
     "validate_positive_int",
     "validate_real_options",
+    "validate_substep",
     "validate_vehicle",
     "wheel_rate_bound_rad_s",
 ]
@@ -235,15 +243,12 @@ def control_step(state, torque_cmd, c: GyrostatCoefficients, ops: Ops = SCALAR_O
 
 # ---- option validation shared by the environments -------------------------------------------
 
-def fail(env_name: str, option: str, requirement: str, value) -> None:
-    """Raise ``ValueError("<env_name>: option '<option>' must be <requirement>, got ...")``."""
-    raise ValueError(f"{env_name}: option '{option}' must be {requirement}, got {value!r}")
-
-
-def is_finite_real(value) -> bool:
-    """True for a finite int or float (numpy scalars included), False for bool."""
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, bool) and math.isfinite(value))
+#: Largest rotation per RK4 sub-step accepted, h ω_max [rad]. RK4's local error on a
+#: rotation by θ is θ^5/120 of its size (8e-3 at 1 rad) and its stability limit for a
+#: rotation is θ = 2√2; beyond 1 rad a sub-step no longer integrates (2.69)-(2.71).
+MAX_ROTATION_PER_SUBSTEP_RAD = 1.0
+#: Most RK4 sub-steps per control step (about 15 µs each on one state: 0.15 s per step).
+MAX_SUBSTEPS = 10_000
 
 
 def validate_real_options(env_name: str, params, specs) -> None:
@@ -261,28 +266,92 @@ def validate_real_options(env_name: str, params, specs) -> None:
         object.__setattr__(params, name, float(value))
 
 
-def validate_positive_int(env_name: str, option: str, value) -> int:
-    """``value`` as an int if it is an integer >= 1 (bool excluded), else ``ValueError``."""
-    if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) and value >= 1):
-        fail(env_name, option, "an integer >= 1", value)
-    return int(value)
+def validate_positive_int(env_name: str, option: str, value, high: int = 2**62) -> int:
+    """``value`` as an int if it is an integer in [1, high] (bool excluded), else
+    ``ValueError`` naming ``option``."""
+    return bounded_int(env_name, option, value, 1, high)
 
 
 def validate_vehicle(env_name: str, vehicle) -> None:
-    """``ValueError`` unless ``vehicle`` is an ``AgileImager`` with ``N_WHEELS`` wheels."""
+    """``ValueError`` unless ``vehicle`` is an ``AgileImager`` with ``N_WHEELS`` wheels whose
+    derived coefficients are finite: J^-1, 1 / (2 J_r) and the largest ADCS energy of a
+    control step, n_r ρ_max² / J_r (``max_step_energy_J``)."""
     if not isinstance(vehicle, AgileImager) or vehicle.n_wheels != N_WHEELS:
         fail(env_name, "vehicle", f"an AgileImager with {N_WHEELS} wheels", vehicle)
+    with np.errstate(all="ignore"):
+        derived = [*np.linalg.inv(vehicle.inertia_kg_m2).ravel(),
+                   0.5 / vehicle.rotor_inertia_kg_m2, max_step_energy_J(vehicle),
+                   body_rate_bound_rad_s(vehicle)]
+    if not all(map(math.isfinite, derived)):
+        fail(env_name, "vehicle", "an AgileImager with finite J^-1, 1/J_r, rho_max^2/J_r "
+             "and wheel-held body rate", vehicle)
 
 
 def validate_finite_vector3(env_name: str, option: str, value, requirement: str,
                             nonzero: bool = False) -> np.ndarray:
-    """``value`` as a float64 (3,) array if finite (and nonzero if asked), else
+    """``value`` as a float64 (3,) array if finite real (and nonzero if asked), else
     ``ValueError`` naming ``option`` with ``requirement``."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        arr = None
-    if (arr is None or arr.shape != (3,) or not np.isfinite(arr).all()
-            or (nonzero and not arr.any())):
+    arr = real_vector(env_name, option, value, (3,), requirement)
+    if nonzero and not arr.any():
         fail(env_name, option, requirement, value)
     return arr
+
+
+def max_step_energy_J(vehicle: AgileImager) -> float:
+    """Upper bound on the ADCS energy (B.38)-(B.39) of one control step [J]: each wheel's
+    momentum moves monotonically over a step, so its energy is at most (ρ0² + ρ1²) / (2 J_r)
+    <= ρ_max² / J_r; n_r ρ_max² / J_r in all (256 J for Table 3.1)."""
+    rho_max = float(vehicle.wheel_momentum_max_Nms)
+    return vehicle.n_wheels * (rho_max * rho_max) / float(vehicle.rotor_inertia_kg_m2)
+
+
+def body_rate_bound_rad_s(vehicle: AgileImager, inertia_kg_m2=None, *,
+                          inertia_min_eig_kg_m2: float | None = None,
+                          torque_ext_Nm: float = 0.0, horizon_s: float = 0.0) -> float:
+    """Upper bound on ||ω|| over ``horizon_s`` from rest with idle wheels [rad/s].
+
+    The angular momentum H = J ω + A_r ρ_r obeys dH/dt = τ_ext - ω × H in the body frame
+    (2.71), so d||H||²/dt = 2 H · τ_ext and ||H(t)|| <= ||τ_ext|| t from H(0) = 0. Each wheel
+    is held within ±ρ_max, so ||ρ_r|| <= sqrt(n_r) ρ_max and
+
+        ||ω|| = ||J^-1 (H - A_r ρ_r)|| <= σ_max(J^-1 A_r) sqrt(n_r) ρ_max + ||τ_ext|| t / λ_min(J)
+
+    (0.256 rad/s for Table 3.1 without disturbance; RK4 keeps H = 0 exactly then, since
+    every stage has H = 0). For an inertia known only through a lower bound λ on its
+    eigenvalues (a random mismatch), σ_max(J^-1 A_r) <= ||A_r||_2 / λ is used.
+
+    Args:
+        vehicle: wheels (A_r, ρ_max) and, unless overridden, the inertia.
+        inertia_kg_m2: the simulated inertia J (3x3) [kg m^2], default the vehicle's.
+        inertia_min_eig_kg_m2: a lower bound on λ_min(J) instead of J [kg m^2].
+        torque_ext_Nm: bound on ||τ_ext|| [N m]; horizon_s: time from the rest start [s].
+    """
+    rho = math.sqrt(vehicle.n_wheels) * float(vehicle.wheel_momentum_max_Nms)
+    actuator = np.asarray(vehicle.actuator_jacobian)
+    if inertia_min_eig_kg_m2 is None:
+        inertia = np.asarray(vehicle.inertia_kg_m2 if inertia_kg_m2 is None else inertia_kg_m2)
+        lam = float(np.linalg.eigvalsh(inertia)[0])
+        wheel = float(np.linalg.norm(np.linalg.solve(inertia, actuator), 2)) * rho
+    else:
+        lam = float(inertia_min_eig_kg_m2)
+        wheel = float(np.linalg.norm(actuator, 2)) * rho / lam
+    return wheel + torque_ext_Nm * horizon_s / lam if torque_ext_Nm else wheel
+
+
+def validate_substep(env_name: str, option: str, value, substep_s: float,
+                     rate_bound_rad_s: float, source: str) -> None:
+    """``ValueError`` naming ``option`` unless h ω_max <= ``MAX_ROTATION_PER_SUBSTEP_RAD``.
+
+    Args:
+        option, value: the option to name (e.g. "n_substeps") and its value.
+        substep_s: RK4 sub-step h [s]; rate_bound_rad_s: ω_max (``body_rate_bound_rad_s``).
+        source: what sets ω_max, for the message (e.g. "the vehicle's wheels").
+    """
+    rotation = substep_s * rate_bound_rad_s
+    if not rotation <= MAX_ROTATION_PER_SUBSTEP_RAD:
+        need = rotation / MAX_ROTATION_PER_SUBSTEP_RAD
+        fail(env_name, option, f"such that an RK4 sub-step turns the body by at most "
+             f"{MAX_ROTATION_PER_SUBSTEP_RAD:g} rad at the fastest rate {source} allow "
+             f"({rate_bound_rad_s:.4g} rad/s): the sub-step of {substep_s:.4g} s turns it by "
+             f"{rotation:.4g} rad; use about {need:.3g} times as many sub-steps or a shorter "
+             f"step", value)

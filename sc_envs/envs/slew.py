@@ -15,6 +15,7 @@ import numpy as np
 
 from sc_envs.dynamics.quaternion import axis_angle_to_quat, quat_multiply
 from sc_envs.envs import slew_core as core
+from sc_envs.envs.validation import action_values, reset_options, seed_or_none
 from sc_envs.spacecraft import AgileImager
 
 __all__ = ["SlewEnv", "SlewProblem", "observation_space_bounds"]
@@ -181,7 +182,7 @@ class SlewEnv(gym.Env):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=seed_or_none(core.ENV_NAME, seed))
         axis, angle_deg = _parse_reset_options(options)
         axis, angle_deg = core.sample_target(self.np_random, self.params, axis, angle_deg)
         angle_rad = math.radians(angle_deg)
@@ -202,11 +203,7 @@ class SlewEnv(gym.Env):
     def step(self, action):
         if self._state is None:
             raise RuntimeError("Slew-v0: call reset() before step()")
-        action = np.asarray(action, dtype=np.float64)
-        if action.shape != (core.N_WHEELS,):
-            raise ValueError(f"Slew-v0: action must have shape ({core.N_WHEELS},), "
-                             f"got {action.shape}")
-        values = action.tolist()
+        values = action_values(core.ENV_NAME, "SlewEnv.step", action, core.N_WHEELS)
         if not all(map(math.isfinite, values)):
             bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
             raise ValueError(f"Slew-v0 (SlewEnv.step): non-finite action components at "
@@ -319,11 +316,7 @@ class SlewEnv(gym.Env):
 
 def _parse_reset_options(options: dict | None) -> tuple:
     """(axis, angle_deg) from ``reset`` options, validated; None where not given."""
-    if not options:
-        return None, None
-    unknown = sorted(set(options) - set(_RESET_OPTIONS))
-    if unknown:
-        raise ValueError(f"Slew-v0: unknown reset option(s) {unknown}; known: {_RESET_OPTIONS}")
+    options = reset_options(core.ENV_NAME, options, _RESET_OPTIONS)
     axis = options.get("axis")
     angle_deg = options.get("angle_deg")
     if axis is not None:

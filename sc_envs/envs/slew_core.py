@@ -38,6 +38,7 @@ from sc_envs.dynamics.quaternion import quat_conjugate
 from sc_envs.envs import gyrostat_core
 from sc_envs.envs.gyrostat_core import (
     ARRAY_OPS,
+    MAX_SUBSTEPS,
     N_STATE,
     N_WHEELS,
     SCALAR_OPS,
@@ -46,6 +47,7 @@ from sc_envs.envs.gyrostat_core import (
     fail,
     is_finite_real,
 )
+from sc_envs.envs.validation import MAX_ABS_STEP_REWARD, unit_vector
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
@@ -96,10 +98,10 @@ class _Coefficients(NamedTuple):
 
 # Real-valued options: (name, validity test, requirement for the error message).
 _REAL_OPTIONS = (
-    ("control_step_s", lambda v: v > 0, "a positive finite step [s]"),
+    ("control_step_s", lambda v: 1e-3 <= v <= 3600.0, "a step in [0.001, 3600] s"),
     ("attitude_tol_deg", lambda v: 0 < v < 180, "in (0, 180) deg"),
-    ("rate_tol_rad_s", lambda v: v > 0, "a positive finite rate [rad/s]"),
-    ("energy_weight_s_per_J", lambda v: v >= 0, "a non-negative finite weight [s/J]"),
+    ("rate_tol_rad_s", lambda v: 0 < v <= 10.0, "a rate in (0, 10] rad/s"),
+    ("energy_weight_s_per_J", lambda v: 0 <= v <= 1e6, "a weight in [0, 1e6] s/J"),
     ("max_target_angle_deg", lambda v: 0 < v <= 180, "in (0, 180] deg"),
 )
 
@@ -109,7 +111,7 @@ def validate_axis(axis, option: str = "target_axis") -> tuple[float, float, floa
     finite 3-vector."""
     arr = gyrostat_core.validate_finite_vector3(ENV_NAME, option, axis,
                                                 "a nonzero finite 3-vector", nonzero=True)
-    return tuple((arr / np.linalg.norm(arr)).tolist())
+    return tuple(unit_vector(arr).tolist())
 
 
 def validate_angle_deg(angle_deg, option: str = "target_angle_deg") -> float:
@@ -125,11 +127,16 @@ class SlewParams:
 
     Attributes:
         vehicle: reaction-wheel spacecraft (default: Table 3.1 ``AgileImager``).
-        control_step_s: Δt, zero-order-hold control step [s], > 0.
-        n_substeps: RK4 sub-steps per control step, integer >= 1.
+        control_step_s: Δt, zero-order-hold control step [s], in [0.001, 3600].
+        n_substeps: RK4 sub-steps per control step, integer in [1, 10000], with the
+            sub-step h = Δt / n_substeps turning the body by at most 1 rad at the fastest
+            rate the wheels can hold, h ω_max <= 1 rad (``gyrostat_core.validate_substep``;
+            ω_max = 0.256 rad/s for Table 3.1, so Δt <= 3.9 s per sub-step).
         attitude_tol_deg: success tolerance on the attitude error angle [deg], in (0, 180).
-        rate_tol_rad_s: success tolerance on ||ω|| [rad/s], > 0.
-        energy_weight_s_per_J: w_E, price of ADCS energy in seconds of slew time [s/J], >= 0.
+        rate_tol_rad_s: success tolerance on ||ω|| [rad/s], in (0, 10].
+        energy_weight_s_per_J: w_E, price of ADCS energy in seconds of slew time [s/J], in
+            [0, 1e6], and small enough that a step's reward bound Δt + w_E n_r ρ_max² / J_r
+            stays within 1e30 s (``validation.MAX_ABS_STEP_REWARD``).
         max_target_angle_deg: random target angles are uniform in [0, this] [deg], (0, 180].
         target_axis: fixed target rotation axis (3,), or None for uniform on the sphere [-].
         target_angle_deg: fixed target rotation angle [deg], or None for random.
@@ -150,7 +157,16 @@ class SlewParams:
         gyrostat_core.validate_vehicle(ENV_NAME, self.vehicle)
         gyrostat_core.validate_real_options(ENV_NAME, self, _REAL_OPTIONS)
         n_substeps = gyrostat_core.validate_positive_int(ENV_NAME, "n_substeps",
-                                                         self.n_substeps)
+                                                         self.n_substeps, MAX_SUBSTEPS)
+        gyrostat_core.validate_substep(
+            ENV_NAME, "n_substeps", n_substeps, self.control_step_s / n_substeps,
+            gyrostat_core.body_rate_bound_rad_s(self.vehicle), "the vehicle's wheels")
+        reward_bound = (self.control_step_s + self.energy_weight_s_per_J
+                        * gyrostat_core.max_step_energy_J(self.vehicle))
+        if not reward_bound <= MAX_ABS_STEP_REWARD:
+            fail(ENV_NAME, "energy_weight_s_per_J", f"small enough for rewards within "
+                 f"{MAX_ABS_STEP_REWARD:g} s per step with this vehicle (bound "
+                 f"{reward_bound:.3g} s)", self.energy_weight_s_per_J)
         if self.target_axis is not None:
             object.__setattr__(self, "target_axis", validate_axis(self.target_axis))
         if self.target_angle_deg is not None:
