@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from sc_envs.envs import multi_target_pointing_core as core
+from sc_envs.envs.validation import action_values, reset_options, seed_or_none
 from sc_envs.scenarios.pointing_schedule import NodeTargets, PointingSchedule
 from sc_envs.spacecraft import AgileImager
 
@@ -34,11 +35,7 @@ def observation_space_bounds() -> tuple[np.ndarray, np.ndarray]:
 
 def parse_reset_options(options: dict | None, params: core.PointingParams) -> tuple[str, float]:
     """(task, initial attitude error [deg]) from ``reset`` options over the constructor's."""
-    options = options or {}
-    unknown = sorted(set(options) - set(_RESET_OPTIONS))
-    if unknown:
-        raise ValueError(f"{core.ENV_NAME}: unknown reset option(s) {unknown}; "
-                         f"known: {_RESET_OPTIONS}")
+    options = reset_options(core.ENV_NAME, options, _RESET_OPTIONS)
     task = core.validate_task(options.get("task", params.task))
     error_deg = core.validate_attitude_error_deg(
         options.get("initial_attitude_error_deg", params.initial_attitude_error_deg))
@@ -107,8 +104,10 @@ class MultiTargetPointingEnv(gym.Env):
     ±ρ_max cannot add momentum in that direction (per sub-step clip, as in Slew-v0).
 
     ## Action Space
-    ``Box(-1, 1, (4,), float32)``: wheel torques τ_r = 0.06 N m × action. Finite values
-    outside [-1, 1] are clipped and counted in ``info``; NaN or inf raises ``ValueError``.
+    ``Box(-1, 1, (4,), float32)``: wheel torques τ_r = 0.06 N m × action. Any real
+    array-like of shape (4,) is accepted (``np.asarray``: lists, integer arrays); finite
+    values outside [-1, 1] are clipped and counted in ``info``; NaN, inf, complex or
+    non-numeric actions raise ``ValueError`` naming the action.
 
     ## Observation Space
     ``Box(low, high, (18,), float32)``, a fresh array each call. "Upcoming" is the first
@@ -155,9 +154,11 @@ class MultiTargetPointingEnv(gym.Env):
     rotates it by that angle about a random body axis (from ``self.np_random``).
 
     ## Episode End
-    No termination. Truncation at the end of the window, 600 steps (t_f = 600 s), by the
-    registration's ``max_episode_steps``; the step that reaches t_f carries the final
-    episode metrics (the env itself keeps stepping past t_f with effort-only rewards).
+    No termination. Truncation at the end of the window, 600 steps (t_f = 600 s): the env
+    returns ``truncated=True`` itself at the step that reaches t_f (as the registration's
+    ``max_episode_steps`` does), and that step carries the final episode metrics. The task
+    ends there (no target is left and the rate bound that validates ``n_substeps`` holds
+    over the window only), so a ``step`` after it raises ``RuntimeError``: call ``reset``.
 
     ``info`` on every step: ``time_s``, ``pointing_error_deg`` (to the upcoming target),
     ``observed`` and ``observation_error`` (e_q if node k is an observation, else 0),
@@ -185,7 +186,12 @@ class MultiTargetPointingEnv(gym.Env):
       reset [N m]).
     - ``gamma`` (1e5), ``rho`` (1), ``gamma_on`` ("attitude"), ``hit_tolerance`` (0.01),
       ``n_substeps`` (3), ``vehicle`` (``AgileImager()``); see ``PointingParams``.
-      Invalid values raise ``ValueError`` naming the option.
+      Invalid values raise ``ValueError`` naming the option, e.g. a disturbance or an
+      inertia mismatch whose fastest reachable body rate the RK4 sub-step of
+      1 s / ``n_substeps`` cannot resolve (more than 1 rad per sub-step).
+
+    The task that ``reset(seed=S)`` draws in the random mode is
+    ``multi_target_pointing_core.seeded_random_task(S)``.
 
     Planners get the model through ``env.unwrapped.reference_problem()``
     (``PointingReferenceProblem``: nominal vehicle, x0, node times, targets, weights) and
@@ -235,7 +241,7 @@ class MultiTargetPointingEnv(gym.Env):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=seed_or_none(core.ENV_NAME, seed))
         task_name, error_deg = parse_reset_options(options, self.params)
         setup = core.sample_episode(self.np_random, self.params, task_name, error_deg)
         self._task = setup.task
@@ -268,11 +274,11 @@ class MultiTargetPointingEnv(gym.Env):
     def step(self, action):
         if self._state is None:
             raise RuntimeError(f"{core.ENV_NAME}: call reset() before step()")
-        action = np.asarray(action, dtype=np.float64)
-        if action.shape != (core.N_WHEELS,):
-            raise ValueError(f"{core.ENV_NAME}: action must have shape ({core.N_WHEELS},), "
-                             f"got {action.shape}")
-        values = action.tolist()
+        if self._node >= self._task.n_nodes - 1:
+            raise RuntimeError(f"{core.ENV_NAME}: the episode ended at t_f = "
+                               f"{self._task.t_final_s:g} s (truncated); call reset()")
+        values = action_values(core.ENV_NAME, "MultiTargetPointingEnv.step", action,
+                               core.N_WHEELS)
         if not all(map(math.isfinite, values)):
             bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
             raise ValueError(f"{core.ENV_NAME} (MultiTargetPointingEnv.step): non-finite "
@@ -304,7 +310,8 @@ class MultiTargetPointingEnv(gym.Env):
                                   self._state[:4]))
             if self.render_mode == "human":
                 self.render()
-        return np.array(obs, dtype=np.float32), -cost, False, False, info
+        truncated = self._node >= self._task.n_nodes - 1
+        return np.array(obs, dtype=np.float32), -cost, False, truncated, info
 
     def render(self):
         if self.render_mode is None:

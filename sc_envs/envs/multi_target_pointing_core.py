@@ -1,5 +1,8 @@
-"""Simulation core of ``sc_envs/MultiTargetPointing-v0``: parameters, tasks and the pure
-transition, observation and objective functions of multi-target pointing (thesis Sec. 3.3).
+"""Simulation core of ``sc_envs/MultiTargetPointing-v0``: tasks and the pure transition,
+observation and objective functions of multi-target pointing (thesis Sec. 3.3); the
+parameters (``PointingParams``) live in ``multi_target_pointing_params`` and are
+re-exported here. ``seeded_random_task(seed)`` is the task the env's random mode draws for
+a seed.
 
 The integrator is the float-level RK4 of the gyrostat shared with Slew-v0
 (``gyrostat_core.control_step``) applied to the *inertial* attitude (q body-to-inertial),
@@ -32,10 +35,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from gymnasium.utils import seeding
 
 from sc_envs.dynamics.quaternion import (
     QUAT_IDENTITY,
@@ -46,14 +50,18 @@ from sc_envs.dynamics.quaternion import (
     rotation_matrix_to_quat,
 )
 from sc_envs.envs import gyrostat_core
-from sc_envs.envs.gyrostat_core import (
-    ARRAY_OPS,
-    N_STATE,
-    N_WHEELS,
-    SCALAR_OPS,
-    GyrostatCoefficients,
-    is_finite_real,
+from sc_envs.envs.gyrostat_core import ARRAY_OPS, N_STATE, N_WHEELS, SCALAR_OPS
+from sc_envs.envs.multi_target_pointing_params import (
+    CONTROL_STEP_S,
+    ENV_NAME,
+    WINDOW_S,
+    PointingParams,
+    fail,
+    make_params,
+    validate_attitude_error_deg,
+    validate_task,
 )
+from sc_envs.envs.validation import seed_or_none
 from sc_envs.scenarios.earth_observation import (
     EarthObservationPass,
     PassGeometry,
@@ -66,21 +74,25 @@ from sc_envs.scenarios.pointing_schedule import (
     build_schedule,
     random_task,
 )
-from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
+from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2
 
 __all__ = [
     "ARRAY_OPS",
+    "CONTROL_STEP_S",
+    "ENV_NAME",
     "N_OBS",
     "N_STATE",
     "N_WHEELS",
     "SCALAR_OPS",
     "THESIS_MISMATCH_INERTIA_KG_M2",
     "TIME_OBS_SCALE_S",
+    "WINDOW_S",
     "Objective",
     "PointingParams",
     "PointingTask",
     "control_step",
     "default_task",
+    "fail",
     "load_task",
     "make_params",
     "objective_3_14",
@@ -88,150 +100,18 @@ __all__ = [
     "pointing_error",
     "rate_error",
     "sample_random_task",
+    "seeded_random_task",
+    "validate_attitude_error_deg",
+    "validate_task",
 ]
 
-ENV_NAME = "MultiTargetPointing-v0"
 #: Observation: e_cur (3), e_next (3), ω / ω_bound (3), ρ_r / ρ_max (4), 5 schedule scalars.
 N_OBS = 18
 #: Times to the targets are observed as min(Δt / TIME_OBS_SCALE_S, 1): gaps between
 #: observations in the default schedule are 2-15 s, and the first comes 21 s in.
 TIME_OBS_SCALE_S = 60.0
-#: Control step = schedule node step (1 s, the thesis' K = 601 nodes over 600 s) [s].
-CONTROL_STEP_S = PassGeometry().node_step_s
 _GAMMA_ON = ("attitude", "rate")
-_TASKS = ("default", "random")
 _RANDOM_TASK_ATTEMPTS = 20
-
-
-def fail(option: str, requirement: str, value) -> None:
-    """``gyrostat_core.fail`` with this env's name."""
-    gyrostat_core.fail(ENV_NAME, option, requirement, value)
-
-
-def validate_task(value, option: str = "task") -> str:
-    if value not in _TASKS:
-        fail(option, f"one of {_TASKS}", value)
-    return str(value)
-
-
-def validate_attitude_error_deg(value, option: str = "initial_attitude_error_deg") -> float:
-    if not (is_finite_real(value) and 0.0 <= value <= 180.0):
-        fail(option, "a finite angle in [0, 180] deg", value)
-    return float(value)
-
-
-_REAL_OPTIONS = (  # (name, validity test, requirement for the error message)
-    ("gamma", lambda v: v > 0, "a positive finite weight"),
-    ("rho", lambda v: v >= 0, "a non-negative finite weight"),
-    ("hit_tolerance", lambda v: 0 < v < math.sqrt(2.0), "in (0, sqrt 2) (a bound on e_q)"),
-    ("disturbance_torque_random_Nm", lambda v: v >= 0, "a non-negative torque [N m]"),
-)
-
-
-@dataclass(frozen=True, eq=False)
-class PointingParams:
-    """Options of the multi-target pointing environment, validated on construction.
-
-    Attributes:
-        vehicle: nominal vehicle, what a planner believes (default Table 3.1).
-        task: "default" (the thesis-like schedule of the default pass) or "random"
-            (``random_task`` of the env's generator at each reset).
-        n_substeps: RK4 sub-steps per 1 s control step, integer >= 1 (3: quaternion within
-            3e-7 of ``solve_ivp`` over 600 s of near-rate-limit slews with a disturbance;
-            2 gives 1.3e-6).
-        initial_attitude_error_deg: angle of a random rotation (uniform axis) applied to the
-            nadir start attitude [deg], in [0, 180].
-        inertia_mismatch: None (truth = nominal), "thesis" (J̃ of (3.33)) or a relative size
-            ε in [0, λ_min(J)/λ_max(J)): each reset draws J̃ = J + ε ||J||_2 S with S
-            symmetric, ||S||_2 = 1 (so ||J̃ - J||_2 = ε ||J||_2 and J̃ stays positive-definite).
-        disturbance_torque_Nm: constant body-frame disturbance (3,) [N m], or None.
-        disturbance_torque_random_Nm: magnitude of a random constant body torque (uniform
-            direction) drawn at each reset and added to the constant one [N m], >= 0.
-        gamma, rho: γ and ρ of (3.14) (Table 3.2: 1e5, 1) [-].
-        gamma_on: "attitude" (w_q = γ, w_ω = 1) or "rate" (w_q = 1, w_ω = γ, literal (3.14)).
-        hit_tolerance: an observation is a hit when e_q <= this [-] (0.01 ≈ 1.15 deg).
-    """
-
-    vehicle: AgileImager = field(default_factory=AgileImager)
-    task: str = "default"
-    n_substeps: int = 3
-    initial_attitude_error_deg: float = 0.0
-    inertia_mismatch: str | float | None = None
-    disturbance_torque_Nm: tuple[float, float, float] | None = None
-    disturbance_torque_random_Nm: float = 0.0
-    gamma: float = 1e5
-    rho: float = 1.0
-    gamma_on: str = "attitude"
-    hit_tolerance: float = 0.01
-
-    def __post_init__(self) -> None:
-        gyrostat_core.validate_vehicle(ENV_NAME, self.vehicle)
-        validate_task(self.task)
-        object.__setattr__(self, "n_substeps", gyrostat_core.validate_positive_int(
-            ENV_NAME, "n_substeps", self.n_substeps))
-        object.__setattr__(self, "initial_attitude_error_deg",
-                           validate_attitude_error_deg(self.initial_attitude_error_deg))
-        gyrostat_core.validate_real_options(ENV_NAME, self, _REAL_OPTIONS)
-        if self.gamma_on not in _GAMMA_ON:
-            fail("gamma_on", f"one of {_GAMMA_ON}", self.gamma_on)
-        mismatch = self.inertia_mismatch
-        if mismatch is not None and mismatch != "thesis":
-            if not (is_finite_real(mismatch) and 0.0 <= mismatch < self.max_inertia_mismatch):
-                fail("inertia_mismatch", f"None, 'thesis' or a relative size in "
-                     f"[0, {self.max_inertia_mismatch:.4f})", mismatch)
-            object.__setattr__(self, "inertia_mismatch", float(mismatch))
-        if self.disturbance_torque_Nm is not None:
-            torque = gyrostat_core.validate_finite_vector3(
-                ENV_NAME, "disturbance_torque_Nm", self.disturbance_torque_Nm,
-                "None or a finite 3-vector [N m]")
-            object.__setattr__(self, "disturbance_torque_Nm", tuple(torque.tolist()))
-
-    @property
-    def max_inertia_mismatch(self) -> float:
-        """Largest relative inertia perturbation that cannot lose definiteness [-]."""
-        eig = np.linalg.eigvalsh(self.vehicle.inertia_kg_m2)
-        return float(eig[0] / eig[-1])
-
-    @property
-    def has_disturbance(self) -> bool:
-        return self.disturbance_torque_Nm is not None or self.disturbance_torque_random_Nm > 0
-
-    @property
-    def weights(self) -> tuple[float, float]:
-        """(w_q, w_ω) of the attitude and rate terms of (3.14)."""
-        return (self.gamma, 1.0) if self.gamma_on == "attitude" else (1.0, self.gamma)
-
-    @property
-    def torque_unit_Nm(self) -> float:
-        """τ_r0 = m r_0² / s_0² of (2.90), r_0 = 1 m, s_0 = 1 s [N m]."""
-        return float(self.vehicle.mass_kg)
-
-    def coefficients(self, vehicle: AgileImager | None = None) -> GyrostatCoefficients:
-        """Integration coefficients of ``vehicle`` (default: the nominal one) for the 1 s
-        control step of ``n_substeps`` RK4 sub-steps."""
-        return gyrostat_core.gyrostat_coefficients(vehicle or self.vehicle, CONTROL_STEP_S,
-                                                   self.n_substeps)
-
-    @functools.cached_property
-    def rate_bound_rad_s(self) -> np.ndarray:
-        """Observation scale of ω per axis, as in Slew-v0: ρ_max ||row_i(J^-1 A_r)||_1 of the
-        nominal vehicle (0.256, 0.256, 0.139) rad/s [rad/s]."""
-        return gyrostat_core.wheel_rate_bound_rad_s(self.vehicle)
-
-
-def make_params(**options) -> PointingParams:
-    """``PointingParams`` from keyword options; ``vehicle=None`` means the default vehicle.
-
-    Raises:
-        ValueError: naming an unknown option or an invalid value.
-    """
-    if options.get("vehicle", 0) is None:
-        del options["vehicle"]
-    known = [f.name for f in dataclasses.fields(PointingParams) if f.init]
-    unknown = sorted(set(options) - set(known))
-    if unknown:
-        raise ValueError(f"{ENV_NAME}: unknown option(s) {unknown}; known: {known}")
-    return PointingParams(**options)
 
 
 # ---- tasks ----------------------------------------------------------------------------------
@@ -349,6 +229,33 @@ def sample_random_task(rng: np.random.Generator) -> PointingTask:
         except ValueError:
             continue
     raise RuntimeError(f"{ENV_NAME}: {_RANDOM_TASK_ATTEMPTS} random tasks without observation")
+
+
+def seeded_random_task(seed: int) -> PointingTask:
+    """The random task of seed ``seed``: exactly the task that
+    ``gym.make("sc_envs/MultiTargetPointing-v0", task="random").reset(seed=seed)`` draws
+    (also ``reset(seed=seed, options={"task": "random"})`` of any env of this id, and
+    sub-environment i of ``MultiTargetPointingVectorEnv(n, task="random")`` after
+    ``reset(seed=seed - i)``), as a pure function of the seed.
+
+    The env's reset seeds Gymnasium's generator (``gymnasium.utils.seeding.np_random``) and
+    draws the task first (``sample_episode``), through ``sample_random_task``; this function
+    does the same, so the two cannot drift apart. The episode's start attitude error,
+    inertia and disturbance are drawn after the task and do not change it.
+
+    Args:
+        seed: integer >= 0.
+
+    Returns:
+        The ``PointingTask`` (schedule, node targets, start attitude; cached per task).
+
+    Raises:
+        ValueError: if ``seed`` is not an integer >= 0.
+    """
+    if seed is None:
+        raise ValueError(f"{ENV_NAME}: seeded_random_task needs an integer seed >= 0, got None")
+    rng, _ = seeding.np_random(seed_or_none(ENV_NAME, seed))
+    return sample_random_task(rng)
 
 
 class EpisodeSetup(NamedTuple):

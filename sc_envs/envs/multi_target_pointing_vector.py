@@ -25,7 +25,18 @@ from gymnasium.vector.utils import batch_space
 
 from sc_envs.envs import multi_target_pointing_core as core
 from sc_envs.envs.gyrostat_core import validate_positive_int
-from sc_envs.envs.multi_target_pointing import observation_space_bounds, parse_reset_options
+from sc_envs.envs.multi_target_pointing import (
+    _RESET_OPTIONS,
+    observation_space_bounds,
+    parse_reset_options,
+)
+from sc_envs.envs.validation import (
+    batched_actions,
+    check_batch_memory,
+    reset_mask,
+    reset_options,
+    vector_seeds,
+)
 
 __all__ = ["MultiTargetPointingVectorEnv"]
 
@@ -40,14 +51,22 @@ _INFO_KEYS = (
 # Episode metric accumulators, as in the single env: passed, hits, Σ e_q, max e_q,
 # Σ e_ω and max e_ω at the observations, number, Σ and max of e_ω at the rate nodes.
 _N_METRICS = 9
+#: Control steps of the window (600); the episode ends there.
+_WINDOW_STEPS = round(core.WINDOW_S / core.CONTROL_STEP_S)
+#: Memory per sub-environment, measured (tracemalloc peak over reset and steps: 2.1 KiB),
+#: with margin, and per random task (a built schedule holds about 1.1 MB) [bytes].
+_BYTES_PER_ENV = 4096
+_BYTES_PER_RANDOM_TASK = 1.5e6
 
 
 class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` independent ``MultiTargetPointing-v0`` episodes in one numpy batch.
 
     Args:
-        num_envs: number of sub-environments, >= 1.
-        max_episode_steps: truncation length (600 = the 10-minute window at 1 s), >= 1.
+        num_envs: number of sub-environments, >= 1 (refused if the estimated memory, about
+            4 KiB each plus 1.5 MB each with ``task="random"``, exceeds what is available).
+        max_episode_steps: truncation length, in [1, 600] (600 = the 10-minute window at
+            1 s, where every episode ends).
         render_mode: only None (render one episode with ``MultiTargetPointingEnv``).
         **options: the single env's options (see ``PointingParams``), shared by all.
 
@@ -56,7 +75,10 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
     ``infos`` carries the single env's keys as (num_envs, ...) arrays, each with its
     ``_key`` mask (all true). ``reset(options=...)`` accepts the single env's keys ("task",
     "initial_attitude_error_deg", applied to every reset sub-environment) and "reset_mask"
-    (bool (num_envs,)).
+    (a bool array (num_envs,), all true on the first reset); ``seed`` is None, an integer
+    s >= 0 (sub-environment i gets s + i) or num_envs such seeds. Actions: a real
+    (num_envs, 4) array-like; NaN or inf in a stepping sub-environment raises
+    ``ValueError``.
     """
 
     metadata: ClassVar[dict] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -65,10 +87,12 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
                  **options) -> None:
         self.num_envs = validate_positive_int(core.ENV_NAME, "num_envs", num_envs)
         self.max_episode_steps = validate_positive_int(core.ENV_NAME, "max_episode_steps",
-                                                       max_episode_steps)
+                                                       max_episode_steps, _WINDOW_STEPS)
         if render_mode is not None:
             core.fail("render_mode", "None for the vector env", render_mode)
         self.params = p = core.make_params(**options)
+        check_batch_memory(core.ENV_NAME, self.num_envs, _BYTES_PER_ENV + (
+            _BYTES_PER_RANDOM_TASK if p.task == "random" else 0))
         self.render_mode = None
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32)
         low, high = observation_space_bounds()
@@ -109,21 +133,11 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed=None, options: dict | None = None):
-        is_int_seed = isinstance(seed, (int, np.integer))
-        super().reset(seed=int(seed) if is_int_seed else None)
         n = self.num_envs
-        if seed is None or is_int_seed:
-            seeds = [None if seed is None else int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"{core.ENV_NAME}: {len(seeds)} seeds for {n} "
-                                 f"sub-environments")
-        options = dict(options or {})
-        mask = np.asarray(options.pop("reset_mask", np.ones(n, dtype=bool)), dtype=bool)
-        if mask.shape != (n,):
-            raise ValueError(f"{core.ENV_NAME}: reset_mask must have shape ({n},), "
-                             f"got {mask.shape}")
+        seeds = vector_seeds(core.ENV_NAME, seed, n)
+        super().reset(seed=seeds[0] if isinstance(seed, (int, np.integer)) else None)
+        options = reset_options(core.ENV_NAME, options, (*_RESET_OPTIONS, "reset_mask"))
+        mask = reset_mask(core.ENV_NAME, options, n, first_reset=self._state is None)
         task_name, error_deg = parse_reset_options(options, self.params)
         if self._state is None:
             self._state = [np.zeros(n) for _ in range(core.N_STATE)]
@@ -141,10 +155,8 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
         if self._state is None:
             raise RuntimeError(f"{core.ENV_NAME}: call reset() before step()")
         n, p = self.num_envs, self.params
-        actions = np.asarray(actions, dtype=np.float64)
-        if actions.shape != (n, core.N_WHEELS):
-            raise ValueError(f"{core.ENV_NAME}: actions must have shape ({n}, "
-                             f"{core.N_WHEELS}), got {actions.shape}")
+        actions = batched_actions(core.ENV_NAME, "MultiTargetPointingVectorEnv.step", actions,
+                                  n, core.N_WHEELS)
         stepping = ~self._autoreset
         finite = np.isfinite(actions)
         if not finite[stepping].all():
@@ -169,7 +181,7 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
         rewards = -(self._pending + node_cost + effort)
         self._pending[:] = 0.0
         terminated = np.zeros(n, dtype=bool)
-        truncated = self._steps >= self.max_episode_steps
+        truncated = (self._steps >= self.max_episode_steps) | (self._node >= self._n_nodes - 1)
         power = energy / core.CONTROL_STEP_S
         resetting = np.flatnonzero(self._autoreset)
         if resetting.size:
