@@ -15,6 +15,8 @@ from gymnasium import spaces
 
 from sc_envs.constants import MU_EARTH_M3_S2
 from sc_envs.envs import orbit_raise_core as core
+from sc_envs.envs import orbit_raise_options as opts
+from sc_envs.envs.validation import action_values, reset_options, seed_or_none
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = ["OrbitRaiseEnv", "OrbitRaiseProblem"]
@@ -24,8 +26,6 @@ _S_PER_H = 3600.0
 _EMPTY_TANK_KG = 1e-9
 #: Action norms up to this count as 1 in ``info`` (float32 rounding of unit vectors).
 _NORM_ROUNDING = 1.0 + 1e-6
-_RESET_OPTIONS = ("initial_altitude_km", "target_altitude_km", "initial_inclination_deg",
-                  "target_inclination_deg", "raan_deg", "arg_latitude_deg")
 _AXES = ("R", "T", "N")
 
 
@@ -92,9 +92,12 @@ class OrbitRaiseEnv(gym.Env):
     ``Box(-1, 1, (3,), float32)``: thrust direction and throttle in the RTN frame
     [radial, tangential, normal] of the current state (2.12). The thrust is
     T_max * action / max(1, ||action||): norms above 1 are scaled to 1, direction kept. It
-    is held constant in RTN (not ECI) over the control step. Finite actions outside the box
-    are accepted, scaled the same way and counted in ``info``; a non-finite action raises
-    ``ValueError``. With the tank empty (m = m_dry) the thrust is zero.
+    is held constant in RTN (not ECI) over the control step. Any real array-like of shape
+    (3,) is accepted (``np.asarray``: lists, integer arrays). Finite actions outside the
+    box are accepted, scaled the same way (any magnitude up to 1.8e308: the action is
+    divided by its largest component before its norm is taken) and counted in ``info``;
+    NaN, inf, complex or non-numeric actions raise ``ValueError``. With the tank empty
+    (m = m_dry) the thrust is zero.
 
     ## Observation Space
     ``Box(float32, (11,))`` with finite bounds (values are clipped to them); osculating
@@ -168,7 +171,9 @@ class OrbitRaiseEnv(gym.Env):
     ``semi_major_axis_tol_km`` (1), ``eccentricity_tol`` (1e-3), ``inclination_tol_deg``
     (0.1), ``time_limit_factor`` (1.5), ``shaping_gamma`` (1), ``failure_penalty_h`` (None).
     Altitudes must lie strictly inside the band; invalid values raise ``ValueError`` naming
-    the option. ``reference_problem()`` (on ``env.unwrapped``) returns the planner's view.
+    the option (ranges and the model's validity limits: ``orbit_raise_options``,
+    ``orbit_raise_params``), unknown options too. ``reference_problem()`` (on
+    ``env.unwrapped``) returns the planner's view.
 
     ## Version History
     - v0: initial version.
@@ -194,31 +199,27 @@ class OrbitRaiseEnv(gym.Env):
                  vehicle: LowThrustSmallsat | None = None, semi_major_axis_tol_km: float = 1.0,
                  eccentricity_tol: float = 1e-3, inclination_tol_deg: float = 0.1,
                  time_limit_factor: float = 1.5, shaping_gamma: float = 1.0,
-                 failure_penalty_h: float | None = None) -> None:
+                 failure_penalty_h: float | None = None, **unknown) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"OrbitRaiseEnv: render_mode must be one of "
+            raise ValueError(f"OrbitRaiseEnv: option 'render_mode' must be one of "
                              f"{self.metadata['render_modes']} or None, got {render_mode!r}")
+        if unknown:
+            raise ValueError(f"OrbitRaiseEnv: unknown option(s) {sorted(unknown)}; known: "
+                             f"{['render_mode', *opts.OPTIONS]}")
         self.render_mode = render_mode
-        for name, flag in (("j2", j2), ("drag", drag)):
-            if not isinstance(flag, bool | np.bool_):
-                raise ValueError(f"OrbitRaiseEnv option '{name}' must be a bool, got {flag!r}")
-        if vehicle is not None and not isinstance(vehicle, LowThrustSmallsat):
-            raise ValueError(f"OrbitRaiseEnv option 'vehicle' must be a LowThrustSmallsat, "
-                             f"got {type(vehicle).__name__}")
         self._config = {
             "initial_altitude_km": initial_altitude_km, "target_altitude_km": target_altitude_km,
             "initial_inclination_deg": initial_inclination_deg,
             "target_inclination_deg": target_inclination_deg, "raan_deg": raan_deg,
             "arg_latitude_deg": arg_latitude_deg, "altitude_min_km": altitude_min_km,
-            "altitude_max_km": altitude_max_km, "control_step_s": control_step_s,
-            "substeps": substeps, "semi_major_axis_tol_km": semi_major_axis_tol_km,
+            "altitude_max_km": altitude_max_km, "j2": j2, "drag": drag,
+            "control_step_s": control_step_s, "substeps": substeps, "vehicle": vehicle,
+            "semi_major_axis_tol_km": semi_major_axis_tol_km,
             "eccentricity_tol": eccentricity_tol, "inclination_tol_deg": inclination_tol_deg,
             "time_limit_factor": time_limit_factor, "shaping_gamma": shaping_gamma,
             "failure_penalty_h": failure_penalty_h,
         }
-        self._model = {"j2": bool(j2), "drag": bool(drag),
-                       "vehicle": vehicle if vehicle is not None else LowThrustSmallsat()}
-        self.params = self._make_params(self._config)
+        self.params = opts.make_params(self._config)
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self.observation_space = spaces.Box(core.OBSERVATION_LOW, core.OBSERVATION_HIGH,
                                             dtype=np.float32)
@@ -226,75 +227,12 @@ class OrbitRaiseEnv(gym.Env):
         self._figure = None
         self._history: list[tuple[float, float, float, float, float]] = []
 
-    # --- configuration --------------------------------------------------------------------
-    def _make_params(self, config: dict) -> core.OrbitRaiseParams:
-        """Validate user-unit options (naming the option on error) and build the params."""
-        def number(name: str, *, allow_none: bool = False) -> float | None:
-            value = config[name]
-            if value is None and allow_none:
-                return None
-            if isinstance(value, bool) or not isinstance(value, int | float | np.number) \
-                    or not math.isfinite(value):
-                raise ValueError(f"OrbitRaiseEnv option '{name}' must be a finite number, "
-                                 f"got {value!r}")
-            return float(value)
-
-        def check(ok: bool, name: str, what: str) -> None:
-            if not ok:
-                raise ValueError(f"OrbitRaiseEnv option '{name}' must {what}, "
-                                 f"got {config[name]!r}")
-
-        h_min, h_max = number("altitude_min_km"), number("altitude_max_km")
-        check(100.0 <= h_min < h_max, "altitude_min_km",
-              "lie in [100, altitude_max_km) km (the atmosphere table starts at 100 km)")
-        check(h_max <= 1000.0, "altitude_max_km", "be at most 1000 km")
-        for name in ("initial_altitude_km", "target_altitude_km"):
-            check(h_min < number(name) < h_max, name,
-                  f"lie strictly inside the altitude band ({h_min:g}, {h_max:g}) km")
-        i0 = number("initial_inclination_deg")
-        i1 = number("target_inclination_deg", allow_none=True)
-        i1 = i0 if i1 is None else i1
-        for name, value in (("initial_inclination_deg", i0), ("target_inclination_deg", i1)):
-            check(0.0 <= value <= 180.0, name, "lie in [0, 180] deg")
-        for name in ("raan_deg", "arg_latitude_deg"):
-            number(name, allow_none=True)
-        for name in ("control_step_s", "semi_major_axis_tol_km", "eccentricity_tol",
-                     "inclination_tol_deg", "time_limit_factor"):
-            check(number(name) > 0.0, name, "be positive")
-        substeps = config["substeps"]
-        check(isinstance(substeps, int | np.integer) and not isinstance(substeps, bool)
-              and substeps >= 1, "substeps", "be a positive integer")
-        check(0.0 < number("shaping_gamma") <= 1.0, "shaping_gamma", "lie in (0, 1]")
-        penalty = number("failure_penalty_h", allow_none=True)
-        check(penalty is None or penalty >= 0.0, "failure_penalty_h", "be None or >= 0")
-        try:
-            return core.OrbitRaiseParams(
-                vehicle=self._model["vehicle"], initial_altitude_m=number("initial_altitude_km")
-                * 1e3, target_altitude_m=number("target_altitude_km") * 1e3,
-                initial_inclination_rad=math.radians(i0), target_inclination_rad=math.radians(i1),
-                altitude_min_m=h_min * 1e3, altitude_max_m=h_max * 1e3, j2=self._model["j2"],
-                drag=self._model["drag"], control_step_s=number("control_step_s"),
-                substeps=int(substeps), semi_major_axis_tol_m=number("semi_major_axis_tol_km")
-                * 1e3, eccentricity_tol=number("eccentricity_tol"),
-                inclination_tol_rad=math.radians(number("inclination_tol_deg")),
-                time_limit_factor=number("time_limit_factor"),
-                shaping_gamma=number("shaping_gamma"), failure_penalty_h=penalty)
-        except ValueError as err:  # only the propellant-feasibility check can get here
-            raise ValueError(f"OrbitRaiseEnv: the task set by options 'initial_altitude_km', "
-                             f"'target_altitude_km', 'target_inclination_deg' and 'vehicle' "
-                             f"is infeasible: {err}") from err
-
     # --- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=seed_or_none("OrbitRaiseEnv", seed))
         config = dict(self._config)
-        if options:
-            unknown = sorted(set(options) - set(_RESET_OPTIONS))
-            if unknown:
-                raise ValueError(f"OrbitRaiseEnv.reset: unknown option(s) {unknown}; "
-                                 f"allowed: {list(_RESET_OPTIONS)}")
-            config.update(options)
-        self.params = self._make_params(config)
+        config.update(reset_options("OrbitRaiseEnv.reset", options, opts.RESET_OPTIONS))
+        self.params = opts.make_params(config)
         # Draw both angles every reset so the generator advances the same way either way.
         raan, arg_latitude = self.np_random.uniform(0.0, 2.0 * math.pi, size=2)
         if config["raan_deg"] is not None:
@@ -324,18 +262,20 @@ class OrbitRaiseEnv(gym.Env):
     def step(self, action):
         if self._state is None:
             raise RuntimeError("OrbitRaiseEnv.step called before reset()")
-        act = np.asarray(action, dtype=np.float64)
-        if act.shape != (3,):
-            raise ValueError(f"OrbitRaiseEnv: action must have shape (3,), got {act.shape}")
-        a_r, a_t, a_n = float(act[0]), float(act[1]), float(act[2])
+        a_r, a_t, a_n = action_values("OrbitRaiseEnv", "OrbitRaiseEnv.step", action, 3)
         if not (math.isfinite(a_r) and math.isfinite(a_t) and math.isfinite(a_n)):
-            bad = [f"{k} ({_AXES[k]})" for k in range(3) if not math.isfinite(float(act[k]))]
+            values = (a_r, a_t, a_n)
+            bad = [f"{k} ({_AXES[k]})" for k in range(3) if not math.isfinite(values[k])]
             raise ValueError(f"OrbitRaiseEnv: non-finite action component(s) {', '.join(bad)} "
-                             f"in {act.tolist()}")
-        out_of_bounds = max(abs(a_r), abs(a_t), abs(a_n)) > 1.0
-        norm = math.sqrt(a_r * a_r + a_t * a_t + a_n * a_n)
+                             f"in {list(values)}")
+        largest = max(abs(a_r), abs(a_t), abs(a_n))
+        out_of_bounds = largest > 1.0
+        if out_of_bounds:  # into the box first (direction exact), so no square can overflow
+            a_r, a_t, a_n = a_r / largest, a_t / largest, a_n / largest
+        norm = core.norm3(a_r, a_t, a_n)  # ||action|| / largest if out of bounds, in [1, √3]
         t_max = self.params.vehicle.thrust_max_N / max(norm, 1.0)
-        scaled = norm > _NORM_ROUNDING  # counted beyond float32 rounding of a unit vector
+        # counted beyond float32 rounding of a unit vector (largest * norm = ||action||)
+        scaled = (largest * norm if out_of_bounds else norm) > _NORM_ROUNDING
         self._counts["n_actions_out_of_bounds"] += out_of_bounds
         self._counts["n_actions_norm_scaled"] += scaled
 

@@ -2,7 +2,9 @@
 
 Functional style after Gymnasium's ``phys2d`` envs: a frozen parameter dataclass, a small
 immutable state, and pure functions ``initial_state``, ``transition``, ``observation``,
-``potential_h`` and ``step_reward``. The Gymnasium shell (``orbit_raise.py``) only validates
+``potential_h`` and ``step_reward``. The parameters (``OrbitRaiseParams``, with the model's
+validity limits), the time bound and the potential live in ``orbit_raise_params`` and are
+re-exported here. The Gymnasium shell (``orbit_raise.py``) only validates
 user input, keeps the current state and renders.
 
 Dynamics: (2.36)-(2.38)/(C.119)-(C.121) with J2 (2.32) and drag (2.33) switchable, thrust
@@ -34,8 +36,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -45,12 +46,22 @@ from sc_envs.dynamics.atmosphere import HARRIS_PRIESTER_ALTITUDE_M, density_and_
 from sc_envs.dynamics.orbit_elements import circular_elements_to_rv
 from sc_envs.dynamics.orbit_geometry import from_rtn
 from sc_envs.dynamics.orbital import leo_rhs
+from sc_envs.envs.orbit_raise_params import (
+    ECCENTRICITY_DV_FACTOR,
+    InvalidParameter,
+    OrbitRaiseParams,
+    edelbaum_delta_v,
+    potential_h,
+    rocket_burn_time_s,
+)
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = [
     "ECCENTRICITY_DV_FACTOR",
     "OBSERVATION_HIGH",
+    "OBSERVATION_LOW",
     "OBSERVATION_NAMES",
+    "InvalidParameter",
     "OrbitRaiseParams",
     "OrbitRaiseState",
     "OrbitSummary",
@@ -58,6 +69,7 @@ __all__ = [
     "edelbaum_delta_v",
     "initial_state",
     "leo_rhs_rtn",
+    "norm3",
     "observation",
     "orbit_summary",
     "potential_h",
@@ -69,12 +81,6 @@ __all__ = [
 
 _MU = MU_EARTH_M3_S2
 _S_PER_H = 3600.0
-#: Low-thrust delta-v per unit eccentricity removed from a near-circular orbit, in units of
-#: v_c: steering along -grad_f(e) of Gauss' equation (f_R, f_T) ~ (e_T, -2 e_R) gives
-#: |de/dt| = (f/v) sqrt(1 + 3 cos^2 nu); its orbit average is (4/pi) E(3/4) = 1.54196, so
-#: dv = v e / 1.54196 = 0.64852 v e (E the complete elliptic integral, parameter m = 3/4).
-ECCENTRICITY_DV_FACTOR = 0.6485233924101425
-
 #: Observation components (see ``observation``) and their finite bounds (symmetric).
 OBSERVATION_NAMES = (
     "a_error_per_500km", "e_radial_per_0.01", "e_tangential_per_0.01", "altitude_in_band",
@@ -89,159 +95,22 @@ _V_SCALE_M_S = 100.0
 _I_SCALE_RAD = math.radians(10.0)
 
 
-# --- Task parameters --------------------------------------------------------------------
-def edelbaum_delta_v(radius0_m: float, radius1_m: float, delta_i_rad: float) -> float:
-    """Edelbaum's low-thrust delta-v between circular orbits [m/s].
+def norm3(x: float, y: float, z: float) -> float:
+    """Euclidean norm of 3 finite floats without overflow or underflow of the squares.
 
-    dv = sqrt(v0^2 + v1^2 - 2 v0 v1 cos(pi/2 * delta_i)) with v_k = sqrt(mu / r_k) (2.14);
-    for delta_i = 0 this is |v0 - v1|, the slow tangential-spiral delta-v.
+    Where x² + y² + z² lies in [1e-290, 1e290] (every norm from 1e-145 to 1e145) this is
+    ``math.sqrt(x*x + y*y + z*z)`` bit for bit (a term that underflowed there is below
+    1e-16 of the sum); outside, the vector is first divided by its largest magnitude. The
+    result overflows to inf only if the true norm exceeds the float range.
     """
-    v0, v1 = math.sqrt(_MU / radius0_m), math.sqrt(_MU / radius1_m)
-    return math.sqrt(max(v0 * v0 + v1 * v1 - 2.0 * v0 * v1 * math.cos(0.5 * math.pi * delta_i_rad),
-                         0.0))
-
-
-def rocket_burn_time_s(delta_v_m_s: float, mass_kg: float, vehicle: LowThrustSmallsat) -> float:
-    """Full-thrust time to deliver delta_v from mass m [s].
-
-    t = m g0 Isp (1 - exp(-dv / (g0 Isp))) / T_max: the rocket equation with the constant
-    mass flow (2.35) of ||T|| = T_max.
-    """
-    c = G0_M_S2 * vehicle.specific_impulse_s
-    return mass_kg * c * (1.0 - math.exp(-delta_v_m_s / c)) / vehicle.thrust_max_N
-
-
-@dataclass(frozen=True)
-class OrbitRaiseParams:
-    """Task and model parameters (SI units); validated on construction.
-
-    Derived quantities (t_lb, time limit, ...) are cached properties: computed once.
-
-    Attributes:
-        vehicle: spacecraft (mass, propellant, T_max, Isp, C_D, S); Sec. 4.2 by default.
-        initial_altitude_m, target_altitude_m: circular-orbit altitudes above R_EARTH_M [m].
-        initial_inclination_rad, target_inclination_rad: inclinations [rad], in [0, pi].
-        altitude_min_m, altitude_max_m: allowed altitude band (4.28) [m].
-        j2, drag: include the J2 (2.32) and drag (2.33) accelerations.
-        control_step_s: control step (thrust held in RTN) [s].
-        substeps: RK4 sub-steps per control step [-].
-        semi_major_axis_tol_m, eccentricity_tol, inclination_tol_rad: success tolerances on
-            the osculating |a - a_des| [m], e [-] and |i - i_des| [rad] ((C.96), (C.99)).
-        time_limit_factor: truncation time / t_lb [-].
-        shaping_gamma: gamma of the shaping term gamma Phi(s') - Phi(s) [-].
-        failure_penalty_h: extra terminal cost on failure [h]; ``None`` means
-            :attr:`failure_cost_h`'s default, which ranks a failure below a truncation.
-    """
-
-    vehicle: LowThrustSmallsat = field(default_factory=LowThrustSmallsat)
-    initial_altitude_m: float = 250e3
-    target_altitude_m: float = 550e3
-    initial_inclination_rad: float = math.radians(28.5)
-    target_inclination_rad: float = math.radians(28.5)
-    altitude_min_m: float = 200e3
-    altitude_max_m: float = 700e3
-    j2: bool = True
-    drag: bool = True
-    control_step_s: float = 300.0
-    substeps: int = 6
-    semi_major_axis_tol_m: float = 1e3
-    eccentricity_tol: float = 1e-3
-    inclination_tol_rad: float = math.radians(0.1)
-    time_limit_factor: float = 1.5
-    shaping_gamma: float = 1.0
-    failure_penalty_h: float | None = None
-
-    def __post_init__(self) -> None:
-        def need(ok: bool, name: str, what: str) -> None:
-            if not ok:
-                value = getattr(self, name)
-                raise ValueError(f"OrbitRaiseParams.{name} must {what}, got {value!r}")
-
-        need(0.0 < self.altitude_min_m < self.altitude_max_m, "altitude_min_m",
-             "be positive and below altitude_max_m")
-        for name in ("initial_altitude_m", "target_altitude_m"):
-            need(self.altitude_min_m < getattr(self, name) < self.altitude_max_m, name,
-                 "lie strictly inside (altitude_min_m, altitude_max_m)")
-        for name in ("initial_inclination_rad", "target_inclination_rad"):
-            need(0.0 <= getattr(self, name) <= math.pi, name, "lie in [0, pi]")
-        for name in ("control_step_s", "semi_major_axis_tol_m", "eccentricity_tol",
-                     "inclination_tol_rad", "time_limit_factor"):
-            need(math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name,
-                 "be positive and finite")
-        need(isinstance(self.substeps, int) and self.substeps >= 1, "substeps",
-             "be a positive integer")
-        need(0.0 < self.shaping_gamma <= 1.0, "shaping_gamma", "lie in (0, 1]")
-        need(self.failure_penalty_h is None or self.failure_penalty_h >= 0, "failure_penalty_h",
-             "be None or non-negative")
-        c = G0_M_S2 * self.vehicle.specific_impulse_s
-        dv_max = c * math.log(self.vehicle.wet_mass_kg / self.dry_mass_kg)
-        need(self.transfer_delta_v_m_s < dv_max, "target_inclination_rad",
-             f"give an Edelbaum delta-v ({self.transfer_delta_v_m_s:.1f} m/s) below the "
-             f"propellant's {dv_max:.1f} m/s")
-
-    @cached_property
-    def dry_mass_kg(self) -> float:
-        return self.vehicle.wet_mass_kg - self.vehicle.propellant_mass_kg
-
-    @cached_property
-    def target_semi_major_axis_m(self) -> float:
-        return R_EARTH_M + self.target_altitude_m
-
-    @cached_property
-    def transfer_delta_v_m_s(self) -> float:
-        """Edelbaum delta-v of the task [m/s] (see :func:`edelbaum_delta_v`)."""
-        return edelbaum_delta_v(R_EARTH_M + self.initial_altitude_m,
-                                self.target_semi_major_axis_m,
-                                self.target_inclination_rad - self.initial_inclination_rad)
-
-    @cached_property
-    def time_lower_bound_s(self) -> float:
-        """t_lb = m0 g0 Isp (1 - exp(-dv/(g0 Isp))) / T_max [s] (default task: 47.0 h)."""
-        return rocket_burn_time_s(self.transfer_delta_v_m_s, self.vehicle.wet_mass_kg,
-                                  self.vehicle)
-
-    @cached_property
-    def goal_time_lower_bound_s(self) -> float:
-        """t_lb to the near edge of the goal window [s] (default task: 46.86 h).
-
-        Edelbaum from r0 to a_des -+ semi_major_axis_tol_m with the inclination change less
-        inclination_tol_rad: a success at a control-step end within the tolerances cannot
-        come earlier (for quasi-circular transfers, Edelbaum's assumption); t_lb itself,
-        which targets a_des exactly, can be beaten by up to the time to cross the window.
-        """
-        r0, a_des = R_EARTH_M + self.initial_altitude_m, self.target_semi_major_axis_m
-        gap = max(abs(a_des - r0) - self.semi_major_axis_tol_m, 0.0)
-        delta_i = max(abs(self.target_inclination_rad - self.initial_inclination_rad)
-                      - self.inclination_tol_rad, 0.0)
-        dv = edelbaum_delta_v(r0, r0 + math.copysign(gap, a_des - r0), delta_i)
-        return rocket_burn_time_s(dv, self.vehicle.wet_mass_kg, self.vehicle)
-
-    @cached_property
-    def max_steps(self) -> int:
-        """Control steps until truncation, ceil(time_limit_factor t_lb / control_step_s)."""
-        return math.ceil(self.time_limit_factor * self.time_lower_bound_s / self.control_step_s)
-
-    @cached_property
-    def time_limit_s(self) -> float:
-        return self.max_steps * self.control_step_s
-
-    @cached_property
-    def failure_cost_h(self) -> float:
-        """Extra terminal cost on failure [h] (``failure_penalty_h`` or its default).
-
-        The default is -(lowest potential of an orbit that fits the band): a at either band
-        edge, the largest e the band allows, the task's whole inclination change, full
-        mass. A failure then scores below any truncation whose final orbit fits the band
-        with at most the task's inclination error (failure: -t_limit - cost - Phi(s_0);
-        truncation: -t_limit + Phi(s_T) - Phi(s_0)).
-        """
-        if self.failure_penalty_h is not None:
-            return self.failure_penalty_h
-        r_min, r_max = R_EARTH_M + self.altitude_min_m, R_EARTH_M + self.altitude_max_m
-        e_max = (r_max - r_min) / (r_max + r_min)
-        inclination = 2.0 * self.target_inclination_rad - self.initial_inclination_rad
-        return -min(potential_h(r, e_max, inclination, self.vehicle.wet_mass_kg, self)
-                    for r in (r_min, r_max))
+    squared = x * x + y * y + z * z
+    if 1e-290 <= squared <= 1e290:
+        return math.sqrt(squared)
+    scale = max(abs(x), abs(y), abs(z))
+    if scale == 0.0:
+        return 0.0
+    x, y, z = x / scale, y / scale, z / scale
+    return scale * math.sqrt(x * x + y * y + z * z)
 
 
 class OrbitRaiseState(NamedTuple):
@@ -386,11 +255,17 @@ def transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, float, float],
 
     Returns:
         (next state, step diagnostics).
+
+    Raises:
+        ValueError: if the thrust is not finite or exceeds T_max.
     """
     _, step = rtn_rk4_stepper(params.vehicle, params.j2, params.drag)
     dt, n = params.control_step_s, params.substeps
     t_r, t_t, t_n = (float(c) for c in thrust_rtn_N)
-    thrust = math.sqrt(t_r * t_r + t_t * t_t + t_n * t_n)
+    thrust = norm3(t_r, t_t, t_n)
+    if not thrust <= params.vehicle.thrust_max_N * (1.0 + 1e-12):
+        raise ValueError(f"transition: thrust_rtn_N must be finite with a norm of at most "
+                         f"T_max = {params.vehicle.thrust_max_N:g} N, got {thrust_rtn_N!r}")
     mdot = -thrust / (G0_M_S2 * params.vehicle.specific_impulse_s)
     propellant = state.x[6] - params.dry_mass_kg
     if thrust == 0.0 or propellant >= -mdot * dt:  # coast, or a burn the tank can feed
@@ -437,7 +312,8 @@ def orbit_summary(x: tuple[float, ...]) -> OrbitSummary:
     rv = rx * vx + ry * vy + rz * vz
     hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
     hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-    a = 1.0 / (2.0 / rn - v2 / _MU)
+    inv_a = 2.0 / rn - v2 / _MU
+    a = 1.0 / inv_a if inv_a else math.inf  # a parabolic state has no finite a
     # e = ((v^2 - mu/r) r - (r.v) v) / mu (2.19); components along r^ and t^.
     e_radial = (hn * hn / rn - _MU) / _MU  # e.r^ = (v^2 r - (r.v)^2/r)/mu - 1 = h^2/(mu r) - 1
     e_tangential = -rv * hn / (_MU * rn)
@@ -454,21 +330,6 @@ def orbit_summary(x: tuple[float, ...]) -> OrbitSummary:
         v_radial=rv / rn, v_tangential_error=hn / rn - math.sqrt(_MU / rn),
         inclination=math.acos(max(-1.0, min(1.0, hz / hn))), cos_u=cos_u, sin_u=sin_u,
         altitude=rn - R_EARTH_M, radius=rn)
-
-
-def potential_h(a_m: float, e: float, inclination_rad: float, mass_kg: float,
-                params: OrbitRaiseParams) -> float:
-    """Shaping potential Phi = -(estimated time to go) [h], <= 0.
-
-    Time to go = rocket burn time (see :func:`rocket_burn_time_s`) at the current mass for
-    dv = Edelbaum(a -> a_des, i - i_des) + ECCENTRICITY_DV_FACTOR v_c(a_des) e. A heuristic:
-    potential-based shaping leaves the optimal policy unchanged whatever Phi is.
-    """
-    a = max(a_m, R_EARTH_M)  # keeps v_c defined for any osculating state
-    dv = edelbaum_delta_v(a, params.target_semi_major_axis_m,
-                          inclination_rad - params.target_inclination_rad)
-    dv += ECCENTRICITY_DV_FACTOR * math.sqrt(_MU / params.target_semi_major_axis_m) * e
-    return -rocket_burn_time_s(dv, mass_kg, params.vehicle) / _S_PER_H
 
 
 def step_reward(potential_before_h: float, potential_after_h: float, *, success: bool,

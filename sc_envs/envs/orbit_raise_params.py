@@ -1,0 +1,295 @@
+"""Task parameters of the low-thrust orbit-raise environment (thesis Sec. 4.2, App. C.3):
+the validated ``OrbitRaiseParams``, the Edelbaum / rocket-equation time bound and the
+shaping potential (re-exported by ``orbit_raise_core``).
+
+Validity limits of the model, beyond types and ranges (each refused with
+``InvalidParameter``, a ``ValueError`` naming the field):
+
+- the RK4 sub-step h = control_step_s / substeps must follow the orbit: h n <= 0.5 rad at
+  the band's lowest altitude (n the mean motion; RK4's phase error on a rotation by θ is
+  θ⁵/120 per step, 2.6e-4 at 0.5 rad; the default 50 s gives 0.06 rad);
+- one sub-step may change the speed by at most 1 % of the circular speed there: h a_max <=
+  0.01 v_c, a_max = T_max / m_dry + the drag acceleration (2.33) at the band's floor (the
+  default: 0.06 m/s against 78 m/s);
+- the time limit, time_limit_factor t_lb, must be at most 1e9 s (32 years), so a task needs
+  enough thrust to end in a finite number of steps that fits every counter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
+from sc_envs.dynamics.atmosphere import density_and_derivative
+from sc_envs.spacecraft import LowThrustSmallsat
+
+__all__ = [
+    "ECCENTRICITY_DV_FACTOR",
+    "MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD",
+    "MAX_SPEED_CHANGE_PER_SUBSTEP",
+    "MAX_TIME_LIMIT_S",
+    "InvalidParameter",
+    "OrbitRaiseParams",
+    "edelbaum_delta_v",
+    "potential_h",
+    "rocket_burn_time_s",
+]
+
+_MU = MU_EARTH_M3_S2
+_S_PER_H = 3600.0
+#: Model validity limits (module docstring).
+MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD = 0.5
+MAX_SPEED_CHANGE_PER_SUBSTEP = 0.01
+MAX_TIME_LIMIT_S = 1e9
+_MAX_SUBSTEPS = 10_000
+_MAX_FAILURE_PENALTY_H = 1e6
+_MAX_TIME_LIMIT_FACTOR = 100.0
+
+#: Low-thrust delta-v per unit eccentricity removed from a near-circular orbit, in units of
+#: v_c: steering along -grad_f(e) of Gauss' equation (f_R, f_T) ~ (e_T, -2 e_R) gives
+#: |de/dt| = (f/v) sqrt(1 + 3 cos^2 nu); its orbit average is (4/pi) E(3/4) = 1.54196, so
+#: dv = v e / 1.54196 = 0.64852 v e (E the complete elliptic integral, parameter m = 3/4).
+ECCENTRICITY_DV_FACTOR = 0.6485233924101425
+
+
+class InvalidParameter(ValueError):
+    """An ``OrbitRaiseParams`` field out of its domain (``field``, ``requirement``, ``value``)."""
+
+    def __init__(self, field_name: str, requirement: str, value) -> None:
+        super().__init__(f"OrbitRaiseParams.{field_name} must {requirement}, got {value!r}")
+        self.field = field_name
+        self.requirement = requirement
+        self.value = value
+
+
+def edelbaum_delta_v(radius0_m: float, radius1_m: float, delta_i_rad: float) -> float:
+    """Edelbaum's low-thrust delta-v between circular orbits [m/s].
+
+    dv = sqrt(v0^2 + v1^2 - 2 v0 v1 cos(pi/2 * delta_i)) with v_k = sqrt(mu / r_k) (2.14);
+    for delta_i = 0 this is |v0 - v1|, the slow tangential-spiral delta-v. A radius of +inf
+    is the limit v_k = 0.
+
+    Raises:
+        ValueError: unless both radii are positive (not NaN) and delta_i is finite.
+    """
+    if not (radius0_m > 0.0 and radius1_m > 0.0 and math.isfinite(delta_i_rad)):
+        raise ValueError(f"edelbaum_delta_v: radii must be positive and delta_i finite, got "
+                         f"{radius0_m!r}, {radius1_m!r}, {delta_i_rad!r}")
+    v0, v1 = math.sqrt(_MU / radius0_m), math.sqrt(_MU / radius1_m)
+    return math.sqrt(max(v0 * v0 + v1 * v1 - 2.0 * v0 * v1 * math.cos(0.5 * math.pi * delta_i_rad),
+                         0.0))
+
+
+def rocket_burn_time_s(delta_v_m_s: float, mass_kg: float, vehicle: LowThrustSmallsat) -> float:
+    """Full-thrust time to deliver delta_v from mass m [s].
+
+    t = m g0 Isp (1 - exp(-dv / (g0 Isp))) / T_max: the rocket equation with the constant
+    mass flow (2.35) of ||T|| = T_max.
+
+    Raises:
+        ValueError: unless delta_v >= 0 (inf allowed: the whole mass) and the mass is
+            positive and finite.
+    """
+    if not (delta_v_m_s >= 0.0 and 0.0 < mass_kg < math.inf):
+        raise ValueError(f"rocket_burn_time_s: need delta_v >= 0 and a positive finite mass, "
+                         f"got {delta_v_m_s!r}, {mass_kg!r}")
+    c = G0_M_S2 * vehicle.specific_impulse_s
+    return mass_kg * c * (1.0 - math.exp(-delta_v_m_s / c)) / vehicle.thrust_max_N
+
+
+@dataclass(frozen=True)
+class OrbitRaiseParams:
+    """Task and model parameters (SI units); validated on construction.
+
+    Derived quantities (t_lb, time limit, ...) are cached properties: computed once.
+
+    Attributes:
+        vehicle: spacecraft (mass, propellant, T_max, Isp in [1, 1e5] s, C_D, S); Sec. 4.2
+            by default.
+        initial_altitude_m, target_altitude_m: circular-orbit altitudes above R_EARTH_M [m].
+        initial_inclination_rad, target_inclination_rad: inclinations [rad], in [0, pi].
+        altitude_min_m, altitude_max_m: allowed altitude band (4.28) [m], in [100, 1000] km
+            (the atmosphere table starts at 100 km).
+        j2, drag: include the J2 (2.32) and drag (2.33) accelerations.
+        control_step_s: control step (thrust held in RTN) [s], in [1, 86400].
+        substeps: RK4 sub-steps per control step [-], in [1, 10000], within the sub-step
+            limits of the module docstring.
+        semi_major_axis_tol_m, eccentricity_tol, inclination_tol_rad: success tolerances on
+            the osculating |a - a_des| [m] (at most the band width), e [-] (below 1) and
+            |i - i_des| [rad] (at most pi) ((C.96), (C.99)).
+        time_limit_factor: truncation time / t_lb [-], in (0, 100].
+        shaping_gamma: gamma of the shaping term gamma Phi(s') - Phi(s) [-], in (0, 1].
+        failure_penalty_h: extra terminal cost on failure [h], in [0, 1e6]; ``None`` means
+            :attr:`failure_cost_h`'s default, which ranks a failure below a truncation.
+    """
+
+    vehicle: LowThrustSmallsat = field(default_factory=LowThrustSmallsat)
+    initial_altitude_m: float = 250e3
+    target_altitude_m: float = 550e3
+    initial_inclination_rad: float = math.radians(28.5)
+    target_inclination_rad: float = math.radians(28.5)
+    altitude_min_m: float = 200e3
+    altitude_max_m: float = 700e3
+    j2: bool = True
+    drag: bool = True
+    control_step_s: float = 300.0
+    substeps: int = 6
+    semi_major_axis_tol_m: float = 1e3
+    eccentricity_tol: float = 1e-3
+    inclination_tol_rad: float = math.radians(0.1)
+    time_limit_factor: float = 1.5
+    shaping_gamma: float = 1.0
+    failure_penalty_h: float | None = None
+
+    def __post_init__(self) -> None:
+        def need(ok: bool, name: str, what: str) -> None:
+            if not ok:
+                raise InvalidParameter(name, what, getattr(self, name))
+
+        need(isinstance(self.vehicle, LowThrustSmallsat), "vehicle", "be a LowThrustSmallsat")
+        need(1.0 <= self.vehicle.specific_impulse_s <= 1e5, "vehicle",
+             "have a specific impulse in [1, 1e5] s")
+        need(100e3 <= self.altitude_min_m < self.altitude_max_m <= 1000e3, "altitude_min_m",
+             "lie in [100 km, altitude_max_m) with altitude_max_m <= 1000 km")
+        for name in ("initial_altitude_m", "target_altitude_m"):
+            need(self.altitude_min_m < getattr(self, name) < self.altitude_max_m, name,
+                 "lie strictly inside (altitude_min_m, altitude_max_m)")
+        for name in ("initial_inclination_rad", "target_inclination_rad"):
+            need(0.0 <= getattr(self, name) <= math.pi, name, "lie in [0, pi]")
+        for name in ("j2", "drag"):
+            need(isinstance(getattr(self, name), bool), name, "be a bool")
+        need(1.0 <= self.control_step_s <= 86400.0, "control_step_s", "lie in [1, 86400] s")
+        need(isinstance(self.substeps, int) and not isinstance(self.substeps, bool)
+             and 1 <= self.substeps <= _MAX_SUBSTEPS, "substeps",
+             f"be an integer in [1, {_MAX_SUBSTEPS}]")
+        band = self.altitude_max_m - self.altitude_min_m
+        need(0.0 < self.semi_major_axis_tol_m <= band, "semi_major_axis_tol_m",
+             f"lie in (0, {band:g}] m (the band width)")
+        need(0.0 < self.eccentricity_tol < 1.0, "eccentricity_tol", "lie in (0, 1)")
+        need(0.0 < self.inclination_tol_rad <= math.pi, "inclination_tol_rad", "lie in (0, pi]")
+        need(0.0 < self.time_limit_factor <= _MAX_TIME_LIMIT_FACTOR, "time_limit_factor",
+             f"lie in (0, {_MAX_TIME_LIMIT_FACTOR:g}]")
+        need(0.0 < self.shaping_gamma <= 1.0, "shaping_gamma", "lie in (0, 1]")
+        need(self.failure_penalty_h is None
+             or 0.0 <= self.failure_penalty_h <= _MAX_FAILURE_PENALTY_H, "failure_penalty_h",
+             f"be None or in [0, {_MAX_FAILURE_PENALTY_H:g}] h")
+        self._check_substep()
+        c = G0_M_S2 * self.vehicle.specific_impulse_s
+        dv_max = c * math.log(self.vehicle.wet_mass_kg / self.dry_mass_kg)
+        need(self.transfer_delta_v_m_s < dv_max, "target_inclination_rad",
+             f"give an Edelbaum delta-v ({self.transfer_delta_v_m_s:.1f} m/s) below the "
+             f"propellant's {dv_max:.1f} m/s")
+        need(self.time_limit_factor * self.time_lower_bound_s <= MAX_TIME_LIMIT_S,
+             "time_limit_factor", f"be small enough, for the vehicle's thrust, that the time "
+             f"limit time_limit_factor * t_lb is at most {MAX_TIME_LIMIT_S:g} s "
+             f"(t_lb = {self.time_lower_bound_s:.4g} s)")
+
+    def _check_substep(self) -> None:
+        """The RK4 sub-step limits of the module docstring, at the band's lowest altitude."""
+        radius = R_EARTH_M + self.altitude_min_m
+        mean_motion = math.sqrt(_MU / radius) / radius
+        v_circular = math.sqrt(_MU / radius)
+        h = self.control_step_s / self.substeps
+        if not h * mean_motion <= MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:
+            raise InvalidParameter(
+                "substeps", f"make the RK4 sub-step control_step_s / substeps follow the orbit "
+                f"(at most {MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:g} rad of it, "
+                f"{MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD / mean_motion:.4g} s, at the band floor); "
+                f"{h:.4g} s covers {h * mean_motion:.3g} rad", self.substeps)
+        vehicle = self.vehicle
+        drag = 0.0
+        if self.drag:
+            rho = float(density_and_derivative(self.altitude_min_m)[0])
+            drag = (0.5 * rho * v_circular * v_circular * vehicle.drag_coefficient
+                    * vehicle.drag_area_m2)
+        accel = (vehicle.thrust_max_N + drag) / self.dry_mass_kg
+        if not accel * h <= MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:
+            raise InvalidParameter(
+                "vehicle", f"have thrust and drag that change the speed by at most "
+                f"{MAX_SPEED_CHANGE_PER_SUBSTEP:.0%} of the circular speed per RK4 sub-step "
+                f"at the band floor (or use more 'substeps'): {accel:.4g} m/s^2 gives "
+                f"{accel * h:.4g} m/s per {h:.4g} s sub-step against "
+                f"{MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:.4g} m/s", vehicle)
+
+    @cached_property
+    def dry_mass_kg(self) -> float:
+        return self.vehicle.wet_mass_kg - self.vehicle.propellant_mass_kg
+
+    @cached_property
+    def target_semi_major_axis_m(self) -> float:
+        return R_EARTH_M + self.target_altitude_m
+
+    @cached_property
+    def transfer_delta_v_m_s(self) -> float:
+        """Edelbaum delta-v of the task [m/s] (see :func:`edelbaum_delta_v`)."""
+        return edelbaum_delta_v(R_EARTH_M + self.initial_altitude_m,
+                                self.target_semi_major_axis_m,
+                                self.target_inclination_rad - self.initial_inclination_rad)
+
+    @cached_property
+    def time_lower_bound_s(self) -> float:
+        """t_lb = m0 g0 Isp (1 - exp(-dv/(g0 Isp))) / T_max [s] (default task: 47.0 h)."""
+        return rocket_burn_time_s(self.transfer_delta_v_m_s, self.vehicle.wet_mass_kg,
+                                  self.vehicle)
+
+    @cached_property
+    def goal_time_lower_bound_s(self) -> float:
+        """t_lb to the near edge of the goal window [s] (default task: 46.86 h).
+
+        Edelbaum from r0 to a_des -+ semi_major_axis_tol_m with the inclination change less
+        inclination_tol_rad: a success at a control-step end within the tolerances cannot
+        come earlier (for quasi-circular transfers, Edelbaum's assumption); t_lb itself,
+        which targets a_des exactly, can be beaten by up to the time to cross the window.
+        """
+        r0, a_des = R_EARTH_M + self.initial_altitude_m, self.target_semi_major_axis_m
+        gap = max(abs(a_des - r0) - self.semi_major_axis_tol_m, 0.0)
+        delta_i = max(abs(self.target_inclination_rad - self.initial_inclination_rad)
+                      - self.inclination_tol_rad, 0.0)
+        dv = edelbaum_delta_v(r0, r0 + math.copysign(gap, a_des - r0), delta_i)
+        return rocket_burn_time_s(dv, self.vehicle.wet_mass_kg, self.vehicle)
+
+    @cached_property
+    def max_steps(self) -> int:
+        """Control steps until truncation, ceil(time_limit_factor t_lb / control_step_s),
+        at least 1 (a task whose start meets the goal has t_lb = 0)."""
+        return max(1, math.ceil(self.time_limit_factor * self.time_lower_bound_s
+                                / self.control_step_s))
+
+    @cached_property
+    def time_limit_s(self) -> float:
+        return self.max_steps * self.control_step_s
+
+    @cached_property
+    def failure_cost_h(self) -> float:
+        """Extra terminal cost on failure [h] (``failure_penalty_h`` or its default).
+
+        The default is -(lowest potential of an orbit that fits the band): a at either band
+        edge, the largest e the band allows, the task's whole inclination change, full
+        mass. A failure then scores below any truncation whose final orbit fits the band
+        with at most the task's inclination error (failure: -t_limit - cost - Phi(s_0);
+        truncation: -t_limit + Phi(s_T) - Phi(s_0)).
+        """
+        if self.failure_penalty_h is not None:
+            return self.failure_penalty_h
+        r_min, r_max = R_EARTH_M + self.altitude_min_m, R_EARTH_M + self.altitude_max_m
+        e_max = (r_max - r_min) / (r_max + r_min)
+        inclination = 2.0 * self.target_inclination_rad - self.initial_inclination_rad
+        return -min(potential_h(r, e_max, inclination, self.vehicle.wet_mass_kg, self)
+                    for r in (r_min, r_max))
+
+
+def potential_h(a_m: float, e: float, inclination_rad: float, mass_kg: float,
+                params: OrbitRaiseParams) -> float:
+    """Shaping potential Phi = -(estimated time to go) [h], <= 0.
+
+    Time to go = rocket burn time (see :func:`rocket_burn_time_s`) at the current mass for
+    dv = Edelbaum(a -> a_des, i - i_des) + ECCENTRICITY_DV_FACTOR v_c(a_des) e. A heuristic:
+    potential-based shaping leaves the optimal policy unchanged whatever Phi is.
+    """
+    a = max(a_m, R_EARTH_M)  # keeps v_c defined for any osculating state
+    dv = edelbaum_delta_v(a, params.target_semi_major_axis_m,
+                          inclination_rad - params.target_inclination_rad)
+    dv += ECCENTRICITY_DV_FACTOR * math.sqrt(_MU / params.target_semi_major_axis_m) * e
+    return -rocket_burn_time_s(dv, mass_kg, params.vehicle) / _S_PER_H
