@@ -231,6 +231,48 @@ def test_random_task_is_seeded_and_differs_from_the_default():
             or not np.array_equal(targets_a.q_mask, default_targets.q_mask))
 
 
+def assert_same_task(task, expected):
+    assert task.scenario.geometry == expected.scenario.geometry
+    np.testing.assert_array_equal(task.schedule.nodes, expected.schedule.nodes)
+    np.testing.assert_array_equal(task.schedule.attitude_matrix,
+                                  expected.schedule.attitude_matrix)
+    np.testing.assert_array_equal(task.initial_quaternion, expected.initial_quaternion)
+    for name in ("q_desired", "q_mask", "omega_desired", "omega_mask"):
+        np.testing.assert_array_equal(getattr(task.node_targets, name),
+                                      getattr(expected.node_targets, name))
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_seeded_random_task_is_the_task_the_random_mode_draws(seed):
+    """``seeded_random_task(S)`` is what ``reset(seed=S)`` draws with task="random" (the
+    constructor option or the reset option, with other randomised options drawn after it)
+    and what sub-environment i of the vector env draws after ``reset(seed=S - i)``."""
+    expected = core.seeded_random_task(seed)
+    env = make(task="random", initial_attitude_error_deg=20.0, inertia_mismatch=0.2,
+               disturbance_torque_random_Nm=1e-4)
+    env.reset(seed=seed)
+    assert_same_task(env.unwrapped._task, expected)
+    problem = env.unwrapped.reference_problem()
+    np.testing.assert_array_equal(problem.schedule.nodes, expected.schedule.nodes)
+    other = mtp.MultiTargetPointingEnv()
+    other.reset(seed=seed, options={"task": "random"})
+    assert_same_task(other._task, expected)
+    vec = MultiTargetPointingVectorEnv(2, task="random")
+    vec.reset(seed=seed - 1 if seed else seed)
+    assert_same_task(vec._tasks[1 if seed else 0], expected)
+    # a pure function of the seed: unaffected by the draws made since
+    assert_same_task(core.seeded_random_task(seed), expected)
+    assert expected.schedule.n_observations > 0
+    assert not np.array_equal(expected.node_targets.q_mask,
+                              core.seeded_random_task(seed + 1).node_targets.q_mask)
+
+
+@pytest.mark.parametrize("seed", [-1, None, 1.5, "3", True])
+def test_seeded_random_task_refuses_a_seed_that_is_not_a_non_negative_integer(seed):
+    with pytest.raises(ValueError, match="seed"):
+        core.seeded_random_task(seed)
+
+
 def test_render_rgb_array_shows_the_pass():
     env = make(render_mode="rgb_array")
     obs, _ = env.reset(seed=0)

@@ -339,19 +339,20 @@ def body_rate_bound_rad_s(vehicle: AgileImager, inertia_kg_m2=None, *,
 
 
 def validate_substep(env_name: str, option: str, value, substep_s: float,
-                     rate_bound_rad_s: float, source: str) -> None:
+                     rate_bound_rad_s: float, source: str, substep_text: str) -> None:
     """``ValueError`` naming ``option`` unless h ω_max <= ``MAX_ROTATION_PER_SUBSTEP_RAD``.
 
     Args:
         option, value: the option to name (e.g. "n_substeps") and its value.
         substep_s: RK4 sub-step h [s]; rate_bound_rad_s: ω_max (``body_rate_bound_rad_s``).
         source: what sets ω_max, for the message (e.g. "the vehicle's wheels").
+        substep_text: how h is set, for the message (e.g. "control_step_s / n_substeps").
     """
     rotation = substep_s * rate_bound_rad_s
     if not rotation <= MAX_ROTATION_PER_SUBSTEP_RAD:
         need = rotation / MAX_ROTATION_PER_SUBSTEP_RAD
         fail(env_name, option, f"such that an RK4 sub-step turns the body by at most "
              f"{MAX_ROTATION_PER_SUBSTEP_RAD:g} rad at the fastest rate {source} allow "
-             f"({rate_bound_rad_s:.4g} rad/s): the sub-step of {substep_s:.4g} s turns it by "
-             f"{rotation:.4g} rad; use about {need:.3g} times as many sub-steps or a shorter "
-             f"step", value)
+             f"({rate_bound_rad_s:.4g} rad/s): the sub-step {substep_text} = {substep_s:.4g} s "
+             f"turns it by {rotation:.4g} rad; use about {need:.3g} times as many sub-steps "
+             f"or a shorter step", value)

@@ -145,7 +145,7 @@ class PointingParams:
                            f"window")
         gyrostat_core.validate_substep(
             ENV_NAME, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
-            self.body_rate_bound_rad_s, ", ".join(sources))
+            self.body_rate_bound_rad_s, ", ".join(sources), f"{CONTROL_STEP_S:g} s / n_substeps")
         self._check_reward_bound()
 
     def _check_torque_unit(self) -> None:

@@ -77,8 +77,8 @@ def make_params(config: dict) -> OrbitRaiseParams:
           "lie in [100, altitude_max_km) km (the atmosphere table starts at 100 km)")
     check(h_max <= 1000.0, "altitude_max_km", "be at most 1000 km")
     for name in ("initial_altitude_km", "target_altitude_km"):
-        check(h_min < number(name) < h_max, name,
-              f"lie strictly inside the altitude band ({h_min:g}, {h_max:g}) km")
+        check(h_min < number(name) < h_max, name, f"lie strictly inside the altitude band "
+              f"(altitude_min_km, altitude_max_km) = ({h_min:g}, {h_max:g}) km")
     i0 = number("initial_inclination_deg")
     i1 = number("target_inclination_deg", allow_none=True)
     i1 = i0 if i1 is None else i1

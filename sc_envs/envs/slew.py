@@ -92,8 +92,10 @@ class SlewEnv(gym.Env):
 
     ## Action Space
     ``Box(-1, 1, (4,), float32)``: wheel torques τ_r = 0.06 N m × action (wheel order of
-    the columns of A_r). Finite values outside [-1, 1] are clipped and counted in ``info``;
-    NaN or inf raises ``ValueError``.
+    the columns of A_r). Any real array-like of shape (4,) is accepted (``np.asarray``:
+    lists, integer arrays); finite values outside [-1, 1] (up to 1.8e308) are clipped and
+    counted in ``info``; NaN, inf, complex or non-numeric actions raise ``ValueError``
+    naming the action.
 
     ## Observation Space
     ``Box(low, high, (11,), float32)``, a fresh array each call:
@@ -144,8 +146,11 @@ class SlewEnv(gym.Env):
     - ``vehicle`` (``AgileImager``), ``control_step_s`` (0.5), ``n_substeps`` (2),
       ``attitude_tol_deg`` (0.1), ``rate_tol_rad_s`` (1e-3), ``energy_weight_s_per_J``
       (0.01), ``max_target_angle_deg`` (180), ``target_axis`` (None), ``target_angle_deg``
-      (None); see ``SlewParams``. Invalid values raise ``ValueError`` naming the option.
-      Changing ``control_step_s`` does not change ``max_episode_steps`` (240): pass both.
+      (None); see ``SlewParams``. Invalid values raise ``ValueError`` naming the option,
+      e.g. a sub-step ``control_step_s / n_substeps`` that turns the body by more than 1 rad
+      at the fastest rate the wheels can hold (so ``control_step_s`` <= 3.9 s per
+      sub-step for Table 3.1). Changing ``control_step_s`` does not change
+      ``max_episode_steps`` (240): pass both.
 
     Planners and trackers get the model through ``env.unwrapped.reference_problem()``
     (``SlewProblem``) and the float64 state through ``env.unwrapped.physical_state()``.

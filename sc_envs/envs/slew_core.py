@@ -160,7 +160,8 @@ class SlewParams:
                                                          self.n_substeps, MAX_SUBSTEPS)
         gyrostat_core.validate_substep(
             ENV_NAME, "n_substeps", n_substeps, self.control_step_s / n_substeps,
-            gyrostat_core.body_rate_bound_rad_s(self.vehicle), "the vehicle's wheels")
+            gyrostat_core.body_rate_bound_rad_s(self.vehicle), "the vehicle's wheels",
+            "control_step_s / n_substeps")
         reward_bound = (self.control_step_s + self.energy_weight_s_per_J
                         * gyrostat_core.max_step_energy_J(self.vehicle))
         if not reward_bound <= MAX_ABS_STEP_REWARD:
