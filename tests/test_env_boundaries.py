@@ -132,7 +132,7 @@ def test_tiny_thrust_actions_do_not_underflow_to_a_different_thrust():
     (OrbitRaiseEnv, {"eccentricity_tol": 2.0}, "eccentricity_tol"),
     (OrbitRaiseEnv, {"failure_penalty_h": 1e308}, "failure_penalty_h"),
     (OrbitRaiseEnv, {"control_step_s": 3600.0, "substeps": 1}, "substeps"),
-    (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(thrust_max_N=1e4)}, "vehicle"),
+    (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(thrust_max_N=1e4)}, "vehicle.s thrust"),
     (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(specific_impulse_s=1e300)}, "vehicle"),
     (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(thrust_max_N=1e-300)}, "time_limit_factor"),
     (OrbitRaiseEnv, {"not_an_option": 1}, "not_an_option"),

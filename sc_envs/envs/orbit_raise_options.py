@@ -116,8 +116,9 @@ def make_params(config: dict) -> OrbitRaiseParams:
     except InvalidParameter as err:
         if err.field == "target_inclination_rad":  # the propellant feasibility check
             raise ValueError(f"{ENV_NAME}: the task set by options 'initial_altitude_km', "
-                             f"'target_altitude_km', 'target_inclination_deg' and 'vehicle' "
-                             f"is infeasible: {err}") from err
+                             f"'target_altitude_km', 'initial_inclination_deg', "
+                             f"'target_inclination_deg' and 'vehicle' is infeasible: {err}"
+                             ) from err
         name = _USER_NAME.get(err.field, err.field)
         raise ValueError(f"{ENV_NAME} option '{name}' must {err.requirement}, got "
                          f"{config.get(name, err.value)!r}") from err

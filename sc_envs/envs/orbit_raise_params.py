@@ -192,12 +192,13 @@ class OrbitRaiseParams:
         mean_motion = math.sqrt(_MU / radius) / radius
         v_circular = math.sqrt(_MU / radius)
         h = self.control_step_s / self.substeps
+        floor = f"the band floor (altitude_min_km = {self.altitude_min_m / 1e3:g})"
         if not h * mean_motion <= MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:
             raise InvalidParameter(
                 "substeps", f"make the RK4 sub-step control_step_s / substeps follow the orbit "
-                f"(at most {MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:g} rad of it, "
-                f"{MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD / mean_motion:.4g} s, at the band floor); "
-                f"{h:.4g} s covers {h * mean_motion:.3g} rad", self.substeps)
+                f"(at most {MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:g} rad of it at {floor}, i.e. "
+                f"{MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD / mean_motion:.4g} s); {h:.4g} s covers "
+                f"{h * mean_motion:.3g} rad", self.substeps)
         vehicle = self.vehicle
         drag = 0.0
         if self.drag:
@@ -207,11 +208,11 @@ class OrbitRaiseParams:
         accel = (vehicle.thrust_max_N + drag) / self.dry_mass_kg
         if not accel * h <= MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:
             raise InvalidParameter(
-                "vehicle", f"have thrust and drag that change the speed by at most "
-                f"{MAX_SPEED_CHANGE_PER_SUBSTEP:.0%} of the circular speed per RK4 sub-step "
-                f"at the band floor (or use more 'substeps'): {accel:.4g} m/s^2 gives "
-                f"{accel * h:.4g} m/s per {h:.4g} s sub-step against "
-                f"{MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:.4g} m/s", vehicle)
+                "substeps", f"make the RK4 sub-step control_step_s / substeps short enough "
+                f"that the vehicle's thrust and drag at {floor} change the speed by at most "
+                f"{MAX_SPEED_CHANGE_PER_SUBSTEP:.0%} of the circular speed: {accel:.4g} m/s^2 "
+                f"over {h:.4g} s gives {accel * h:.4g} m/s against "
+                f"{MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:.4g} m/s", self.substeps)
 
     @cached_property
     def dry_mass_kg(self) -> float:
