@@ -71,6 +71,19 @@ def test_non_numeric_or_misshaped_actions_raise_naming_the_action(name, bad):
         first_step(name, BAD_ACTIONS[bad](ENVS[name][1]))
 
 
+@pytest.mark.skipif(np.finfo(np.longdouble).max <= np.finfo(np.float64).max,
+                    reason="long double is float64 here")
+@pytest.mark.parametrize("name", sorted(ENVS))
+def test_long_double_actions_beyond_the_float64_range_are_refused(name):
+    action = np.zeros(ENVS[name][1], dtype=np.longdouble)
+    action[0] = np.longdouble("1e400")
+    with pytest.raises(ValueError, match="beyond the float64 range"):
+        first_step(name, action)
+    action[0] = 0.5
+    np.testing.assert_array_equal(first_step(name, action)[0],
+                                  first_step(name, action.astype(np.float64))[0])
+
+
 @pytest.mark.parametrize("name", ["slew", "pointing"])
 @pytest.mark.parametrize("huge", [1e154, 1e308, -1.7e308])
 def test_huge_finite_wheel_actions_act_as_the_clipped_action(name, huge):

@@ -220,6 +220,7 @@ class OrbitRaiseEnv(gym.Env):
             "failure_penalty_h": failure_penalty_h,
         }
         self.params = opts.make_params(self._config)
+        self._config["vehicle"] = self.params.vehicle  # one vehicle (and stepper) per env
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self.observation_space = spaces.Box(core.OBSERVATION_LOW, core.OBSERVATION_HIGH,
                                             dtype=np.float32)

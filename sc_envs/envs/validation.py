@@ -89,7 +89,8 @@ def _float64(arr: np.ndarray) -> np.ndarray | None:
     """A real array as float64; None if finite entries fall outside the float64 range."""
     if arr.dtype == np.float64:
         return arr
-    out = arr.astype(np.float64)
+    with np.errstate(over="ignore"):  # long doubles beyond the range: checked below
+        out = arr.astype(np.float64)
     if arr.dtype.kind == "f" and arr.dtype.itemsize > 8:
         if not np.array_equal(np.isfinite(out), np.isfinite(arr)):
             return None
