@@ -15,6 +15,7 @@ import numpy as np
 
 from sc_envs.dynamics.quaternion import axis_angle_to_quat, quat_multiply
 from sc_envs.envs import slew_core as core
+from sc_envs.envs.validation import action_values, reset_options, seed_or_none
 from sc_envs.spacecraft import AgileImager
 
 __all__ = ["SlewEnv", "SlewProblem", "observation_space_bounds"]
@@ -91,8 +92,10 @@ class SlewEnv(gym.Env):
 
     ## Action Space
     ``Box(-1, 1, (4,), float32)``: wheel torques τ_r = 0.06 N m × action (wheel order of
-    the columns of A_r). Finite values outside [-1, 1] are clipped and counted in ``info``;
-    NaN or inf raises ``ValueError``.
+    the columns of A_r). Any real array-like of shape (4,) is accepted (``np.asarray``:
+    lists, integer arrays); finite values outside [-1, 1] (up to 1.8e308) are clipped and
+    counted in ``info``; NaN, inf, complex or non-numeric actions raise ``ValueError``
+    naming the action.
 
     ## Observation Space
     ``Box(low, high, (11,), float32)``, a fresh array each call:
@@ -143,8 +146,11 @@ class SlewEnv(gym.Env):
     - ``vehicle`` (``AgileImager``), ``control_step_s`` (0.5), ``n_substeps`` (2),
       ``attitude_tol_deg`` (0.1), ``rate_tol_rad_s`` (1e-3), ``energy_weight_s_per_J``
       (0.01), ``max_target_angle_deg`` (180), ``target_axis`` (None), ``target_angle_deg``
-      (None); see ``SlewParams``. Invalid values raise ``ValueError`` naming the option.
-      Changing ``control_step_s`` does not change ``max_episode_steps`` (240): pass both.
+      (None); see ``SlewParams``. Invalid values raise ``ValueError`` naming the option,
+      e.g. a sub-step ``control_step_s / n_substeps`` that turns the body by more than 1 rad
+      at the fastest rate the wheels can hold (so ``control_step_s`` <= 3.9 s per
+      sub-step for Table 3.1). Changing ``control_step_s`` does not change
+      ``max_episode_steps`` (240): pass both.
 
     Planners and trackers get the model through ``env.unwrapped.reference_problem()``
     (``SlewProblem``) and the float64 state through ``env.unwrapped.physical_state()``.
@@ -181,7 +187,7 @@ class SlewEnv(gym.Env):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=seed_or_none(core.ENV_NAME, seed))
         axis, angle_deg = _parse_reset_options(options)
         axis, angle_deg = core.sample_target(self.np_random, self.params, axis, angle_deg)
         angle_rad = math.radians(angle_deg)
@@ -202,11 +208,7 @@ class SlewEnv(gym.Env):
     def step(self, action):
         if self._state is None:
             raise RuntimeError("Slew-v0: call reset() before step()")
-        action = np.asarray(action, dtype=np.float64)
-        if action.shape != (core.N_WHEELS,):
-            raise ValueError(f"Slew-v0: action must have shape ({core.N_WHEELS},), "
-                             f"got {action.shape}")
-        values = action.tolist()
+        values = action_values(core.ENV_NAME, "SlewEnv.step", action, core.N_WHEELS)
         if not all(map(math.isfinite, values)):
             bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
             raise ValueError(f"Slew-v0 (SlewEnv.step): non-finite action components at "
@@ -319,11 +321,7 @@ class SlewEnv(gym.Env):
 
 def _parse_reset_options(options: dict | None) -> tuple:
     """(axis, angle_deg) from ``reset`` options, validated; None where not given."""
-    if not options:
-        return None, None
-    unknown = sorted(set(options) - set(_RESET_OPTIONS))
-    if unknown:
-        raise ValueError(f"Slew-v0: unknown reset option(s) {unknown}; known: {_RESET_OPTIONS}")
+    options = reset_options(core.ENV_NAME, options, _RESET_OPTIONS)
     axis = options.get("axis")
     angle_deg = options.get("angle_deg")
     if axis is not None:
