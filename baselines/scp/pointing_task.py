@@ -141,23 +141,18 @@ class RandomPointingTask:
 
 
 def random_pointing_task(seed: int, vehicle: AgileImager | None = None) -> RandomPointingTask:
-    """The task ``MultiTargetPointing-v0`` with ``task="random"`` draws at ``reset(seed=seed)``:
-    random regions, points per region and crossing time, from the generator Gymnasium seeds
-    with ``seed`` (its first draws), starting at rest at the nadir attitude of t_0 with zero
-    wheel momenta (the env without an initial attitude error).
+    """The task ``MultiTargetPointing-v0`` with ``task="random"`` draws at ``reset(seed=seed)``
+    (``seeded_random_task``: random regions, points per region and crossing time), as the
+    planner's ``PointingTask``: at rest at the nadir attitude of t_0 with zero wheel momenta
+    (the env without an initial attitude error).
 
     Raises:
-        ValueError: for a negative or non-integer seed.
+        ValueError: for a negative or non-integer seed (from ``seeded_random_task``).
     """
-    from gymnasium.utils import seeding
+    from sc_envs.envs.multi_target_pointing_core import seeded_random_task
 
-    from sc_envs.envs.multi_target_pointing_core import sample_random_task
-
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"random_pointing_task: seed must be an integer >= 0, got {seed!r}")
     vehicle = vehicle or AgileImager()
-    rng, _ = seeding.np_random(int(seed))
-    drawn = sample_random_task(rng)
+    drawn = seeded_random_task(seed)
     x0 = np.zeros(7 + vehicle.n_wheels)
     x0[:4] = drawn.initial_quaternion
     t_f = (drawn.n_nodes - 1) * drawn.node_step_s
