@@ -179,8 +179,11 @@ class ConvexSubproblem:
         self.j_vc = self.w_vc * cp.sum(cp.abs(self.nu_vc))  # (2.115), times objective_scale
         # (2.116) with squared norms: cone-free and smooth; see the module docstring. The
         # deviations are variables tied to the reference by equalities, so the objective holds
-        # no large parameter: cvxpy's quadratic-coefficient extraction densifies an
-        # (objective variables × objective parameter entries) array, ~1.4 GB at K = 601.
+        # no large parameter (with x - x_ref in the objective, cvxpy's quadratic-coefficient
+        # extraction materialised an (objective variables x objective parameter entries)
+        # array, ~1.4 GB at K = 601). cvxpy still allocates one dense (nx K - 2) x (all
+        # parameter entries + 1) coefficient array for this term; Linux hands it out lazily
+        # while it fits in memory, and ``baselines.scp.ptr_memory`` refuses a K beyond that.
         self.dx = cp.Variable((n_nodes, nx), name="x_deviation")
         self.du = cp.Variable((n_nodes, nu), name="u_deviation")
         self.dtf = cp.Variable(name="tf_deviation")
