@@ -121,6 +121,9 @@ def _attempt(problem: cp.Problem, solver: str, options: dict[str, Any],
     compiled.add(solver)
     t0 = time.perf_counter()
     try:
+        # warm_start off: cvxpy's QOCO path would reuse the solver object and only overwrite
+        # its matrix values, which gave wrong solutions once parameter values changed between
+        # instances of one shape (cvxpy 1.9.3, QOCO 0.3.2).
         solution = chain.solve_via_data(problem, data, False, False, dict(options))
     except Exception as exc:  # a solver crash is a failed attempt, not a crashed PTR run
         return (SolveAttempt(solver, cp.SOLVER_ERROR, type(exc).__name__, None,

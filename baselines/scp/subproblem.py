@@ -22,9 +22,7 @@ Notation (shapes, all in scaled units, see ``Scaling``):
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
-from typing import Any
 
 import cvxpy as cp
 import numpy as np
@@ -197,6 +195,8 @@ class ConvexSubproblem:
                                               + self.j_tr), constraints)
         if not self.problem.is_dpp():
             raise ValueError("ConvexSubproblem: the problem's build() must return DPP expressions")
+        # Solvers this problem was compiled for (``baselines.scp.conic`` solves through cvxpy's
+        # get_problem_data / solve_via_data path and records the first compile per solver).
         self.compiled_for: set[str] = set()
 
     def set_model(self, model: FOHModel, scaling: Scaling) -> None:
@@ -233,21 +233,3 @@ class ConvexSubproblem:
         """Set the penalty weights w_vc (2.115) and w_tr (2.116), times ``objective_scale``."""
         self.w_vc.value = self.objective_scale * float(w_vc)
         self.w_tr.value = self.objective_scale * float(w_tr)
-
-    def compile(self, solver: str) -> None:
-        """Run cvxpy's DPP compilation for ``solver`` (cached by cvxpy for later solves)."""
-        self.problem.get_problem_data(solver=solver)
-        self.compiled_for.add(solver)
-
-    def solve(self, solver: str, solver_options: dict[str, Any] | None = None) -> str:
-        """Solve with the current parameter values; return the cvxpy status string.
-
-        ``warm_start`` stays off: cvxpy's QOCO path then reuses the solver object and only
-        overwrites its matrix values, which gave wrong solutions once parameter values changed
-        between instances of the same shape (seen with cvxpy 1.9.3, QOCO 0.3.2). The status
-        ("optimal_inaccurate" included) is returned, so cvxpy's accuracy warning is muted.
-        """
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-            self.problem.solve(solver=solver, warm_start=False, **(solver_options or {}))
-        return self.problem.status
