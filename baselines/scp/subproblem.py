@@ -22,9 +22,7 @@ Notation (shapes, all in scaled units, see ``Scaling``):
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
-from typing import Any
 
 import cvxpy as cp
 import numpy as np
@@ -179,8 +177,11 @@ class ConvexSubproblem:
         self.j_vc = self.w_vc * cp.sum(cp.abs(self.nu_vc))  # (2.115), times objective_scale
         # (2.116) with squared norms: cone-free and smooth; see the module docstring. The
         # deviations are variables tied to the reference by equalities, so the objective holds
-        # no large parameter: cvxpy's quadratic-coefficient extraction densifies an
-        # (objective variables × objective parameter entries) array, ~1.4 GB at K = 601.
+        # no large parameter (with x - x_ref in the objective, cvxpy's quadratic-coefficient
+        # extraction materialised an (objective variables x objective parameter entries)
+        # array, ~1.4 GB at K = 601). cvxpy still allocates one dense (nx K - 2) x (all
+        # parameter entries + 1) coefficient array for this term; Linux hands it out lazily
+        # while it fits in memory, and ``baselines.scp.ptr_memory`` refuses a K beyond that.
         self.dx = cp.Variable((n_nodes, nx), name="x_deviation")
         self.du = cp.Variable((n_nodes, nu), name="u_deviation")
         self.dtf = cp.Variable(name="tf_deviation")
@@ -194,6 +195,8 @@ class ConvexSubproblem:
                                               + self.j_tr), constraints)
         if not self.problem.is_dpp():
             raise ValueError("ConvexSubproblem: the problem's build() must return DPP expressions")
+        # Solvers this problem was compiled for (``baselines.scp.conic`` solves through cvxpy's
+        # get_problem_data / solve_via_data path and records the first compile per solver).
         self.compiled_for: set[str] = set()
 
     def set_model(self, model: FOHModel, scaling: Scaling) -> None:
@@ -230,21 +233,3 @@ class ConvexSubproblem:
         """Set the penalty weights w_vc (2.115) and w_tr (2.116), times ``objective_scale``."""
         self.w_vc.value = self.objective_scale * float(w_vc)
         self.w_tr.value = self.objective_scale * float(w_tr)
-
-    def compile(self, solver: str) -> None:
-        """Run cvxpy's DPP compilation for ``solver`` (cached by cvxpy for later solves)."""
-        self.problem.get_problem_data(solver=solver)
-        self.compiled_for.add(solver)
-
-    def solve(self, solver: str, solver_options: dict[str, Any] | None = None) -> str:
-        """Solve with the current parameter values; return the cvxpy status string.
-
-        ``warm_start`` stays off: cvxpy's QOCO path then reuses the solver object and only
-        overwrites its matrix values, which gave wrong solutions once parameter values changed
-        between instances of the same shape (seen with cvxpy 1.9.3, QOCO 0.3.2). The status
-        ("optimal_inaccurate" included) is returned, so cvxpy's accuracy warning is muted.
-        """
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-            self.problem.solve(solver=solver, warm_start=False, **(solver_options or {}))
-        return self.problem.status
