@@ -59,15 +59,14 @@ Notation:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import cvxpy as cp
 import numpy as np
 
 from baselines.scp.adcs_power import update_wheel_power, wheel_power_constraints
 from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
-from baselines.scp.engine import Guess, PTRSettings, Reference, SCPResult, solve_ptr
+from baselines.scp.engine import Guess, PTRSettings, Reference, solve_ptr
 from baselines.scp.pointing_task import (
+    PointingResult,
     PointingTask,
     nadir_attitude_quat,
     schedule_metrics,
@@ -96,7 +95,6 @@ from sc_envs.dynamics.quaternion import (
 from sc_envs.scenarios.earth_observation import EarthObservationPass
 from sc_envs.scenarios.pointing_schedule import (
     NodeTargets,
-    PointingSchedule,
     ScheduleOptions,
     build_schedule,
 )
@@ -351,45 +349,6 @@ class PointingProblem:
         """Quaternion error norm ||q_plan^+ ⊗ q_prop - q^I||_2 at each node (as (3.25)) [-]."""
         q_e = quat_canonical(error_quaternion(x_plan[:, 0:4], x_prop[:, 0:4]))
         return np.linalg.norm(q_e - QUAT_IDENTITY, axis=1)
-
-
-@dataclass
-class PointingResult:
-    """A solved pointing OCP: the engine's result, the instance and its metrics.
-
-    Attributes:
-        scp: ``SCPResult`` (status, history, trajectory t [s], x, u [SI], max_defect).
-        task: the solved ``PointingTask``.
-        schedule: the ``PointingSchedule`` it came from, or None for an explicit task.
-        scenario: the ``EarthObservationPass``, or None.
-        metrics: ``schedule_metrics`` of the planned trajectory (empty if no trajectory).
-        energy_J: ADCS energy (B.39), trapezoid over the nodes [J].
-        peak_power_W: largest node value of the ADCS power (B.38) [W].
-    """
-
-    scp: SCPResult
-    task: PointingTask
-    schedule: PointingSchedule | None
-    scenario: EarthObservationPass | None
-    metrics: dict
-    energy_J: float
-    peak_power_W: float
-
-    @property
-    def converged(self) -> bool:
-        return self.scp.converged
-
-    @property
-    def t(self) -> np.ndarray | None:
-        return self.scp.t
-
-    @property
-    def x(self) -> np.ndarray | None:
-        return self.scp.x
-
-    @property
-    def u(self) -> np.ndarray | None:
-        return self.scp.u
 
 
 def solve_pointing(

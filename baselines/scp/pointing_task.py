@@ -1,5 +1,6 @@
-"""Instances of the multi-target pointing OCP (Sec. 3.3): tasks, the seeded random task of
-``MultiTargetPointing-v0``, and the schedule metrics (3.29)-(3.32).
+"""Instances of the multi-target pointing OCP (Sec. 3.3) and what a solve gives back: tasks,
+the seeded random task of ``MultiTargetPointing-v0``, the schedule metrics (3.29)-(3.32) and
+``PointingResult``.
 
 A ``PointingTask`` is what the planner needs: node targets, initial state and t_f. It comes
 from a schedule on a scenario's node grid (``task_from_schedule``, the thesis' default pass),
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,8 +23,11 @@ from sc_envs.scenarios.earth_observation import EarthObservationPass, pointing_f
 from sc_envs.scenarios.pointing_schedule import NodeTargets, PointingSchedule
 from sc_envs.spacecraft import AgileImager
 
-__all__ = ["PointingTask", "RandomPointingTask", "nadir_attitude_quat", "random_pointing_task",
-           "schedule_metrics", "task_from_schedule"]
+if TYPE_CHECKING:
+    from baselines.scp.results import SCPResult
+
+__all__ = ["PointingResult", "PointingTask", "RandomPointingTask", "nadir_attitude_quat",
+           "random_pointing_task", "schedule_metrics", "task_from_schedule"]
 
 
 def nadir_attitude_quat(scenario: EarthObservationPass, node: int = 0) -> np.ndarray:
@@ -158,3 +163,42 @@ def random_pointing_task(seed: int, vehicle: AgileImager | None = None) -> Rando
     t_f = (drawn.n_nodes - 1) * drawn.node_step_s
     task = PointingTask.aligned(drawn.node_targets, x0, t_f)
     return RandomPointingTask(task, drawn.scenario, drawn.schedule)
+
+
+@dataclass
+class PointingResult:
+    """A solved pointing OCP: the engine's result, the instance and its metrics.
+
+    Attributes:
+        scp: ``SCPResult`` (status, history, trajectory t [s], x, u [SI], max_defect).
+        task: the solved ``PointingTask``.
+        schedule: the ``PointingSchedule`` it came from, or None for an explicit task.
+        scenario: the ``EarthObservationPass``, or None.
+        metrics: ``schedule_metrics`` of the planned trajectory (empty if no trajectory).
+        energy_J: ADCS energy (B.39), trapezoid over the nodes [J].
+        peak_power_W: largest node value of the ADCS power (B.38) [W].
+    """
+
+    scp: SCPResult
+    task: PointingTask
+    schedule: PointingSchedule | None
+    scenario: EarthObservationPass | None
+    metrics: dict
+    energy_J: float
+    peak_power_W: float
+
+    @property
+    def converged(self) -> bool:
+        return self.scp.converged
+
+    @property
+    def t(self) -> np.ndarray | None:
+        return self.scp.t
+
+    @property
+    def x(self) -> np.ndarray | None:
+        return self.scp.x
+
+    @property
+    def u(self) -> np.ndarray | None:
+        return self.scp.u
