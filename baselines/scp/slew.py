@@ -2,400 +2,145 @@
 
 Rest-to-rest from the identity attitude to an Euler axis-angle target (Sec. 3.2): initial
 rotor momenta zero, final momenta free, |ρ_r|_∞ <= ρ_max (3.9), |τ_r|_∞ <= τ_max (3.10), an
-optional slew-rate bound ||ω||_2 <= ω_max (3.8), all enforced at the nodes. Objective t_f (3.13)
-plus a small control regularisation (see ``CONTROL_REGULARISATION_S``). Optional ADCS power
-and energy bounds (3.27)-(3.28).
+optional slew-rate bound ||ω||_2 <= ω_max (3.8), optional ADCS power and energy bounds
+(3.27)-(3.28). Objective t_f (3.13) plus a small control regularisation. The problem
+(``baselines.scp.slew_problem``) is scaled by the instance's own time and size, so that slews
+from 1e-7 deg to 180 deg converge alike; the bounds hold between the nodes, not only at them
+(``baselines.scp.slew_bounds``).
 
-Choices where the thesis is silent:
-    * Only the vector part of the terminal error quaternion q_e = q_final^+ ⊗ q(t_f) (2.65)
-      is constrained to zero: with ||q|| = 1 kept by the dynamics the scalar part is
-      redundant, and a redundant equality makes the solvers' KKT singular. In error form the
-      constraint's sensitivity to a rotation is 1/2 I at any slew angle, whereas constraining
-      q_v(t_f) = d sin(θ/2) directly loses rank at θ = 180° (d sin(θ/2) / dθ = 0 there); it
-      accepts q(t_f) = ±q_final, the same attitude.
-    * Four wheels on three axes leave min-time torques non-unique (null space of A_r); the
-      regularisation w_u (1/K) Σ_k ||τ_k / τ_max||² with w_u = 1e-3 s picks one and keeps the
-      tail of the iterations short; its effect on t_f is checked in the tests (< 0.1 %).
-    * Power and energy bounds (3.27)-(3.28) are linearised as described in
-      ``MinTimeSlewProblem._power_constraints``; like the other bounds they hold at the nodes.
-    * Initial guess S^0 as in the thesis (slerp, zero rates, momenta and torques) with t_f
-      of the fastest feasible bang-coast-bang eigenaxis manoeuvre (``eigenaxis_time_s``).
+What "converged" means here. PTR's test (2.141) judges the convex subproblems; a GNC engineer
+judges the command profile. ``solve_min_time_slew`` reports ``converged`` only when, in
+addition, (a) t_f is not held at its floor (a floor-bound t_f is an artefact of the first
+linearisation, not a minimum), (b) the open-loop propagation of the FOH torques meets the
+plan to ``DEFECT_TOLERANCE`` relative to the slew's size (quaternion defect / sin(θ/2)), and
+(c) every bound holds in continuous time (``baselines.scp.slew_continuous``) to
+``BOUND_TOLERANCE``. Otherwise the status names what failed: "tf_at_floor",
+"defect_above_tolerance" or "converged_at_nodes" (the bounds hold at the nodes only).
+
+Angles. A rotation by θ about d is the rotation by -θ about -d and by θ ± 360° about d;
+the OCP is between attitudes, so the angle is reduced to (0°, 180°] about ±d (359.9999° is
+1e-4° about -d, the short way round). Angles beyond one turn, |θ| > 360°, are refused rather
+than wrapped: a number of turns cannot be flown by an attitude-to-attitude OCP, and for large
+inputs the remainder is not even determined (1e20 has a float spacing of 16,384°). A multiple
+of 360° is the identity (nothing to slew) and is refused, as is a remainder below
+``MIN_ANGLE_DEG`` = 1e-12 deg (3.6e-9 arcsec, far below any attitude sensor). The scaled
+problem converges alike down to 1e-18 deg; at 1e-20 deg the rounding of the quaternion's
+scalar part (1 to 1.1e-16) is no longer small against sin(θ/2) and PTR stops at N_max, so the
+floor keeps a margin of 10^6.
 
 Notation:
     x = [q (4), ω (3), ρ_r (n_r)], u = τ_r (n_r)      state and input (3.1)-(3.2)
     d, θ          unit Euler axis and angle of the target attitude [-], [rad]
-    J, A_r        inertia [kg m^2] and actuator Jacobian [-] (Table 3.1)
-    τ_d, H_d      largest body torque / wheel momentum along a direction, (B.24) [N m], [N m s]
-    Scaling (2.84)-(2.93): r_0 = 1 m, s_0 = 1 s, m_0 = m; ρ_r0 = τ_r0 = m_0 r_0² / s_0^(1,2).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
-from scipy.optimize import linprog
 
-from baselines.scp.adcs_power import update_wheel_power, wheel_power_constraints
-from baselines.scp.engine import (
-    Guess,
-    PTRSettings,
-    Reference,
-    SCPResult,
-    SCPResultView,
-    solve_ptr,
+from baselines.scp.engine import PTRSettings, SCPResult, SCPResultView, solve_ptr
+from baselines.scp.slew_continuous import ContinuousProfile, continuous_profile
+from baselines.scp.slew_kernels import (
+    eigenaxis_manoeuvre,
+    eigenaxis_time_s,
+    principal_axis_min_time_s,
 )
-from baselines.scp.subproblem import Scaling, SubproblemVariables
-from sc_envs.dynamics.attitude import (
-    OMEGA_SLICE,
-    RHO_START,
-    adcs_energy_J,
-    adcs_power_W,
-    momentum_envelope_Nms,
-    torque_envelope_Nm,
+from baselines.scp.slew_problem import (
+    CONTROL_REGULARISATION,
+    TF_MIN_FRACTION,
+    MinTimeSlewProblem,
+    slew_time_estimate_s,
 )
-from sc_envs.dynamics.quaternion import (
-    axis_angle_to_quat,
-    error_quaternion,
-    quat_conjugate,
-    quat_left_matrix,
-    slerp,
-)
-from sc_envs.envs.gyrostat_core import N_WHEELS, actuate, gyrostat_rates
+from sc_envs.dynamics.attitude import RHO_START, adcs_energy_J, adcs_power_W
+from sc_envs.dynamics.quaternion import axis_angle_to_quat
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
-    "CONTROL_REGULARISATION_S",
+    "BOUND_TOLERANCE",
+    "CONTROL_REGULARISATION",
+    "DEFECT_TOLERANCE",
+    "MIN_ANGLE_DEG",
+    "SLEW_SETTINGS",
+    "TRUST_REGION_RETRIES",
     "MinTimeSlewProblem",
     "SlewResult",
+    "eigenaxis_manoeuvre",
     "eigenaxis_time_s",
+    "compile_memory_bytes",
+    "normalize_slew",
     "principal_axis_min_time_s",
+    "slew_time_estimate_s",
     "solve_min_time_slew",
 ]
 
-#: Weight w_u [s] of the control regularisation w_u (1/K) Σ_k ||τ_k / τ_max||².
-CONTROL_REGULARISATION_S = 1e-3
-#: Lower bound on t_f as a fraction of the eigenaxis guess (keeps early iterates positive).
-_TF_MIN_FRACTION = 0.2
-#: Stage increment k of ``gyrostat_rates`` for evaluating the rates at the state itself.
-_ZERO_RATES = (0.0,) * 7
+#: Smallest slew angle solved [deg]; below it the target is refused (module docstring).
+MIN_ANGLE_DEG = 1e-12
+#: Largest open-loop quaternion defect accepted, relative to sin(θ/2) [-].
+DEFECT_TOLERANCE = 1e-4
+#: Largest relative excess of a bound in continuous time accepted [-] (the Bernstein
+#: constraints are exact at a zero trust-region step; this absorbs the last step).
+BOUND_TOLERANCE = 1e-3
+
+#: PTR settings of the slew: Table 3.3 except w_tr = 0.01. In the instance's own units
+#: (``baselines.scp.slew_problem``) Table 3.3's w_tr = 0.1 lets t_f and the attitude path
+#: creep (t_f still falling 0.1 % an iteration at N_max): on 24 grid instances that stopped at
+#: N_max and 40 that converged with the thesis' units, w_tr = 0.1 converged 8 + 19, w_tr = 0.01
+#: 24 + 40 (median 8 and 7 iterations), w_tr = 0.001 18 of 24 (model error: defects).
+SLEW_SETTINGS = PTRSettings(w_tr=0.01)
+
+#: Trust-region weights w_tr re-tried, in order, when PTR stops at N_max with Table 3.3's
+#: w_tr = 0.1. On some large non-principal slews the iterates settle into a 2-cycle
+#: that a stiffer trust region breaks.
+TRUST_REGION_RETRIES: tuple[float, ...] = (1.0, 10.0)
 
 
-def _linear_matrix_map(matrix_of, n_in: int, shape: tuple[int, int]) -> np.ndarray:
-    """(n_in, rows * cols) map M with v @ M = vec(matrix_of(v)) for a linear matrix_of."""
-    return np.stack([np.asarray(matrix_of(e), float).reshape(shape).ravel()
-                     for e in np.eye(n_in)])
+def compile_memory_bytes(nodes: int, *, bounded: bool = False) -> float:
+    """Estimated peak allocation of cvxpy's DPP compile of the slew subproblem [B].
 
-
-def _skew_of(v):
-    return [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]]
-
-
-def _half_omega_of(w):  # ∂q̇/∂q = 1/2 [[-ω^×, ω], [-ω^T, 0]] (B.50)
-    return 0.5 * np.block([[-np.asarray(_skew_of(w)), np.asarray(w)[:, None]],
-                           [-np.asarray(w)[None, :], np.zeros((1, 1))]])
-
-
-def _half_xi_of(q):  # ∂q̇/∂ω = 1/2 [q_s I + q_v^×; -q_v^T] (B.51)
-    return 0.5 * np.vstack([q[3] * np.eye(3) + np.asarray(_skew_of(q[:3])), -q[None, :3]])
-
-
-_SKEW_MAP = _linear_matrix_map(_skew_of, 3, (3, 3))
-_OMEGA_MAP = _linear_matrix_map(_half_omega_of, 3, (4, 4))
-_XI_MAP = _linear_matrix_map(_half_xi_of, 4, (4, 3))
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    """v^× for v of shape (..., 3), as (..., 3, 3)."""
-    return (v @ _SKEW_MAP).reshape(*v.shape[:-1], 3, 3)
-
-
-def _quat_rate_matrix(q: np.ndarray) -> np.ndarray:
-    """∂q̇/∂ω = 1/2 [q_s I + q_v^×; -q_v^T] of (2.69) for q of shape (..., 4), as (..., 4, 3)."""
-    return (q @ _XI_MAP).reshape(*q.shape[:-1], 4, 3)
-
-
-def _broadcast_leading(x, u) -> tuple[np.ndarray, np.ndarray]:
-    x, u = np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64)
-    if x.shape[:-1] == u.shape[:-1]:
-        return x, u
-    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
-    return (np.broadcast_to(x, (*lead, x.shape[-1])),
-            np.broadcast_to(u, (*lead, u.shape[-1])))
-
-
-def _bang_coast_bang_s(angle_rad: float, accel_rad_s2: float, rate_max_rad_s: float) -> float:
-    """Rest-to-rest time of a single-axis rotation with bounded acceleration and rate [s]."""
-    theta = abs(float(angle_rad))
-    if np.sqrt(theta * accel_rad_s2) <= rate_max_rad_s:
-        return 2.0 * np.sqrt(theta / accel_rad_s2)
-    return theta / rate_max_rad_s + rate_max_rad_s / accel_rad_s2
-
-
-def principal_axis_min_time_s(vehicle: AgileImager, axis_index: int, angle_rad: float) -> float:
-    """Closed-form minimum rest-to-rest slew time about a principal axis [s].
-
-    With d the principal axis, τ_d = τ_max ||A_r^T d||_1 and H_d = ρ_max ||A_r^T d||_1 (B.24),
-    a = τ_d / J_dd and ω_m = H_d / J_dd (total momentum stays zero, so J ω = -A_r ρ_r):
-    T = 2 sqrt(θ / a) if sqrt(θ a) <= ω_m (bang-bang), else T = θ / ω_m + ω_m / a
-    (bang-coast-bang, momentum-limited).
-
-    Args:
-        vehicle: parameters (J must be diagonal for the axes to be principal).
-        axis_index: 0, 1 or 2 for body x, y, z.
-        angle_rad: slew angle θ [rad].
+    cvxpy (1.9) extracts the objective's coefficients as a dense (objective variables x
+    parameter entries) float64 array; here the objective's affine variables are the virtual
+    controls, 11 (K - 1) + 5, and the parameter entries 258 K (296 K with rate, power or
+    energy bounds), counted on built subproblems at K = 30 to 1920 (error < 0.1 %). At
+    K = 1920 the array is 78 GiB, which numpy asks for at once. Linux maps it lazily, so
+    the resident peak is far lower (0.26 GB at K = 960), but an allocation the machine
+    cannot hold fails.
     """
-    if axis_index not in (0, 1, 2):
-        raise ValueError(f"principal_axis_min_time_s: axis_index must be 0, 1 or 2, "
-                         f"got {axis_index!r}")
-    d = np.eye(3)[axis_index]
-    j_dd = float(vehicle.inertia_kg_m2[axis_index, axis_index])
-    accel = float(torque_envelope_Nm(vehicle, d)) / j_dd
-    rate = float(momentum_envelope_Nms(vehicle, d)) / j_dd
-    return _bang_coast_bang_s(angle_rad, accel, rate)
+    entries = (296.0 if bounded else 258.0) * nodes
+    return 8.0 * (11.0 * (nodes - 1) + 5.0) * entries
 
 
-def _radial_extent(actuator_jacobian: np.ndarray, direction: np.ndarray) -> float:
-    """Largest t with t e = A_r w for some |w|_∞ <= 1: how far the actuator zonotope reaches
-    along the unit vector e, with no off-axis component [-]. At most ||A_r^T e||_1 (B.24),
-    with equality when the support point of (B.24) lies on e (the principal axes here)."""
-    n_r = actuator_jacobian.shape[1]
-    cost = np.zeros(n_r + 1)
-    cost[-1] = -1.0
-    a_eq = np.hstack([actuator_jacobian, -direction[:, None]])
-    bounds = [(-1.0, 1.0)] * n_r + [(0.0, None)]
-    sol = linprog(cost, A_eq=a_eq, b_eq=np.zeros(3), bounds=bounds, method="highs")
-    if not sol.success:
-        raise RuntimeError(f"_radial_extent: linprog failed: {sol.message}")
-    return float(sol.x[-1])
+def normalize_slew(axis, angle_deg: float) -> tuple[np.ndarray, float]:
+    """(unit axis, angle in (0, 180] deg) of the same rotation (module docstring).
 
-
-def eigenaxis_time_s(vehicle: AgileImager, axis, angle_rad: float,
-                     omega_max_rad_s: float | None = None) -> float:
-    """Time of the fastest bang-coast-bang eigenaxis rest-to-rest slew about ``axis`` [s].
-
-    An eigenaxis rotation ω = ω d with zero total momentum (J ω = -A_r ρ_r) needs wheel
-    torques and momenta whose body resultants lie along e = J d / ||J d||; the actuator
-    zonotope's reach along e (``_radial_extent``) times τ_max, resp. ρ_max, divided by
-    ||J d|| bounds the angular acceleration, resp. rate. This manoeuvre is feasible, so its
-    time bounds the minimum time from above; about principal axes it equals
-    ``principal_axis_min_time_s``.
+    Raises:
+        ValueError: for a zero or non-finite axis, a non-finite angle, |angle| > 360 deg, a
+            multiple of 360 deg, or a reduced angle below ``MIN_ANGLE_DEG``.
     """
-    d = np.asarray(axis, dtype=np.float64)
-    d = d / np.linalg.norm(d)
-    jd = vehicle.inertia_kg_m2 @ d
-    reach = _radial_extent(np.asarray(vehicle.actuator_jacobian), jd / np.linalg.norm(jd))
-    accel = vehicle.wheel_torque_max_Nm * reach / np.linalg.norm(jd)
-    rate = vehicle.wheel_momentum_max_Nms * reach / np.linalg.norm(jd)
-    if omega_max_rad_s is not None:
-        rate = min(rate, float(omega_max_rad_s))
-    return _bang_coast_bang_s(angle_rad, accel, rate)
-
-
-def _thesis_scaling(vehicle: AgileImager) -> Scaling:
-    """Designer units of attitude problems, (2.84)-(2.93)."""
-    n_r = vehicle.n_wheels
-    m0 = vehicle.mass_kg  # (2.86), with r_0 = 1 m and s_0 = 1 s
-    x_scale = np.concatenate([np.ones(4), np.ones(3), np.full(n_r, m0)])
-    return Scaling(x_scale, np.zeros(7 + n_r), np.full(n_r, m0), np.zeros(n_r), 1.0)
-
-
-class MinTimeSlewProblem:
-    """``SCPProblem`` of the Minimum-Time Slew OCP (3.4)-(3.12).
-
-    Args:
-        vehicle: gyrostat parameters (Table 3.1 by default).
-        q_final: target attitude (4,), scalar-last unit quaternion [-].
-        nodes: K >= 3.
-        omega_max_rad_s: slew-rate bound of (3.8) [rad/s], or None.
-        t_f_guess_s: initial guess of t_f [s].
-        control_weight_s: w_u of the control regularisation [s] (0 disables it).
-        power_max_W: ADCS power bound P_max of (3.27) at the nodes [W], or None.
-        energy_max_J: ADCS energy bound E_max of (3.28) [W s], or None.
-    """
-
-    free_final_time = True
-
-    def __init__(self, vehicle: AgileImager, q_final, nodes: int = 30,
-                 omega_max_rad_s: float | None = None, t_f_guess_s: float = 10.0,
-                 control_weight_s: float = CONTROL_REGULARISATION_S,
-                 power_max_W: float | None = None, energy_max_J: float | None = None) -> None:
-        if int(nodes) != nodes or nodes < 3:
-            raise ValueError(f"MinTimeSlewProblem: nodes must be an integer >= 3, got {nodes!r}")
-        for name, value in (("omega_max_rad_s", omega_max_rad_s), ("power_max_W", power_max_W),
-                            ("energy_max_J", energy_max_J)):
-            if value is not None and not (np.isfinite(value) and value > 0):
-                raise ValueError(f"MinTimeSlewProblem: {name} must be positive, got {value!r}")
-        self.power_max_W, self.energy_max_J = power_max_W, energy_max_J
-        self.vehicle = vehicle
-        self.q_final = np.asarray(q_final, dtype=np.float64)
-        self.nodes = int(nodes)
-        self.nu = vehicle.n_wheels
-        self.nx = RHO_START + self.nu
-        self.omega_max_rad_s = omega_max_rad_s
-        self.t_f_guess_s = float(t_f_guess_s)
-        if not control_weight_s >= 0:
-            raise ValueError(f"MinTimeSlewProblem: control_weight_s must be >= 0, "
-                             f"got {control_weight_s!r}")
-        self.control_weight_s = float(control_weight_s)
-        self.scaling = _thesis_scaling(vehicle)
-        inertia = np.asarray(vehicle.inertia_kg_m2, dtype=np.float64)
-        actuator = np.asarray(vehicle.actuator_jacobian, dtype=np.float64)
-        self._inertia_flat = tuple(inertia.ravel().tolist())
-        self._inertia_inv_flat = tuple(np.linalg.inv(inertia).ravel().tolist())
-        self._actuator_flat = tuple(actuator.ravel().tolist())
-        self._actuator_rows = tuple(tuple(row) for row in actuator.tolist())
-        self._inertia, self._actuator = inertia, actuator
-        self._inertia_inv = np.linalg.inv(inertia)
-        self._inv_actuator = self._inertia_inv @ actuator  # J^-1 A_r [1/(kg m^2)]
-
-    def dynamics(self, x, u):
-        """``gyrostat_rhs`` (3.3) batched over a leading axis, with fewer numpy calls (the
-        FOH discretisation calls it 40 times an iteration on (K-1, nx)); equal to it to
-        rounding (tests: 1e-12 relative) [1/s, rad/s^2, N m]."""
-        x, u = _broadcast_leading(x, u)
-        omega, rho = x[..., OMEGA_SLICE], x[..., RHO_START:]
-        momentum = omega @ self._inertia.T + rho @ self._actuator.T  # h [N m s]
-        xdot = np.empty(x.shape)
-        # q̇ = ∂q̇/∂ω ω (q̇ is linear in ω), (2.69).
-        xdot[..., 0:4] = np.matmul(_quat_rate_matrix(x[..., 0:4]), omega[..., None])[..., 0]
-        # ω̇ = J^-1 (h × ω - A_r τ_r) = J^-1 (h^× ω) - J^-1 A_r τ_r, (2.71).
-        h_cross_w = np.matmul(_skew(momentum), omega[..., None])[..., 0]
-        xdot[..., OMEGA_SLICE] = h_cross_w @ self._inertia_inv.T - u @ self._inv_actuator.T
-        xdot[..., RHO_START:] = u
-        return xdot
-
-    def jacobians(self, x, u):
-        """``gyrostat_jacobians`` (B.48)-(B.54), batched, with fewer numpy calls; equal to
-        it to rounding (tests: 1e-12 relative)."""
-        x, u = _broadcast_leading(x, u)
-        lead, nx = x.shape[:-1], self.nx
-        omega, rho = x[..., OMEGA_SLICE], x[..., RHO_START:]
-        momentum = omega @ self._inertia.T + rho @ self._actuator.T
-        omega_x = _skew(omega)
-        jinv_omega_x = self._inertia_inv @ omega_x
-        a = np.zeros((*lead, nx, nx))
-        a[..., 0:4, 0:4] = (omega @ _OMEGA_MAP).reshape(*lead, 4, 4)              # (B.50)
-        a[..., 0:4, OMEGA_SLICE] = _quat_rate_matrix(x[..., 0:4])                 # (B.51)
-        a[..., OMEGA_SLICE, OMEGA_SLICE] = (self._inertia_inv @ _skew(momentum)   # (B.52)
-                                            - jinv_omega_x @ self._inertia)
-        a[..., OMEGA_SLICE, RHO_START:] = -(jinv_omega_x @ self._actuator)        # (B.53)
-        b = np.zeros((*lead, nx, self.nu))
-        b[..., OMEGA_SLICE, :] = -self._inv_actuator                              # (B.54)
-        b[..., RHO_START:, :] = np.eye(self.nu)
-        return a, b
-
-    def defect_dynamics(self, x, u) -> np.ndarray:
-        """``gyrostat_rhs`` (3.3) for one state x (nx,) and input u (n_r,), in float arithmetic.
-
-        Used by the engine's open-loop defect propagation, which evaluates it ~10^3 times
-        per solve: numpy's per-call overhead makes ``gyrostat_rhs`` ~60 µs at size 11, this
-        ~6 µs. Equal to ``gyrostat_rhs`` to rounding (tests: 1e-12 relative) [1/s, rad/s^2, N m].
-        """
-        xs, us = x.tolist(), u.tolist()
-        rho = xs[RHO_START:]
-        if self.nu == N_WHEELS:
-            hw, tb = actuate(self._actuator_flat, rho), actuate(self._actuator_flat, us)
-        else:
-            hw = [sum([a * r for a, r in zip(row, rho)]) for row in self._actuator_rows]
-            tb = [sum([a * t for a, t in zip(row, us)]) for row in self._actuator_rows]
-        # hw = A_r ρ_r [N m s], tb = A_r τ_r [N m]; rates evaluated at xs itself (zero stage).
-        rates = gyrostat_rates(xs, _ZERO_RATES, 0.0, hw, tb, self._inertia_flat,
-                               self._inertia_inv_flat)
-        return np.array(rates + tuple(us))
-
-    def cache_key(self) -> tuple:
-        v = self.vehicle
-        return (v.mass_kg, v.wheel_momentum_max_Nms, v.wheel_torque_max_Nm,
-                self.omega_max_rad_s, self.control_weight_s, self.power_max_W is not None,
-                self.energy_max_J is not None)
-
-    def build(self, v: SubproblemVariables):
-        s, veh, n_nodes = self.scaling, self.vehicle, self.nodes
-        x_initial = cp.Parameter(self.nx, name="x_initial_bar")
-        terminal_map = cp.Parameter((3, 4), name="error_quaternion_vector_map")
-        tf_min = cp.Parameter(nonneg=True, name="tf_min_bar")
-        rho_max_bar = veh.wheel_momentum_max_Nms / s.x_scale[RHO_START]
-        tau_max_bar = veh.wheel_torque_max_Nm / s.u_scale[0]
-        constraints = [
-            v.x[0, :] == x_initial,                                    # (3.11)
-            terminal_map @ v.x_physical(n_nodes - 1, slice(0, 4)) == 0.0,  # (3.12), see above
-            v.x[n_nodes - 1, OMEGA_SLICE] == 0.0,                      # (3.12), ω_final = 0
-            cp.abs(v.x[:, RHO_START:]) <= rho_max_bar,                 # (3.9)
-            cp.abs(v.u) <= tau_max_bar,                                # (3.10)
-            v.tf >= tf_min,
-        ]
-        if self.omega_max_rad_s is not None:                           # (3.8), one SOC a node
-            omega_max_bar = self.omega_max_rad_s / s.x_scale[OMEGA_SLICE][0]
-            constraints.append(cp.norm(v.x[:, OMEGA_SLICE], 2, axis=1) <= omega_max_bar)
-        handles = {"x_initial": x_initial, "terminal_map": terminal_map, "tf_min": tf_min}
-        if self.power_max_W is not None or self.energy_max_J is not None:
-            constraints += self._power_constraints(v, handles)
-        regularisation = (self.control_weight_s / n_nodes / tau_max_bar**2) * cp.sum_squares(v.u)
-        objective = v.tf_physical() + regularisation  # t_f [s], (3.13)
-        return objective, constraints, handles
-
-    def _power_constraints(self, v: SubproblemVariables, handles: dict) -> list:
-        """Linearised (3.27)-(3.28), (2.118) and (2.123).
-
-        The wheel power |τ_i ρ_i| / J_r is bounded by a slack p_i >= |b̃_i| / J_r, where
-        b̃ = τ̄ ρ + ρ̄ τ - τ̄ ρ̄ is the first-order expansion of the product τ_i ρ_i about the
-        reference; at a converged solution (zero trust-region step) b̃ = τ ρ. The energy
-        t_f ∫_0^1 P dτ uses the trapezoid rule (2.123) and the expansion of t_f · S about (t̄_f, S̄).
-        """
-        n_nodes = self.nodes
-        constraints, node_power = wheel_power_constraints(v, n_nodes, self.nu, handles)
-        if self.power_max_W is not None:
-            power_max = cp.Parameter(nonneg=True, name="power_max_W")
-            constraints.append(node_power <= power_max)                            # (3.27)
-            handles["power_max"] = power_max
-        if self.energy_max_J is not None:
-            weights = np.full(n_nodes, 1.0 / (n_nodes - 1))
-            weights[[0, -1]] *= 0.5
-            mean_power = weights @ node_power                                     # ∫_0^1 P dτ
-            tf_ref = cp.Parameter(nonneg=True, name="energy_tf_ref_s")
-            mean_ref = cp.Parameter(nonneg=True, name="energy_mean_power_ref_W")
-            product_ref = cp.Parameter(nonneg=True, name="energy_ref_J")
-            energy = tf_ref * mean_power + mean_ref * v.tf_physical() - product_ref
-            energy_max = cp.Parameter(nonneg=True, name="energy_max_J")
-            constraints.append(energy <= energy_max)                              # (3.28)
-            handles.update(energy_max=energy_max, tf_ref=tf_ref, mean_ref=mean_ref,
-                           product_ref=product_ref, weights=weights)
-        return constraints
-
-    def update(self, handles, reference: Reference) -> None:
-        x0 = np.zeros(self.nx)
-        x0[3] = 1.0
-        handles["x_initial"].value = self.scaling.scale_x(x0)
-        # Vector part of q_e = q_final^+ ⊗ q(t_f) (2.65), linear in q(t_f).
-        handles["terminal_map"].value = quat_left_matrix(quat_conjugate(self.q_final))[:3, :]
-        handles["tf_min"].value = _TF_MIN_FRACTION * self.t_f_guess_s / self.scaling.time_scale_s
-        if "coef_rho" in handles:
-            j_r = self.vehicle.rotor_inertia_kg_m2
-            update_wheel_power(handles, reference, self.scaling, j_r)
-        if "power_max" in handles:
-            handles["power_max"].value = self.power_max_W
-        if "tf_ref" in handles:
-            handles["energy_max"].value = self.energy_max_J
-            rho, tau = reference.x[:, RHO_START:], reference.u
-            mean_ref = float(handles["weights"] @ adcs_power_W(rho, tau, j_r))
-            handles["tf_ref"].value = reference.t_f
-            handles["mean_ref"].value = mean_ref
-            handles["product_ref"].value = reference.t_f * mean_ref
-
-    def initial_guess(self) -> Guess:
-        s = np.linspace(0.0, 1.0, self.nodes)
-        x = np.zeros((self.nodes, self.nx))
-        x[:, 0:4] = slerp(np.array([0.0, 0.0, 0.0, 1.0]), self.q_final, s)
-        return Guess(x, np.zeros((self.nodes, self.nu)), self.t_f_guess_s)
-
-    def defect(self, x_prop: np.ndarray, x_plan: np.ndarray) -> np.ndarray:
-        """Quaternion error norm ||q_plan^+ ⊗ q_prop - q_I||_2 at each node (as (3.25)) [-]."""
-        q_e = error_quaternion(x_plan[:, 0:4], x_prop[:, 0:4])
-        q_e = np.where(q_e[:, 3:4] < 0, -q_e, q_e)
-        return np.linalg.norm(q_e - np.array([0.0, 0.0, 0.0, 1.0]), axis=1)
+    axis = np.asarray(axis, dtype=np.float64)
+    norm = np.linalg.norm(axis) if axis.shape == (3,) else 0.0
+    if not (np.isfinite(norm) and norm > 0):
+        raise ValueError(f"axis must be a nonzero finite 3-vector, got {axis.tolist()}")
+    angle_deg = float(angle_deg)
+    if not math.isfinite(angle_deg):
+        raise ValueError(f"angle_deg must be finite, got {angle_deg!r}")
+    if abs(angle_deg) > 360.0:
+        raise ValueError(f"angle_deg must lie in [-360, 360] (one turn; the OCP is between "
+                         f"attitudes, so turns cannot be flown), got {angle_deg!r}")
+    reduced = math.remainder(angle_deg, 360.0)  # exact, in [-180, 180]
+    if reduced == 0.0:
+        raise ValueError(f"angle_deg {angle_deg!r} is a multiple of 360 deg: the target is the "
+                         f"initial attitude, there is nothing to slew")
+    axis = axis / norm
+    if reduced < 0.0:
+        axis, reduced = -axis, -reduced
+    if reduced < MIN_ANGLE_DEG:
+        raise ValueError(f"angle_deg {angle_deg!r} is {reduced:.3g} deg from the initial "
+                         f"attitude, below the {MIN_ANGLE_DEG:g} deg floor (double-precision "
+                         f"quaternions resolve no smaller slew reliably)")
+    return axis, reduced
 
 
 @dataclass
@@ -403,13 +148,25 @@ class SlewResult(SCPResultView):
     """A solved min-time slew: the engine's ``SCPResult`` and slew metrics.
 
     Attributes:
-        scp: the ``SCPResult`` (status, history, trajectory t [s], x, u [SI]).
-        axis: unit Euler axis (3,) [-]; angle_deg: slew angle solved, in (-180, 180] [deg].
+        scp: the ``SCPResult`` (status and message as described in the module docstring,
+            history, trajectory t [s], x, u [SI]).
+        axis: unit Euler axis (3,) solved about [-]; angle_deg: slew angle, in (0, 180] [deg]
+            (``normalize_slew``).
         final_time_s: t_f [s].
-        energy_J: ADCS energy (B.39), trapezoid over the nodes, J_r from the vehicle [J].
-        peak_power_W: largest node value of the ADCS power (B.38) [W].
-        eigenaxis_time_s: the fastest eigenaxis manoeuvre's time, the t_f guess [s]; an
-            upper bound on the minimum time.
+        energy_J: ADCS energy (B.39) of the FOH torques in continuous time [J].
+        peak_power_W: largest ADCS power (B.38) in continuous time [W].
+        peak_rate_rad_s, peak_momentum_Nms: largest ||ω||_2 [rad/s] and |ρ_i| [N m s] in
+            continuous time.
+        energy_nodes_J, peak_power_nodes_W: the same from the node values (trapezoid rule,
+            node maximum), as the thesis evaluates them [J], [W].
+        bounds_hold_between_nodes: every bound holds in continuous time (to
+            ``BOUND_TOLERANCE``); None without a trajectory.
+        bound_excess: bound name -> relative excess of its continuous-time peak (only the
+            violated ones).
+        relative_defect: ``max_defect`` / sin(θ/2) [-].
+        eigenaxis_time_s: the fastest eigenaxis manoeuvre's time [s]; an upper bound on the
+            minimum time without power or energy bounds.
+        time_estimate_s: t̂, the t_f guess and time scale [s].
     """
 
     scp: SCPResult
@@ -419,14 +176,14 @@ class SlewResult(SCPResultView):
     energy_J: float
     peak_power_W: float
     eigenaxis_time_s: float
-
-
-
-#: Trust-region weights w_tr re-tried, in order, when PTR stops at N_max with Table 3.3's
-#: w_tr = 0.1. On some large non-principal slews the iterates settle into a 2-cycle
-#: (J_tr stuck near 3e-2, defects up to 2e-2) that a stiffer trust region breaks: on 40
-#: random instances 35 converged with 0.1 alone, all 40 with these retries.
-TRUST_REGION_RETRIES: tuple[float, ...] = (1.0, 10.0)
+    time_estimate_s: float = math.nan
+    peak_rate_rad_s: float = math.nan
+    peak_momentum_Nms: float = math.nan
+    energy_nodes_J: float = math.nan
+    peak_power_nodes_W: float = math.nan
+    relative_defect: float = math.nan
+    bounds_hold_between_nodes: bool | None = None
+    bound_excess: dict = dataclasses.field(default_factory=dict)
 
 
 def _combine(first: SCPResult, retry: SCPResult, w_tr: float) -> SCPResult:
@@ -442,6 +199,38 @@ def _combine(first: SCPResult, retry: SCPResult, w_tr: float) -> SCPResult:
     )
 
 
+def _bound_excess(profile: ContinuousProfile, vehicle: AgileImager, omega_max_rad_s,
+                  power_max_W, energy_max_J) -> dict:
+    pairs = {"momentum": (profile.peak_momentum_Nms, vehicle.wheel_momentum_max_Nms),
+             "rate": (profile.peak_rate_rad_s, omega_max_rad_s),
+             "power": (profile.peak_power_W, power_max_W),
+             "energy": (profile.energy_J, energy_max_J)}
+    return {name: value / bound - 1.0 for name, (value, bound) in pairs.items()
+            if bound is not None and value > bound * (1.0 + BOUND_TOLERANCE)}
+
+
+def _judge(scp: SCPResult, problem: MinTimeSlewProblem, relative_defect: float,
+           excess: dict) -> SCPResult:
+    """Downgrade a PTR convergence that the plan itself does not bear out."""
+    if not scp.converged:
+        return scp
+    floor = TF_MIN_FRACTION * problem.t_f_guess_s
+    if scp.t_f <= floor * (1.0 + 1e-6):
+        status, why = "tf_at_floor", f"t_f = {scp.t_f:.6g} s is held at its floor {floor:.6g} s"
+    elif not relative_defect <= DEFECT_TOLERANCE:
+        status, why = "defect_above_tolerance", (
+            f"open-loop defect {relative_defect:.2e} of the rotation exceeds "
+            f"{DEFECT_TOLERANCE:g}")
+    elif excess:
+        status, why = "converged_at_nodes", "bounds hold at the nodes only: " + ", ".join(
+            f"{name} exceeds its bound by {100 * e:.3g} % between nodes"
+            for name, e in excess.items())
+    else:
+        return scp
+    return dataclasses.replace(scp, status=status, converged=False,
+                               message=f"PTR {scp.message}, but {why}")
+
+
 def solve_min_time_slew(
     axis,
     angle_deg: float,
@@ -454,60 +243,66 @@ def solve_min_time_slew(
     settings: PTRSettings | None = None,
     solver: str | None = None,
     trust_region_retries: tuple[float, ...] = TRUST_REGION_RETRIES,
+    continuous_bounds: bool = True,
 ) -> SlewResult:
     """Solve the rest-to-rest Minimum-Time Slew OCP from the identity to (axis, angle).
 
     Args:
         axis: Euler axis (3,), any nonzero length [-].
-        angle_deg: rotation angle, nonzero [deg]; wrapped into (-180, 180] (the same
-            rotation), so the shorter way round is solved.
+        angle_deg: rotation angle in [-360, 360] [deg]; reduced to (0, 180] about ±axis
+            (``normalize_slew``), so the shorter way round is solved.
         vehicle: gyrostat; default ``AgileImager()`` (Table 3.1).
         nodes: K, >= 3.
         omega_max_rad_s: optional slew-rate bound (3.8) [rad/s].
         power_max_W: optional ADCS power bound (3.27) [W].
         energy_max_J: optional ADCS energy bound (3.28) [J].
-        settings: ``PTRSettings``; default Table 3.3.
+        settings: ``PTRSettings``; default ``SLEW_SETTINGS``.
         solver: "QOCO" or "CLARABEL"; overrides ``settings.solver`` when given.
         trust_region_retries: w_tr values to re-solve with, in order, while the result
             stopped at N_max (``TRUST_REGION_RETRIES``); ``()`` for a single attempt.
             Iterations and times of all attempts are summed in the result.
+        continuous_bounds: impose the bounds between the nodes (default) or, as the thesis,
+            at the nodes only; either way they are checked in continuous time.
 
     Returns:
         A ``SlewResult``; check ``converged`` / ``status``.
 
     Raises:
-        ValueError: for a zero or non-finite axis, a non-finite angle, or nodes < 3.
+        ValueError: for a bad axis or angle (``normalize_slew``) or nodes < 3.
     """
     vehicle = vehicle or AgileImager()
-    axis = np.asarray(axis, dtype=np.float64)
-    norm = np.linalg.norm(axis) if axis.shape == (3,) else 0.0
-    if not (np.isfinite(norm) and norm > 0):
-        raise ValueError(f"solve_min_time_slew: axis must be a nonzero finite 3-vector, "
-                         f"got {axis.tolist()}")
-    if not (np.isfinite(angle_deg) and angle_deg != 0):
-        raise ValueError(f"solve_min_time_slew: angle_deg must be finite and nonzero, "
-                         f"got {angle_deg!r}")
-    axis = axis / norm
-    settings = settings or PTRSettings()
+    try:
+        axis, reduced_deg = normalize_slew(axis, angle_deg)
+    except ValueError as exc:
+        raise ValueError(f"solve_min_time_slew: {exc}") from None
+    settings = settings or SLEW_SETTINGS
     if solver is not None:
         settings = dataclasses.replace(settings, solver=solver)
-    wrapped_deg = 180.0 - (180.0 - float(angle_deg)) % 360.0
-    if wrapped_deg == 0.0:
-        raise ValueError(f"solve_min_time_slew: angle_deg {angle_deg!r} is a full turn (no slew)")
-    angle_rad = np.deg2rad(wrapped_deg)
-    t_guess = eigenaxis_time_s(vehicle, axis, angle_rad, omega_max_rad_s)
+    angle_rad = math.radians(reduced_deg)
     problem = MinTimeSlewProblem(vehicle, axis_angle_to_quat(axis, angle_rad), nodes,
-                                 omega_max_rad_s, t_guess, power_max_W=power_max_W,
-                                 energy_max_J=energy_max_J)
+                                 omega_max_rad_s, power_max_W=power_max_W,
+                                 energy_max_J=energy_max_J, continuous_bounds=continuous_bounds)
     result = solve_ptr(problem, settings)
     for w_tr in trust_region_retries:
         if result.status != "max_iterations":
             break
         retry = solve_ptr(problem, dataclasses.replace(settings, w_tr=float(w_tr)))
         result = _combine(result, retry, float(w_tr))
-    energy = peak = float("nan")
-    if result.x is not None:
-        rho, tau = result.x[:, RHO_START:], result.u
-        energy = float(adcs_energy_J(result.t, rho, tau, vehicle.rotor_inertia_kg_m2))
-        peak = float(np.max(adcs_power_W(rho, tau, vehicle.rotor_inertia_kg_m2)))
-    return SlewResult(result, axis, wrapped_deg, result.t_f, energy, peak, t_guess)
+    slew = SlewResult(result, axis, reduced_deg, result.t_f, math.nan, math.nan,
+                      eigenaxis_time_s(vehicle, axis, angle_rad, omega_max_rad_s),
+                      problem.t_f_guess_s)
+    if result.x is None:
+        return slew
+    rho, tau, j_r = result.x[:, RHO_START:], result.u, vehicle.rotor_inertia_kg_m2
+    profile = continuous_profile(result.t_f, tau, vehicle)
+    excess = _bound_excess(profile, vehicle, omega_max_rad_s, power_max_W, energy_max_J)
+    relative_defect = result.max_defect / math.sin(angle_rad / 2.0)
+    slew.scp = _judge(result, problem, relative_defect, excess)
+    slew.energy_J, slew.peak_power_W = profile.energy_J, profile.peak_power_W
+    slew.peak_rate_rad_s, slew.peak_momentum_Nms = (profile.peak_rate_rad_s,
+                                                    profile.peak_momentum_Nms)
+    slew.energy_nodes_J = float(adcs_energy_J(result.t, rho, tau, j_r))
+    slew.peak_power_nodes_W = float(np.max(adcs_power_W(rho, tau, j_r)))
+    slew.relative_defect = float(relative_defect)
+    slew.bounds_hold_between_nodes, slew.bound_excess = not excess, excess
+    return slew
