@@ -18,16 +18,14 @@ enter a fit.
 from __future__ import annotations
 
 import io
-import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.jsonio import atomic_write, dumps
 from baselines.slew_grid import PRINCIPAL_AXES, group_rows_by_axis
 
 __all__ = [
@@ -158,25 +156,6 @@ def fit_slew_models(rows: Sequence[Mapping], *, min_angle_deg: float = 1.0
             for label, group in group_rows_by_axis(rows)}
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write via a temporary file in the same directory and rename: never half a file."""
-    handle = tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.",
-                                         suffix=".tmp", delete=False)
-    try:
-        with handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(handle.name, path)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
-
-
-def _finite_or_none(value):
-    return value if not (isinstance(value, float) and not math.isfinite(value)) else None
-
-
 def _fits_json(fits: Mapping[str, SlewModelFit], min_angle_deg: float) -> bytes:
     record = {
         "model": "T = a * theta**b [s], E = c * theta + d [J], theta [rad]",
@@ -185,10 +164,9 @@ def _fits_json(fits: Mapping[str, SlewModelFit], min_angle_deg: float) -> bytes:
         "units": {"a_s": "s rad^-b", "b": "-", "c_J_per_rad": "J/rad", "d_J": "J"},
         "thesis_table_3_4": {axis: dict(zip(("a_s", "b", "c_J_per_rad", "d_J"), values))
                              for axis, values in THESIS_TABLE_3_4.items()},
-        "axes": {label: {key: _finite_or_none(value) for key, value in asdict(fit).items()}
-                 for label, fit in fits.items()},
+        "axes": {label: asdict(fit) for label, fit in fits.items()},
     }
-    return (json.dumps(record, indent=2, allow_nan=False) + "\n").encode("utf-8")
+    return (dumps(record, indent=2) + "\n").encode("utf-8")
 
 
 def _number(value: float, digits: int = 4) -> str:
@@ -305,6 +283,6 @@ def write_fit_outputs(rows: Sequence[Mapping], out_dir, *, min_angle_deg: float 
     }
     written = {}
     for key, (name, data) in outputs.items():
-        _atomic_write_bytes(out_dir / name, data)
+        atomic_write(out_dir / name, data)
         written[key] = out_dir / name
     return written

@@ -17,7 +17,13 @@ A solve function has the signature ``solve_fn(axis, angle_deg, *, nodes) -> resu
 function so that it pickles into spawned worker processes. The default,
 :func:`scp_min_time_solve`, calls ``baselines.scp.slew.solve_min_time_slew``, which caches its
 compiled convex subproblem per process; worker processes live for the whole run, so that
-cache is reused by every instance a worker receives.
+cache is reused by every instance a worker receives; a killed run leaves no worker behind
+(``baselines.slew_pool``).
+
+Exit codes of the subcommand: 0 every instance converged; 1 some did not (or raised, or a
+worker died), one stderr line, the rows on disk; 2 a usage error (bad option, unusable output
+path, a size the machine cannot hold) before any instance is solved; 130 / 143 after SIGINT /
+SIGTERM, the finished rows on disk (rerun with ``--resume``).
 """
 
 from __future__ import annotations
@@ -26,19 +32,17 @@ import argparse
 import contextlib
 import csv
 import io
-import itertools
-import math
-import multiprocessing
 import os
+import signal
 import sys
-import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, ProcessPoolExecutor, wait
+from concurrent.futures import BrokenExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.errors import UsageError
 from baselines.slew_grid import (
     PRINCIPAL_AXES,
     SlewInstance,
@@ -47,6 +51,7 @@ from baselines.slew_grid import (
     principal_axis_grid,
     slew_grid,
 )
+from baselines.slew_pool import handle_termination, solved_chunks
 
 __all__ = [
     "COLUMNS",
@@ -116,84 +121,6 @@ def scp_min_time_solve(axis, angle_deg: float, *, nodes: int):
     return {"final_time_s": result.final_time_s, "energy_J": result.energy_J,
             "converged": result.converged, "status": result.status, "iterations": iterations,
             "solve_time_s": getattr(result, "solve_time_s", None)}
-
-
-_MISSING = object()
-
-
-def _result_field(result, name: str, default=_MISSING):
-    value = result.get(name, default) if isinstance(result, Mapping) else getattr(
-        result, name, default)
-    if value is _MISSING:
-        raise AttributeError(f"solve result has no {name!r}")
-    return value
-
-
-def _one_line(text: str) -> str:
-    # One CSV record per physical line keeps truncated-file recovery to "drop the last line".
-    return " ".join(str(text).split())
-
-
-def _row(instance: SlewInstance, **values) -> dict:
-    x, y, z = instance.axis
-    return {"instance_id": instance.instance_id, "axis_x": x, "axis_y": y, "axis_z": z,
-            "angle_deg": instance.angle_deg, **values}
-
-
-def _solve_chunk(solve_fn: SolveFn | None, chunk: Sequence[SlewInstance], nodes: int):
-    """Worker body: solve each instance; an exception becomes an unconverged "error" row."""
-    solve = solve_fn if solve_fn is not None else scp_min_time_solve
-    rows = []
-    for instance in chunk:
-        start = time.perf_counter()
-        try:
-            result = solve(np.array(instance.axis), instance.angle_deg, nodes=nodes)
-            elapsed = time.perf_counter() - start
-            solve_time = _result_field(result, "solve_time_s", None)
-            rows.append(_row(
-                instance,
-                final_time_s=float(_result_field(result, "final_time_s")),
-                energy_J=float(_result_field(result, "energy_J")),
-                converged=bool(_result_field(result, "converged")),
-                status=_one_line(_result_field(result, "status", "")),
-                iterations=int(_result_field(result, "iterations")),
-                solve_time_s=float(elapsed if solve_time is None else solve_time),
-            ))
-        except Exception as exc:  # one bad instance must not end an 8800-instance run
-            rows.append(_row(
-                instance, final_time_s=math.nan, energy_J=math.nan, converged=False,
-                status=_one_line(f"error: {type(exc).__name__}: {exc}"), iterations=0,
-                solve_time_s=time.perf_counter() - start,
-            ))
-    return rows
-
-
-def _iter_solved_chunks(instances, *, workers: int, nodes: int, solve_fn, chunk_size: int):
-    """Yield lists of rows as chunks finish; at most 2 chunks per worker are in flight."""
-    chunks = [instances[i:i + chunk_size] for i in range(0, len(instances), chunk_size)]
-    workers = min(workers, len(chunks))
-    if workers <= 1:
-        for chunk in chunks:
-            yield _solve_chunk(solve_fn, chunk, nodes)
-        return
-    # Spawn: no forked copies of the parent's solver/BLAS threads, same behaviour on all OSes.
-    # The bounded window keeps Ctrl-C and shutdown prompt (pending work is never queued up).
-    executor = ProcessPoolExecutor(max_workers=workers,
-                                   mp_context=multiprocessing.get_context("spawn"))
-    queue = iter(chunks)
-    try:
-        pending = {executor.submit(_solve_chunk, solve_fn, chunk, nodes)
-                   for chunk in itertools.islice(queue, 2 * workers)}
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                rows = future.result()
-                next_chunk = next(queue, None)
-                if next_chunk is not None:
-                    pending.add(executor.submit(_solve_chunk, solve_fn, next_chunk, nodes))
-                yield rows
-    finally:
-        executor.shutdown(wait=True, cancel_futures=True)
 
 
 def _format_line(row: Mapping) -> str:
@@ -343,8 +270,9 @@ def run_slew_instances(
     todo = [inst for inst in instances if inst.instance_id not in done_ids]
     n_solved = n_not_converged = n_errors = 0
     try:
-        chunks = _iter_solved_chunks(todo, workers=workers, nodes=nodes, solve_fn=solve_fn,
-                                     chunk_size=chunk_size)
+        solve = solve_fn if solve_fn is not None else scp_min_time_solve
+        chunks = solved_chunks(todo, workers=workers, nodes=nodes, solve=solve,
+                               chunk_size=chunk_size)
         with _progress_bar(len(todo), progress) as bar, contextlib.closing(chunks):
             for rows in chunks:
                 handle.write("".join(_format_line(row) for row in rows))
@@ -391,8 +319,9 @@ def principal_axis_rows(n_angles: int, *, nodes: int = 30, solve_fn: SolveFn | N
         return read_slew_csv(out_csv)
     _check_run_options(workers, nodes)
     order = {inst.instance_id: i for i, inst in enumerate(instances)}
-    rows = [row for chunk in _iter_solved_chunks(instances, workers=workers, nodes=nodes,
-                                                 solve_fn=solve_fn, chunk_size=1)
+    solve = solve_fn if solve_fn is not None else scp_min_time_solve
+    rows = [row for chunk in solved_chunks(instances, workers=workers, nodes=nodes,
+                                           solve=solve, chunk_size=1)
             for row in chunk]
     return sorted(rows, key=lambda row: order[row["instance_id"]])
 
@@ -428,65 +357,71 @@ def add_slew_table_arguments(parser: argparse.ArgumentParser) -> argparse.Argume
     return parser
 
 
-def _require_writable_dir(directory: Path, what: str) -> None:
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"cannot create {what} directory {directory}: "
-                         f"{exc.strerror or exc}") from None
-    if not os.access(directory, os.W_OK | os.X_OK):
-        raise ValueError(f"{what} directory {directory} is not writable")
-
-
 def _validate_command(args: argparse.Namespace) -> None:
+    """Every usage check, before any instance is solved (``UsageError``, one line)."""
+    from baselines.common.preflight import check_memory, check_output_dir, check_output_file
+    from baselines.scp.slew import compile_memory_bytes
+
     for flag, value, minimum in (("--axes", args.axes, 1), ("--angles", args.angles, 1),
                                  ("--workers", args.workers, 1), ("--nodes", args.nodes, 3)):
         if value < minimum:
-            raise ValueError(f"{flag} must be >= {minimum}, got {value}")
+            raise UsageError(f"{flag} must be >= {minimum}, got {value}")
     if args.resume and args.force:
-        raise ValueError("--resume and --force are mutually exclusive")
-    out = Path(args.out)
-    if out.is_dir():
-        raise ValueError(f"--out {out} is a directory, expected a CSV file path")
-    _require_writable_dir(out.parent, "--out")
-    if out.exists() and not os.access(out, os.W_OK):
-        raise ValueError(f"--out {out} is not writable")
+        raise UsageError("--resume and --force are mutually exclusive")
+    out = check_output_file(args.out, "--out")
+    if out.exists() and out.stat().st_size > 0 and not (args.resume or args.force):
+        raise UsageError(f"--out {out} already exists; pass --resume to continue it or "
+                         f"--force to overwrite it")
     if args.fit:
-        if Path(args.fit_dir).exists() and not Path(args.fit_dir).is_dir():
-            raise ValueError(f"--fit-dir {args.fit_dir} is a file, expected a directory")
-        _require_writable_dir(Path(args.fit_dir), "--fit-dir")
+        check_output_dir(args.fit_dir, "--fit-dir")
+    workers = min(args.workers, args.axes * args.angles)
+    check_memory(workers * compile_memory_bytes(args.nodes),
+                 f"--nodes {args.nodes} with --workers {workers}: compiling the convex "
+                 f"subproblem in each worker")
 
 
 def run_slew_table_command(args: argparse.Namespace) -> int:
     """Run the slew-table subcommand from parsed :func:`add_slew_table_arguments` options.
 
     Raises:
-        ValueError: a one-line message for a bad option or output path (exit status 2);
-            nothing is solved in that case.
+        UsageError: a one-line message for a bad option, output path or size (exit 2);
+            nothing is solved or written in that case.
 
     Returns:
-        0 on success; 1 if any instance raised inside the solver (its row says why) or a
-        worker process died; 130 on Ctrl-C. Finished rows are on disk in every case.
+        0 if every instance of the file converged; 1 if some did not, raised inside the
+        solver (its row says why) or a worker process died; 130 / 143 after SIGINT /
+        SIGTERM. Finished rows are on disk in every case.
     """
     _validate_command(args)
     out = Path(args.out)
     try:
-        summary = run_slew_table(out, args.axes, args.angles, args.workers, args.resume,
-                                 force=args.force, nodes=args.nodes,
-                                 include_principal_axes=args.principal_axes)
+        with handle_termination():
+            summary = run_slew_table(out, args.axes, args.angles, args.workers, args.resume,
+                                     force=args.force, nodes=args.nodes,
+                                     include_principal_axes=args.principal_axes)
+    except ValueError as exc:  # the file on disk is not a table of this grid
+        raise UsageError(f"--out: {exc}") from None
     except BrokenExecutor as exc:
-        print(f"error: a worker process died ({exc}); finished rows are in {out}, rerun "
-              f"with --resume", file=sys.stderr)
+        print(f"sc-baselines: slew-table: error: a worker process died ({exc}); finished "
+              f"rows are in {out}, rerun with --resume", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"interrupted; finished rows are in {out}, rerun with --resume", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"sc-baselines: slew-table: interrupted by {signal.Signals(signum).name}; "
+              f"finished rows are in {out}, rerun with --resume", file=sys.stderr)
+        return 128 + signum
+    rows = read_slew_csv(out)
+    failed = sum(not row["converged"] for row in rows)
     print(f"slew table {out}: {summary.n_solved} solved, {summary.n_skipped} already done, "
           f"{summary.n_not_converged} not converged ({summary.n_errors} errors), "
           f"{summary.n_instances} instances")
     if args.fit:
         from baselines.slew_model import write_fit_outputs
 
-        for path in write_fit_outputs(read_slew_csv(out), Path(args.fit_dir)).values():
+        for path in write_fit_outputs(rows, Path(args.fit_dir)).values():
             print(f"wrote {path}")
-    return 1 if summary.n_errors else 0
+    if failed:
+        print(f"sc-baselines: slew-table: {failed} of {len(rows)} instances in {out} did not "
+              f"converge (status column)", file=sys.stderr)
+        return 1
+    return 0

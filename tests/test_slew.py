@@ -3,11 +3,15 @@ axes, constraints, regularisation and solver agreement."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from baselines.scp.engine import PTRSettings, solve_ptr
+from baselines.scp.engine import solve_ptr
 from baselines.scp.slew import (
+    BOUND_TOLERANCE,
+    SLEW_SETTINGS,
     MinTimeSlewProblem,
     eigenaxis_time_s,
     principal_axis_min_time_s,
@@ -42,7 +46,7 @@ def test_fast_right_hand_sides_equal_gyrostat_rhs_and_jacobians(seed):
     """The problem's own kernels (single-state float ``defect_dynamics`` and the batched
     ``dynamics`` / ``jacobians`` used by the discretisation) equal the reference kernels."""
     rng = np.random.default_rng(seed)
-    problem = MinTimeSlewProblem(VEHICLE, np.array([0.0, 0.0, 0.0, 1.0]))
+    problem = MinTimeSlewProblem(VEHICLE, axis_angle_to_quat(np.ones(3), 1.0))
     x, u = _random_states(rng, 200)
     reference = gyrostat_rhs(x, u, VEHICLE)
     single = np.stack([problem.defect_dynamics(xk, uk) for xk, uk in zip(x, u)])
@@ -87,12 +91,14 @@ def test_eigenaxis_time_equals_closed_form_about_principal_axes(axis_index):
 @pytest.mark.parametrize("axis_index", [0, 1, 2])
 def test_principal_axis_slew_matches_closed_form(axis_index, angle_deg):
     """K = 30 leaves a node-spacing bias of +0.02 % (the bang-bang switch falls inside an FOH
-    interval); z at 170° is momentum-limited (bang-coast-bang)."""
+    interval); z at 170° is momentum-limited (bang-coast-bang), +0.1 % with the momentum
+    bound held between the nodes. The plan's torques are feasible in continuous time, so it
+    cannot beat the optimum."""
     result = solve_min_time_slew(np.eye(3)[axis_index], angle_deg, nodes=30)
     assert result.converged, result.scp.message
     exact = principal_axis_min_time_s(VEHICLE, axis_index, np.deg2rad(angle_deg))
-    assert abs(result.final_time_s / exact - 1.0) < 5e-3
-    assert result.scp.max_defect < 1e-6
+    assert -1e-6 < result.final_time_s / exact - 1.0 < 2e-3
+    assert result.relative_defect < 1e-4 and result.bounds_hold_between_nodes
 
 
 def _check_slew_solution(result, axis, angle_deg):
@@ -127,12 +133,12 @@ def test_non_principal_60_degree_slews(axis):
 
 def test_control_regularisation_changes_final_time_by_less_than_0p1_percent():
     axis, angle = np.ones(3) / np.sqrt(3), np.deg2rad(60.0)
-    guess = eigenaxis_time_s(VEHICLE, axis, angle)
+    settings = dataclasses.replace(SLEW_SETTINGS, max_iterations=40, compute_defect=False)
     times = []
     for weight in (0.0, 1e-3):
         problem = MinTimeSlewProblem(VEHICLE, axis_angle_to_quat(axis, angle), 30,
-                                     t_f_guess_s=guess, control_weight_s=weight)
-        result = solve_ptr(problem, PTRSettings(max_iterations=40, compute_defect=False))
+                                     control_weight_s=weight)
+        result = solve_ptr(problem, settings)
         assert result.converged, result.message
         times.append(result.t_f)
     assert abs(times[1] / times[0] - 1) < 1e-3
@@ -162,29 +168,34 @@ def test_clarabel_agrees_with_qoco():
 @pytest.mark.parametrize("kwargs", [dict(axis=[0, 0, 0], angle_deg=30.0),
                                     dict(axis=[1, 0, 0], angle_deg=float("nan")),
                                     dict(axis=[1, 0, 0], angle_deg=0.0),
+                                    dict(axis=[1, 0, 0], angle_deg=360.0),
+                                    dict(axis=[1, 0, 0], angle_deg=-720.0),
+                                    dict(axis=[1, 0, 0], angle_deg=1e9),
+                                    dict(axis=[1, 0, 0], angle_deg=1e-13),
                                     dict(axis=[1, 0, 0], angle_deg=30.0, nodes=2)])
 def test_bad_inputs_raise_value_error(kwargs):
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"solve_min_time_slew|nodes"):
         solve_min_time_slew(**kwargs)
 
 
 @pytest.mark.parametrize("bounds", [dict(power_max_W=4.0), dict(energy_max_J=60.0),
                                     dict(power_max_W=7.0, energy_max_J=80.0)],
                          ids=["power", "energy", "both"])
-def test_power_and_energy_bounds(bounds):
-    """(3.27)-(3.28): the unconstrained 60° slew peaks at 9.99 W and uses 109 J."""
+def test_power_and_energy_bounds_hold_in_continuous_time(bounds):
+    """(3.27)-(3.28): the unconstrained 60° slew peaks at 9.9 W and uses 105 J; with the
+    bounds the FOH torques keep them at every instant (Bernstein control points), up to the
+    last trust-region step (``BOUND_TOLERANCE``)."""
     axis = np.ones(3) / np.sqrt(3)
     free = solve_min_time_slew(axis, 60.0)
     bounded = solve_min_time_slew(axis, 60.0, **bounds)
-    assert bounded.converged, bounded.scp.message
-    assert bounded.scp.max_defect < 1e-4
-    # Bounds hold at the nodes up to the last (converged, non-zero) trust-region step.
+    assert bounded.converged and bounded.bounds_hold_between_nodes, bounded.scp.message
+    assert bounded.relative_defect < 1e-4
     if "power_max_W" in bounds:
         assert free.peak_power_W > bounds["power_max_W"]
-        assert bounded.peak_power_W <= bounds["power_max_W"] * 1.01
+        assert bounded.peak_power_W <= bounds["power_max_W"] * (1 + BOUND_TOLERANCE)
     if "energy_max_J" in bounds:
         assert free.energy_J > bounds["energy_max_J"]
-        assert bounded.energy_J <= bounds["energy_max_J"] * 1.01
+        assert bounded.energy_J <= bounds["energy_max_J"] * (1 + BOUND_TOLERANCE)
     assert bounded.final_time_s > free.final_time_s
 
 
@@ -201,15 +212,12 @@ def test_half_turn_converges(axis):
     assert result.final_time_s <= eigenaxis_time_s(VEHICLE, axis, np.pi) * 1.001
 
 
-def test_trust_region_retry_breaks_the_two_cycle_of_a_large_non_principal_slew():
-    # Slew-v0's seed-9 target: with Table 3.3's w_tr = 0.1 alone, PTR alternates between two
-    # iterates until N_max and the last one is not dynamically feasible.
+def test_large_non_principal_slew_that_two_cycled_converges_in_one_attempt():
+    # Slew-v0's seed-9 target: in the thesis' units with w_tr = 0.1, PTR alternated between
+    # two iterates until N_max; in the instance's own units one attempt converges.
     axis, angle = (-0.43242071, 0.13080281, -0.89213393), 139.95613492563217
     single = solve_min_time_slew(axis, angle, trust_region_retries=())
-    assert single.status == "max_iterations" and single.max_defect > 1e-4
-    retried = solve_min_time_slew(axis, angle)
-    assert retried.converged and retried.max_defect < 1e-4
-    assert retried.iterations > single.iterations  # both attempts are counted
-    assert "re-solved with w_tr" in retried.scp.message
+    assert single.converged and single.iterations <= 20, single.scp.message
+    assert single.relative_defect < 1e-4 and single.bounds_hold_between_nodes
     # A minimum-time slew is never slower than the fastest eigenaxis manoeuvre.
-    assert retried.final_time_s <= retried.eigenaxis_time_s
+    assert single.final_time_s <= single.eigenaxis_time_s

@@ -71,8 +71,8 @@ from sc_envs.dynamics.quaternion import (
 )
 from sc_envs.spacecraft import AgileImager
 
-__all__ = ["CONTROL_REGULARISATION", "TF_MIN_FRACTION", "WHEEL_TRUST_REGION_FACTOR", "MinTimeSlewProblem", "SlewScales",
-           "slew_scales", "slew_time_estimate_s"]
+__all__ = ["CONTROL_REGULARISATION", "TF_MIN_FRACTION", "WHEEL_TRUST_REGION_FACTOR",
+           "MinTimeSlewProblem", "SlewScales", "slew_scales", "slew_time_estimate_s"]
 
 #: Control regularisation weight w_u as a fraction of the instance's time estimate t̂ [-]
 #: (5e-5 t̂ is the 1e-3 s used for a typical 20 s slew).
