@@ -17,6 +17,7 @@ every figure.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.metadata
 import json
 import os
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.scp.engine import PTRSettings, clear_subproblem_cache
-from baselines.scp.slew import solve_min_time_slew
+from baselines.scp.slew import SLEW_SETTINGS, solve_min_time_slew
 
 AXIS = np.ones(3) / np.sqrt(3.0)
 ANGLE_DEG = 60.0
@@ -131,13 +132,15 @@ def run(repeats: int, grid_axes: int = 10, grid_angles: int = 8, workers: int = 
     t0 = time.perf_counter()
     first = solve_min_time_slew(AXIS, ANGLE_DEG, nodes=NODES)
     first_wall = time.perf_counter() - t0
-    series = _series(repeats, {"with": PTRSettings(),
-                               "without": PTRSettings(compute_defect=False)})
+    series = _series(repeats, {"with": SLEW_SETTINGS,
+                               "without": dataclasses.replace(SLEW_SETTINGS,
+                                                              compute_defect=False)})
     full, no_defect = series["with"], series["without"]
     load_after_series = _load()
     throughput = _grid_throughput(grid_axes, grid_angles, workers) if grid_axes > 0 else None
     return {
-        "what": "PTR minimum-time slew, 60 deg about (1,1,1)/sqrt(3), K=30, QOCO, Table 3.3",
+        "what": "PTR minimum-time slew, 60 deg about (1,1,1)/sqrt(3), K=30, QOCO, "
+                "baselines.scp.slew.SLEW_SETTINGS (Table 3.3 but w_tr)",
         "timestamp_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "repeats": repeats,
         "target_s_per_slew": TARGET_S,

@@ -23,6 +23,7 @@ import pytest
 from scipy.spatial.distance import pdist
 
 from baselines import slew_table
+from baselines.common.errors import UsageError
 from baselines.slew_grid import (
     axis_label,
     fibonacci_sphere,
@@ -359,6 +360,32 @@ def test_cli_rejects_unwritable_out(tmp_path):
     for out in (blocker / "t.csv", tmp_path):
         with pytest.raises(ValueError, match="--out"):
             slew_table.run_slew_table_command(_parse("--out", str(out)))
+
+
+def test_cli_refuses_a_size_that_cannot_fit_before_solving(tmp_path, monkeypatch):
+    monkeypatch.setattr(slew_table, "scp_min_time_solve", None)  # a solve would fail
+    out = tmp_path / "t.csv"
+    with pytest.raises(UsageError, match=r"--nodes 100000 with --workers 2.*memory"):
+        slew_table.run_slew_table_command(_parse("--out", str(out), "--nodes", "100000",
+                                                 "--workers", "2"))
+    assert not out.exists()
+
+
+def unconverged_solve(axis, angle_deg, *, nodes):
+    values = fake_values(axis, angle_deg, nodes)
+    if angle_deg > 100.0:
+        values.update(converged=False, status="max_iterations")
+    return values
+
+
+def test_cli_exit_1_names_the_unconverged_count(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(slew_table, "scp_min_time_solve", unconverged_solve)
+    out = tmp_path / "t.csv"
+    assert slew_table.run_slew_table_command(_parse("--axes", "2", "--angles", "4", "--out",
+                                                    str(out))) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "4 of 8 instances" in err[0]
+    assert len(read_slew_csv(out)) == 8
 
 
 def test_cli_runs_grid_principal_axes_and_fit(tmp_path, monkeypatch, capsys):
