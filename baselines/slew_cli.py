@@ -22,7 +22,11 @@ from baselines.common.argtypes import finite_float, int_at_least, positive_float
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import dumps, finite_or_none
 
-__all__ = ["NEGATIVE_NUMBER", "add_solve_slew_arguments", "run_solve_slew"]
+__all__ = ["DEFAULT_MAX_ITERATIONS", "NEGATIVE_NUMBER", "add_solve_slew_arguments", "run_solve_slew"]
+
+#: Default --max-iterations: ``baselines.scp.slew.SLEW_SETTINGS.max_iterations`` (not
+#: imported here, so that parsing the command line does not load the solver).
+DEFAULT_MAX_ITERATIONS = 40
 
 #: Argument strings taken as (negative) values, not options: "-" then a digit or ".digit".
 NEGATIVE_NUMBER = re.compile(r"^-\.?\d")
@@ -62,8 +66,9 @@ def add_solve_slew_arguments(p: argparse.ArgumentParser) -> None:
                    "nodes only; either way they are checked in continuous time")
     p.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"), default="qoco",
                    help="convex solver (default qoco)")
-    p.add_argument("--max-iterations", type=int_at_least(1), default=20, metavar="N",
-                   help="N_max of the PTR algorithm (default 20)")
+    p.add_argument("--max-iterations", type=int_at_least(1), default=DEFAULT_MAX_ITERATIONS,
+                   metavar="N", help=f"N_max of the PTR algorithm (default "
+                   f"{DEFAULT_MAX_ITERATIONS}, baselines.scp.slew.SLEW_SETTINGS)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 

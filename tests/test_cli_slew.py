@@ -39,10 +39,17 @@ def test_json_output_has_the_contract_keys(capsys):
     record = _strict(out)
     assert REQUIRED_KEYS <= set(record)
     assert record["converged"] is True and record["status"] == "converged"
-    assert 1 <= record["iterations"] <= 20
+    assert 1 <= record["iterations"] <= 40
     assert 15.0 < record["final_time_s"] < 25.0  # 18.89 s measured
     assert record["max_defect"] < 1e-4
     assert record["solve_time_s"] > 0 and record["compile_time_s"] >= 0
+
+
+def test_default_iteration_limit_is_the_solver_default():
+    from baselines.scp.slew import SLEW_SETTINGS
+    from baselines.slew_cli import DEFAULT_MAX_ITERATIONS
+
+    assert DEFAULT_MAX_ITERATIONS == SLEW_SETTINGS.max_iterations
 
 
 def test_text_output_names_the_final_time(capsys):

@@ -64,7 +64,6 @@ __all__ = [
     "DEFECT_TOLERANCE",
     "MIN_ANGLE_DEG",
     "SLEW_SETTINGS",
-    "TRUST_REGION_RETRIES",
     "MinTimeSlewProblem",
     "SlewResult",
     "compile_memory_bytes",
@@ -84,18 +83,17 @@ DEFECT_TOLERANCE = 1e-4
 #: constraints are exact at a zero trust-region step; this absorbs the last step).
 BOUND_TOLERANCE = 1e-3
 
-#: PTR settings of the slew: Table 3.3 except w_tr = 0.01. In the instance's own units
-#: (``baselines.scp.slew_problem``) Table 3.3's w_tr = 0.1 lets t_f and the attitude path
-#: creep (t_f still falling 0.1 % an iteration at N_max): on 24 grid instances that stopped at
-#: N_max and 40 that converged with the thesis' units, w_tr = 0.1 converged 8 + 19, w_tr = 0.01
-#: 24 + 40 (median 8 and 7 iterations), w_tr = 0.001 18 of 24 (model error: defects).
-SLEW_SETTINGS = PTRSettings(w_tr=0.01)
-
-#: Trust-region weights w_tr re-tried, in order, when PTR stops at N_max with Table 3.3's
-#: w_tr = 0.1. On some large non-principal slews the iterates settle into a 2-cycle
-#: that a stiffer trust region breaks.
-TRUST_REGION_RETRIES: tuple[float, ...] = (1.0, 10.0)
-
+#: PTR settings of the slew: Table 3.3 except w_tr = 0.003 and N_max = 40. In the instance's
+#: own units (``baselines.scp.slew_problem``) Table 3.3's w_tr = 0.1 lets t_f creep down by
+#: ~1e-3 an iteration while J_tr hovers just above ε_tr (switch points hop one node per
+#: iteration). Measured on 88 grid instances (24 that stopped at N_max in the thesis' units,
+#: 24 that stopped at N_max with w_tr = 0.01, 40 that converged), N_max = 60: w_tr = 0.1
+#: converged 27 of 64 within 20 iterations; 0.01 all, median 24 and up to 45 iterations on
+#: the hard 24, ending up to 2.3 % above the best t_f found (another local minimum); 0.005
+#: all, up to 35; 0.003 all, median 6, up to 24 iterations, within 1.2e-5 of the best t_f;
+#: 0.001 lost 4 of 88 to open-loop defects (steps past the model's validity). N_max = 40
+#: leaves the hardest instance 16 iterations of margin.
+SLEW_SETTINGS = PTRSettings(w_tr=0.003, max_iterations=40)
 
 def compile_memory_bytes(nodes: int, *, bounded: bool = False) -> float:
     """Estimated peak allocation of cvxpy's DPP compile of the slew subproblem [B].
@@ -186,19 +184,6 @@ class SlewResult(SCPResultView):
     bound_excess: dict = dataclasses.field(default_factory=dict)
 
 
-def _combine(first: SCPResult, retry: SCPResult, w_tr: float) -> SCPResult:
-    """The retry's trajectory, with the whole cost of both attempts on the books."""
-    return dataclasses.replace(
-        retry,
-        message=f"{retry.message} (re-solved with w_tr = {w_tr:g} after: {first.message})",
-        iterations=first.iterations + retry.iterations,
-        history=list(first.history) + list(retry.history),
-        compile_s=first.compile_s + retry.compile_s,
-        total_s=first.total_s + retry.total_s,
-        defect_s=first.defect_s + retry.defect_s,
-    )
-
-
 def _bound_excess(profile: ContinuousProfile, vehicle: AgileImager, omega_max_rad_s,
                   power_max_W, energy_max_J) -> dict:
     pairs = {"momentum": (profile.peak_momentum_Nms, vehicle.wheel_momentum_max_Nms),
@@ -242,7 +227,6 @@ def solve_min_time_slew(
     energy_max_J: float | None = None,
     settings: PTRSettings | None = None,
     solver: str | None = None,
-    trust_region_retries: tuple[float, ...] = TRUST_REGION_RETRIES,
     continuous_bounds: bool = True,
 ) -> SlewResult:
     """Solve the rest-to-rest Minimum-Time Slew OCP from the identity to (axis, angle).
@@ -258,9 +242,6 @@ def solve_min_time_slew(
         energy_max_J: optional ADCS energy bound (3.28) [J].
         settings: ``PTRSettings``; default ``SLEW_SETTINGS``.
         solver: "QOCO" or "CLARABEL"; overrides ``settings.solver`` when given.
-        trust_region_retries: w_tr values to re-solve with, in order, while the result
-            stopped at N_max (``TRUST_REGION_RETRIES``); ``()`` for a single attempt.
-            Iterations and times of all attempts are summed in the result.
         continuous_bounds: impose the bounds between the nodes (default) or, as the thesis,
             at the nodes only; either way they are checked in continuous time.
 
@@ -283,11 +264,6 @@ def solve_min_time_slew(
                                  omega_max_rad_s, power_max_W=power_max_W,
                                  energy_max_J=energy_max_J, continuous_bounds=continuous_bounds)
     result = solve_ptr(problem, settings)
-    for w_tr in trust_region_retries:
-        if result.status != "max_iterations":
-            break
-        retry = solve_ptr(problem, dataclasses.replace(settings, w_tr=float(w_tr)))
-        result = _combine(result, retry, float(w_tr))
     slew = SlewResult(result, axis, reduced_deg, result.t_f, math.nan, math.nan,
                       eigenaxis_time_s(vehicle, axis, angle_rad, omega_max_rad_s),
                       problem.t_f_guess_s)
