@@ -98,8 +98,8 @@ def slew_time_estimate_s(vehicle: AgileImager, axis, angle_rad: float, *,
     power or energy bound limits the slew more.
 
     With eigenaxis wheel momenta ρ = A_r^+ J d ω (gain g_2 = ||A_r^+ J d||_2): an energy
-    bound caps the rate, since each wheel spends at least ρ_i,peak² / J_r to spin up and
-    down (B.39), so ω <= sqrt(J_r E_max) / g_2; a power bound gives d||ρ||²/dt <= 2 J_r P_max,
+    bound caps the rate, since each wheel spends at least ρ_i,peak² / (2 J_r) to spin up
+    (B.39), so ω <= sqrt(2 J_r E_max) / g_2; a power bound gives d||ρ||²/dt <= 2 J_r P_max,
     so ω(t) <= sqrt(2 J_r P_max t) / g_2 on the way up (and mirrored down), hence
     θ <= (4/3) c (t/2)^(3/2) with c = sqrt(2 J_r P_max) / g_2. These are estimates for the
     scaling and the initial guess, not bounds on the optimum (which need not be eigenaxis).
@@ -111,7 +111,7 @@ def slew_time_estimate_s(vehicle: AgileImager, axis, angle_rad: float, *,
                                 @ (vehicle.inertia_kg_m2 @ d)))
     rate_cap = omega_max_rad_s
     if energy_max_J is not None:
-        energy_rate = np.sqrt(j_r * energy_max_J) / gain
+        energy_rate = np.sqrt(2.0 * j_r * energy_max_J) / gain
         rate_cap = energy_rate if rate_cap is None else min(rate_cap, energy_rate)
     estimate = eigenaxis_manoeuvre(vehicle, d, theta, rate_cap).time_s
     if power_max_W is not None:
