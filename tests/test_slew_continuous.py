@@ -105,8 +105,8 @@ def test_momentum_bound_holds_between_nodes_on_a_momentum_limited_slew():
 
 
 def test_a_power_bound_the_nodes_cannot_see_is_never_reported_converged():
-    """1e-6 W for a 60 deg slew: node-only, the plan hides 1.3e3 times the bound between
-    nodes at a t_f held to its floor; the report says so instead of "converged"."""
+    """1e-6 W for a 60 deg slew: node-only, the plan hides 600 times the bound between nodes;
+    the report says so instead of "converged"."""
     result = solve_min_time_slew(AXIS_111, 60.0, power_max_W=1e-6, continuous_bounds=False)
     assert not result.converged and result.status != "converged"
     assert result.peak_power_W > 10 * 1e-6  # what the nodes did not show

@@ -3,8 +3,19 @@
 import numpy as np
 import pytest
 
-from baselines.scp.slew import solve_min_time_slew
+from baselines.scp.slew import principal_axis_min_time_s, solve_min_time_slew
+from baselines.scp.slew_continuous import continuous_profile
 from baselines.slew_model import fit_line, fit_power_law
+from sc_envs.spacecraft import AgileImager
+
+
+def _foh_bang_bang_energy_per_rad(nodes: int = 30) -> float:
+    """Continuous-time ADCS energy of the ideal K-node bang-bang plan about x, θ = 1 rad [J]."""
+    vehicle = AgileImager()
+    signs = np.sign(vehicle.actuator_jacobian[0]) * vehicle.wheel_torque_max_Nm
+    tau = np.array([signs if k < nodes // 2 else -signs for k in range(nodes)])
+    return continuous_profile(principal_axis_min_time_s(vehicle, 0, 1.0), tau,
+                              vehicle).energy_J
 
 
 def _sweep(axis, angles_deg):
@@ -22,8 +33,11 @@ def test_x_axis_sweep_reproduces_table_3_4():
     assert a == pytest.approx(14.437, rel=3e-3)
     assert b == pytest.approx(0.500, abs=2e-3)
     c, _ = fit_line(theta, energy)
-    # Analytic bang-bang energy E = tau^2 T^2 / J_r = 75.0 theta J (thesis: 78.03).
-    assert c == pytest.approx(75.0, rel=5e-3)
+    # Instantaneous bang-bang: E = tau^2 T^2 / J_r = 75.0 theta J (thesis: 78.03). The K = 30
+    # FOH plan reverses the torques over one interval, right where the momenta peak, and
+    # its energy in continuous time is that of the ideal node profile, 72.44 theta J.
+    assert c == pytest.approx(_foh_bang_bang_energy_per_rad(), rel=5e-3)
+    assert c < 75.0
 
 
 @pytest.mark.slow
