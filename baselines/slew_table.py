@@ -76,6 +76,10 @@ COLUMNS = (
     "converged", "status", "iterations", "solve_time_s",
 )
 
+#: Memory allowed per grid instance, for the size check before a run [B] (330 B measured
+#: for the instance list; rows read back for the fit take about as much again).
+_BYTES_PER_INSTANCE = 1000
+
 # Tolerance when checking that a resumed file was written for the same grid.
 _GRID_MATCH_ATOL = 1e-9
 
@@ -374,7 +378,11 @@ def _validate_command(args: argparse.Namespace) -> None:
                          f"--force to overwrite it")
     if args.fit:
         check_output_dir(args.fit_dir, "--fit-dir")
-    workers = min(args.workers, args.axes * args.angles)
+    n_instances = args.axes * args.angles + (3 * args.angles if args.principal_axes else 0)
+    # The instance list and the rows read back: 330 B an instance measured, 1 kB allowed.
+    check_memory(_BYTES_PER_INSTANCE * n_instances,
+                 f"--axes {args.axes} --angles {args.angles}: the {n_instances:.3g}-instance grid")
+    workers = min(args.workers, n_instances)
     check_memory(workers * compile_memory_bytes(args.nodes),
                  f"--nodes {args.nodes} with --workers {workers}: compiling the convex "
                  f"subproblem in each worker")
