@@ -22,11 +22,12 @@ from baselines.common.argtypes import finite_float, int_at_least, positive_float
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import dumps, finite_or_none
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "NEGATIVE_NUMBER", "add_solve_slew_arguments", "run_solve_slew"]
+__all__ = ["DEFAULT_MAX_ITERATIONS", "NEGATIVE_NUMBER", "accept_negative_values",
+           "add_solve_slew_arguments", "run_solve_slew"]
 
 #: Default --max-iterations: ``baselines.scp.slew.SLEW_SETTINGS.max_iterations`` (not
 #: imported here, so that parsing the command line does not load the solver).
-DEFAULT_MAX_ITERATIONS = 40
+DEFAULT_MAX_ITERATIONS = 100
 
 #: Argument strings taken as (negative) values, not options: "-" then a digit or ".digit".
 NEGATIVE_NUMBER = re.compile(r"^-\.?\d")
@@ -64,8 +65,9 @@ def add_solve_slew_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bounds", choices=("continuous", "nodes"), default="continuous",
                    help="impose the bounds for all time (default) or, as the thesis, at the "
                    "nodes only; either way they are checked in continuous time")
-    p.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"), default="qoco",
-                   help="convex solver (default qoco)")
+    p.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"), default=None,
+                   help="convex solver (default: qoco, or clarabel with a power or energy "
+                   "bound; the other one is the fallback)")
     p.add_argument("--max-iterations", type=int_at_least(1), default=DEFAULT_MAX_ITERATIONS,
                    metavar="N", help=f"N_max of the PTR algorithm (default "
                    f"{DEFAULT_MAX_ITERATIONS}, baselines.scp.slew.SLEW_SETTINGS)")
@@ -88,7 +90,7 @@ def _preflight(args: argparse.Namespace):
     return axis, angle
 
 
-def _record(args: argparse.Namespace, result) -> dict:
+def _record(args: argparse.Namespace, result, settings) -> dict:
     scp = result.scp
     return {
         "problem": "slew",
@@ -105,7 +107,9 @@ def _record(args: argparse.Namespace, result) -> dict:
         "power_max_W": args.power_max,
         "energy_max_J": args.energy_max,
         "bounds_imposed": args.bounds,
-        "solver": args.solver,
+        "solver": settings.solver.lower(),
+        "fallback_solver": (settings.fallback_solver or "").lower() or None,
+        "trust_region_update": settings.trust_region_update,
         "final_time_s": finite_or_none(result.final_time_s),
         "eigenaxis_time_s": finite_or_none(result.eigenaxis_time_s),
         "time_estimate_s": finite_or_none(result.time_estimate_s),
@@ -130,7 +134,7 @@ def _print_text(args: argparse.Namespace, result, record: dict) -> None:
     scp = result.scp
     axis = ", ".join(f"{a:.4f}" for a in result.axis)
     print(f"Minimum-time slew of {result.angle_deg:g} deg about [{axis}] (K={args.nodes}, "
-          f"{args.solver})")
+          f"{record['solver']})")
     print(f"  status          {scp.status}: {scp.message}")
     print(f"  final time      {result.final_time_s:.6g} s "
           f"(eigenaxis manoeuvre {result.eigenaxis_time_s:.6g} s)")
@@ -149,10 +153,14 @@ def _print_text(args: argparse.Namespace, result, record: dict) -> None:
 def run_solve_slew(args: argparse.Namespace) -> int:
     """Run ``solve slew``; exit 0 converged, 1 not (one stderr line), 2 usage error."""
     axis, angle = _preflight(args)
-    from baselines.scp.slew import SLEW_SETTINGS, solve_min_time_slew
+    from baselines.scp.slew import slew_settings, solve_min_time_slew
 
-    settings = dataclasses.replace(SLEW_SETTINGS, max_iterations=args.max_iterations,
-                                   solver=args.solver.upper())
+    settings = slew_settings(power_or_energy_bound=args.power_max is not None
+                             or args.energy_max is not None)
+    settings = dataclasses.replace(settings, max_iterations=args.max_iterations)
+    if args.solver is not None and args.solver.upper() != settings.solver:
+        settings = dataclasses.replace(settings, solver=args.solver.upper(),
+                                       fallback_solver=settings.solver)
     try:
         result = solve_min_time_slew(axis, angle, nodes=args.nodes,
                                      omega_max_rad_s=args.omega_max,
@@ -166,7 +174,7 @@ def run_solve_slew(args: argparse.Namespace) -> int:
                          "message": message}))
         print(f"sc-baselines: solve slew: error: {message}", file=sys.stderr)
         return 1
-    record = _record(args, result)
+    record = _record(args, result, settings)
     if args.json:
         print(dumps(record))
     else:

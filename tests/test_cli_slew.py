@@ -39,7 +39,7 @@ def test_json_output_has_the_contract_keys(capsys):
     record = _strict(out)
     assert REQUIRED_KEYS <= set(record)
     assert record["converged"] is True and record["status"] == "converged"
-    assert 1 <= record["iterations"] <= 40
+    assert 1 <= record["iterations"] <= 100
     assert 15.0 < record["final_time_s"] < 25.0  # 18.89 s measured
     assert record["max_defect"] < 1e-4
     assert record["solve_time_s"] > 0 and record["compile_time_s"] >= 0

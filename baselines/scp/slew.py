@@ -59,6 +59,7 @@ from sc_envs.dynamics.quaternion import axis_angle_to_quat
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
+    "BOUNDED_SLEW_SETTINGS",
     "BOUND_TOLERANCE",
     "CONTROL_REGULARISATION",
     "DEFECT_TOLERANCE",
@@ -71,6 +72,7 @@ __all__ = [
     "eigenaxis_time_s",
     "normalize_slew",
     "principal_axis_min_time_s",
+    "slew_settings",
     "slew_time_estimate_s",
     "solve_min_time_slew",
 ]
@@ -83,17 +85,39 @@ DEFECT_TOLERANCE = 1e-4
 #: constraints are exact at a zero trust-region step; this absorbs the last step).
 BOUND_TOLERANCE = 1e-3
 
-#: PTR settings of the slew: Table 3.3 except w_tr = 0.003 and N_max = 40. In the instance's
-#: own units (``baselines.scp.slew_problem``) Table 3.3's w_tr = 0.1 lets t_f creep down by
-#: ~1e-3 an iteration while J_tr hovers just above ε_tr (switch points hop one node per
-#: iteration). Measured on 88 grid instances (24 that stopped at N_max in the thesis' units,
-#: 24 that stopped at N_max with w_tr = 0.01, 40 that converged), N_max = 60: w_tr = 0.1
-#: converged 27 of 64 within 20 iterations; 0.01 all, median 24 and up to 45 iterations on
-#: the hard 24, ending up to 2.3 % above the best t_f found (another local minimum); 0.005
-#: all, up to 35; 0.003 all, median 6, up to 24 iterations, within 1.2e-5 of the best t_f;
-#: 0.001 lost 4 of 88 to open-loop defects (steps past the model's validity). N_max = 40
-#: leaves the hardest instance 16 iterations of margin.
-SLEW_SETTINGS = PTRSettings(w_tr=0.003, max_iterations=40)
+#: PTR settings of the slew: Table 3.3 except w_tr = 0.003, ε_tr = 3e-7 and N_max = 100.
+#: In the instance's own units (``baselines.scp.slew_problem``) Table 3.3's w_tr = 0.1 lets
+#: t_f creep down by ~1e-3 an iteration while J_tr hovers just above ε_tr (switch points hop
+#: one node per iteration). Measured on 88 grid instances (24 that stopped at N_max in the
+#: thesis' units, 24 that stopped at N_max with w_tr = 0.01, 40 that converged), N_max = 60:
+#: w_tr = 0.1 converged 27 of 64 within 20 iterations; 0.01 all, up to 45 iterations on the
+#: hard 24, ending up to 2.3 % above the best t_f found (another local minimum); 0.003 all,
+#: within 1.2e-5 of the best t_f; 0.001 lost 4 of 88 to open-loop defects (steps past the
+#: model's validity). ε_tr keeps Table 3.3's bound on the last step, Σ||Δz̄||² <= ε_tr / w_tr
+#: = 1e-4: with ε_tr = 1e-5 the last step may reach 0.06 in scaled units, and on 3 grid
+#: instances its second-order defect was 1.3e-4 of the rotation. With both, 111 of 111
+#: instances (the 88 and the 23 slowest of a grid run) converged in 6 median, 44 at most
+#: iterations; N_max = 100 leaves margin for the slow tails, which cost only time.
+SLEW_SETTINGS = PTRSettings(w_tr=0.003, eps_tr=3e-7, max_iterations=100)
+
+#: PTR settings with a power or energy bound: ``SLEW_SETTINGS`` with Clarabel first (QOCO as
+#: fallback) and the engine's adaptive trust region. The linearised products τ ρ of
+#: ``baselines.scp.slew_bounds`` make these problems 2-cycle (a wheel's switch hops between
+#: two nodes) and give QOCO inaccurate solves. Measured on 5 axes x 6 bound cases (60 deg
+#: with 4 W, 60 J, 7 W + 80 J or 0.02 rad/s; 120 deg with 2 W or 100 J): QOCO fixed 18 of 30
+#: converged, QOCO adaptive 21, Clarabel fixed 20, Clarabel adaptive 26 (the other 4, 2 W at
+#: 120 deg, stop at N_max with t_f steady to 1e-6 while the stiffened trust region's test
+#: value stays above ε_tr). Without such bounds the adaptive rule costs: on the 111
+#: instances above 94 converged adaptive, 111 fixed (its ratio test stiffens w_tr in the
+#: slow tails, where the model's predictions are right but small).
+BOUNDED_SLEW_SETTINGS = dataclasses.replace(SLEW_SETTINGS, solver="CLARABEL",
+                                            fallback_solver="QOCO",
+                                            trust_region_update="adaptive")
+
+
+def slew_settings(*, power_or_energy_bound: bool) -> PTRSettings:
+    """The default PTR settings of a slew (``SLEW_SETTINGS`` or ``BOUNDED_SLEW_SETTINGS``)."""
+    return BOUNDED_SLEW_SETTINGS if power_or_energy_bound else SLEW_SETTINGS
 
 def compile_memory_bytes(nodes: int, *, bounded: bool = False) -> float:
     """Estimated peak allocation of cvxpy's DPP compile of the slew subproblem [B].
@@ -240,7 +264,8 @@ def solve_min_time_slew(
         omega_max_rad_s: optional slew-rate bound (3.8) [rad/s].
         power_max_W: optional ADCS power bound (3.27) [W].
         energy_max_J: optional ADCS energy bound (3.28) [J].
-        settings: ``PTRSettings``; default ``SLEW_SETTINGS``.
+        settings: ``PTRSettings``; default ``slew_settings`` (``SLEW_SETTINGS``, or
+            ``BOUNDED_SLEW_SETTINGS`` with a power or energy bound).
         solver: "QOCO" or "CLARABEL"; overrides ``settings.solver`` when given.
         continuous_bounds: impose the bounds between the nodes (default) or, as the thesis,
             at the nodes only; either way they are checked in continuous time.
@@ -256,7 +281,8 @@ def solve_min_time_slew(
         axis, reduced_deg = normalize_slew(axis, angle_deg)
     except ValueError as exc:
         raise ValueError(f"solve_min_time_slew: {exc}") from None
-    settings = settings or SLEW_SETTINGS
+    settings = settings or slew_settings(
+        power_or_energy_bound=power_max_W is not None or energy_max_J is not None)
     if solver is not None:
         settings = dataclasses.replace(settings, solver=solver)
     angle_rad = math.radians(reduced_deg)
