@@ -8,8 +8,11 @@ and streams one CSV row per solved instance, so that an interrupted run can be r
 also holds the ``sc-baselines`` hook. Fits and plots live in ``baselines.slew_model``.
 
 CSV columns (SI, degrees only in ``angle_deg``): instance id, unit axis n (body frame),
-rotation magnitude [deg], minimum slew time t_f of (3.13) [s], ADCS energy [J], converged
-flag, solver status, SCP iterations, wall-clock solve time [s].
+rotation magnitude [deg], minimum slew time t_f of (3.13) [s], ADCS energy of the FOH torques
+in continuous time (B.39) [J], converged flag and status (``baselines.scp.slew``: PTR's test,
+the open-loop defect and the bounds between nodes), SCP iterations, wall-clock solve time
+[s]. The CSV is streamed, not written atomically: each row is appended and fsync'ed, and a
+partial last line left by a kill is dropped on ``--resume``.
 
 A solve function has the signature ``solve_fn(axis, angle_deg, *, nodes) -> result`` where
 ``result`` has the attributes (or mapping keys) ``converged``, ``status``, ``iterations``,
