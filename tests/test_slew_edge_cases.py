@@ -132,3 +132,15 @@ def test_scaling_makes_the_subproblem_data_order_one_for_tiny_and_large_slews():
         assert 1e-3 < bound <= 1.0
         assert dataclasses.asdict(problem.scales)["quaternion"] == pytest.approx(
             math.sin(math.radians(angle_deg) / 2))
+
+
+def test_a_half_turn_is_solved_both_ways_round_and_the_faster_kept():
+    """180 deg about a non-principal grid axis: from the slerp guess PTR ends in a local
+    minimum 8 % slower than the one it reaches from the rotation about -d."""
+    axis = (-0.48798376651655784, -0.07051130133753968, -0.87)
+    short = solve_min_time_slew(axis, 180.0, both_ways=False)
+    best = solve_min_time_slew(axis, 180.0)
+    assert short.converged and best.converged, best.scp.message
+    assert best.long_way and best.final_time_s < 0.95 * short.final_time_s
+    assert "the short way" in best.scp.message and best.relative_defect < DEFECT_TOLERANCE
+    assert best.final_time_s <= best.eigenaxis_time_s

@@ -17,6 +17,11 @@ plan to ``DEFECT_TOLERANCE`` relative to the slew's size (quaternion defect / si
 ``BOUND_TOLERANCE``. Otherwise the status names what failed: "tf_at_floor",
 "defect_above_tolerance" or "converged_at_nodes" (the bounds hold at the nodes only).
 
+Both ways round. PTR is a local method and the OCP is not convex: near 180 deg the rotation
+the other way round (2π - θ about -d, the same attitude) can be faster, and at 180 deg both
+are the shortest; from ``BOTH_WAYS_MIN_DEG`` on both are solved and the faster converged
+plan is kept (``SlewResult.long_way``; the message gives the other's time).
+
 Angles. A rotation by θ about d is the rotation by -θ about -d and by θ ± 360° about d;
 the OCP is between attitudes, so the angle is reduced to (0°, 180°] about ±d (359.9999° is
 1e-4° about -d, the short way round). Angles beyond one turn, |θ| > 360°, are refused rather
@@ -59,6 +64,7 @@ from sc_envs.dynamics.quaternion import axis_angle_to_quat
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
+    "BOTH_WAYS_MIN_DEG",
     "BOUNDED_SLEW_SETTINGS",
     "BOUND_TOLERANCE",
     "CONTROL_REGULARISATION",
@@ -79,6 +85,11 @@ __all__ = [
 
 #: Smallest slew angle solved [deg]; below it the target is refused (module docstring).
 MIN_ANGLE_DEG = 1e-12
+#: From this slew angle on, ``solve_min_time_slew`` also solves from the rotation the other
+#: way round and keeps the faster plan [deg] (module docstring). Measured on 200 grid
+#: instances of 120-180 deg: the other way was faster for none below 170 deg, for 1 of 27
+#: at 170-176 deg (by 4.4 %) and 3 of 5 at 180 deg.
+BOTH_WAYS_MIN_DEG = 170.0
 #: Largest open-loop quaternion defect accepted, relative to sin(θ/2) [-].
 DEFECT_TOLERANCE = 1e-4
 #: Largest relative excess of a bound in continuous time accepted [-] (the Bernstein
@@ -189,6 +200,7 @@ class SlewResult(SCPResultView):
         eigenaxis_time_s: the fastest eigenaxis manoeuvre's time [s]; an upper bound on the
             minimum time without power or energy bounds.
         time_estimate_s: t̂, the t_f guess and time scale [s].
+        long_way: the plan goes the other way round (2π - θ about -axis; ``both_ways``).
     """
 
     scp: SCPResult
@@ -206,6 +218,7 @@ class SlewResult(SCPResultView):
     relative_defect: float = math.nan
     bounds_hold_between_nodes: bool | None = None
     bound_excess: dict = dataclasses.field(default_factory=dict)
+    long_way: bool = False
 
 
 def _bound_excess(profile: ContinuousProfile, vehicle: AgileImager, omega_max_rad_s,
@@ -252,6 +265,7 @@ def solve_min_time_slew(
     settings: PTRSettings | None = None,
     solver: str | None = None,
     continuous_bounds: bool = True,
+    both_ways: bool | None = None,
 ) -> SlewResult:
     """Solve the rest-to-rest Minimum-Time Slew OCP from the identity to (axis, angle).
 
@@ -269,6 +283,9 @@ def solve_min_time_slew(
         solver: "QOCO" or "CLARABEL"; overrides ``settings.solver`` when given.
         continuous_bounds: impose the bounds between the nodes (default) or, as the thesis,
             at the nodes only; either way they are checked in continuous time.
+        both_ways: also solve from the rotation the other way round (2π - θ about -d, the
+            same attitude) and keep the faster converged plan; None (default) does so from
+            ``BOTH_WAYS_MIN_DEG`` on.
 
     Returns:
         A ``SlewResult``; check ``converged`` / ``status``.
@@ -286,18 +303,43 @@ def solve_min_time_slew(
     if solver is not None:
         settings = dataclasses.replace(settings, solver=solver)
     angle_rad = math.radians(reduced_deg)
-    problem = MinTimeSlewProblem(vehicle, axis_angle_to_quat(axis, angle_rad), nodes,
-                                 omega_max_rad_s, power_max_W=power_max_W,
-                                 energy_max_J=energy_max_J, continuous_bounds=continuous_bounds)
-    result = solve_ptr(problem, settings)
+    q_final = axis_angle_to_quat(axis, angle_rad)
+    if both_ways is None:
+        both_ways = reduced_deg >= BOTH_WAYS_MIN_DEG
+    attempts = []
+    for long_way in ((False, True) if both_ways else (False,)):
+        problem = MinTimeSlewProblem(vehicle, q_final, nodes, omega_max_rad_s,
+                                     power_max_W=power_max_W, energy_max_J=energy_max_J,
+                                     continuous_bounds=continuous_bounds, long_way=long_way)
+        attempts.append(_evaluate(problem, solve_ptr(problem, settings), axis, reduced_deg))
+    best = min(attempts, key=lambda a: (not a.converged, a.final_time_s
+                                        if math.isfinite(a.final_time_s) else math.inf))
+    if len(attempts) > 1:
+        other = attempts[1] if best is attempts[0] else attempts[0]
+        way = {False: "the short way", True: "the other way round"}
+        best.scp = dataclasses.replace(
+            best.scp, total_s=best.scp.total_s + other.scp.total_s,
+            compile_s=best.scp.compile_s + other.scp.compile_s,
+            defect_s=best.scp.defect_s + other.scp.defect_s,
+            message=f"{best.scp.message}; {way[best.long_way]}, t_f {best.final_time_s:.6g} s, "
+                    f"against {way[other.long_way]}: {other.status}, t_f "
+                    f"{other.final_time_s:.6g} s")
+    return best
+
+
+def _evaluate(problem: MinTimeSlewProblem, result: SCPResult, axis, reduced_deg: float
+              ) -> SlewResult:
+    """The ``SlewResult`` of one PTR solve: continuous-time profile, defect and verdict."""
+    vehicle, angle_rad = problem.vehicle, math.radians(reduced_deg)
     slew = SlewResult(result, axis, reduced_deg, result.t_f, math.nan, math.nan,
-                      eigenaxis_time_s(vehicle, axis, angle_rad, omega_max_rad_s),
-                      problem.t_f_guess_s)
+                      eigenaxis_time_s(vehicle, axis, angle_rad, problem.omega_max_rad_s),
+                      problem.t_f_guess_s, long_way=problem.long_way)
     if result.x is None:
         return slew
     rho, tau, j_r = result.x[:, RHO_START:], result.u, vehicle.rotor_inertia_kg_m2
     profile = continuous_profile(result.t_f, tau, vehicle)
-    excess = _bound_excess(profile, vehicle, omega_max_rad_s, power_max_W, energy_max_J)
+    excess = _bound_excess(profile, vehicle, problem.omega_max_rad_s, problem.power_max_W,
+                           problem.energy_max_J)
     relative_defect = result.max_defect / math.sin(angle_rad / 2.0)
     slew.scp = _judge(result, problem, relative_defect, excess)
     slew.energy_J, slew.peak_power_W = profile.energy_J, profile.peak_power_W

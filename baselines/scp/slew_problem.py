@@ -63,6 +63,7 @@ from baselines.scp.slew_kernels import GyrostatSlewDynamics, eigenaxis_manoeuvre
 from baselines.scp.subproblem import Scaling, SubproblemVariables
 from sc_envs.dynamics.attitude import OMEGA_SLICE, RHO_START, adcs_power_W
 from sc_envs.dynamics.quaternion import (
+    axis_angle_to_quat,
     error_quaternion,
     quat_conjugate,
     quat_left_matrix,
@@ -142,15 +143,15 @@ class SlewScales:
 
 
 def slew_scales(vehicle: AgileImager, axis, angle_rad: float, time_s: float) -> SlewScales:
-    """``SlewScales`` of the slew by ``angle_rad`` in (0, π] about ``axis`` with time scale
-    ``time_s`` (see the module docstring)."""
+    """``SlewScales`` of the slew by ``angle_rad`` in (0, 2π) about ``axis`` with time scale
+    ``time_s`` (see the module docstring; s_q is the largest ||q_v|| on the way, 1 past π)."""
     d = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
     theta = abs(float(angle_rad))
     rate = 2.0 * theta / time_s
     momentum = min(vehicle.wheel_momentum_max_Nms, _eigenaxis_wheel_gain(vehicle, d) * rate)
     torque = min(vehicle.wheel_torque_max_Nm, 4.0 * momentum / time_s)
     kappa = WHEEL_TRUST_REGION_FACTOR
-    return SlewScales(float(time_s), float(np.sin(theta / 2.0)), float(rate),
+    return SlewScales(float(time_s), float(np.sin(min(theta, np.pi) / 2.0)), float(rate),
                       float(kappa * momentum), float(kappa * torque))
 
 
@@ -171,6 +172,9 @@ class MinTimeSlewProblem(GyrostatSlewDynamics):
         energy_max_J: ADCS energy bound E_max of (3.28) [W s], or None.
         continuous_bounds: impose (3.8), (3.9), (3.27), (3.28) between the nodes too
             (``baselines.scp.slew_bounds``); False for the thesis' node-only form.
+        long_way: start from the rotation the other way round, by 2π - θ about -d (the
+            same target attitude), instead of the thesis' shortest-path slerp; the time
+            estimate and scales are those of that rotation.
     """
 
     free_final_time = True
@@ -179,7 +183,7 @@ class MinTimeSlewProblem(GyrostatSlewDynamics):
                  omega_max_rad_s: float | None = None, t_f_guess_s: float | None = None,
                  control_weight_s: float | None = None,
                  power_max_W: float | None = None, energy_max_J: float | None = None,
-                 continuous_bounds: bool = True) -> None:
+                 continuous_bounds: bool = True, long_way: bool = False) -> None:
         if int(nodes) != nodes or nodes < 3:
             raise ValueError(f"MinTimeSlewProblem: nodes must be an integer >= 3, got {nodes!r}")
         for name, value in (("omega_max_rad_s", omega_max_rad_s), ("power_max_W", power_max_W),
@@ -195,6 +199,10 @@ class MinTimeSlewProblem(GyrostatSlewDynamics):
         if not angle > 0:
             raise ValueError("MinTimeSlewProblem: q_final is the identity attitude (no slew)")
         self.axis, self.angle_rad = np.asarray(axis, dtype=np.float64), angle
+        self.long_way = bool(long_way)
+        if self.long_way:  # the path's axis and angle: 2π - θ about -d
+            axis, angle = -self.axis, 2.0 * np.pi - angle
+        self.path_axis, self.path_angle_rad = np.asarray(axis, dtype=np.float64), angle
         self.nodes = int(nodes)
         self.omega_max_rad_s = omega_max_rad_s
         self.power_max_W, self.energy_max_J = power_max_W, energy_max_J
@@ -299,7 +307,10 @@ class MinTimeSlewProblem(GyrostatSlewDynamics):
     def initial_guess(self) -> Guess:
         s = np.linspace(0.0, 1.0, self.nodes)
         x = np.zeros((self.nodes, self.nx))
-        x[:, 0:4] = slerp(np.array([0.0, 0.0, 0.0, 1.0]), self.q_final, s)
+        if self.long_way:
+            x[:, 0:4] = axis_angle_to_quat(self.path_axis, s * self.path_angle_rad)
+        else:
+            x[:, 0:4] = slerp(np.array([0.0, 0.0, 0.0, 1.0]), self.q_final, s)
         return Guess(x, np.zeros((self.nodes, self.nu)), self.t_f_guess_s)
 
     def defect(self, x_prop: np.ndarray, x_plan: np.ndarray) -> np.ndarray:
