@@ -76,8 +76,7 @@ def add_solve_slew_arguments(p: argparse.ArgumentParser) -> None:
 
 def _preflight(args: argparse.Namespace):
     """Usage checks before any work: the angle's range and the compile's memory."""
-    from baselines.common.preflight import check_memory
-    from baselines.scp.slew import compile_memory_bytes, normalize_slew
+    from baselines.scp.slew import check_slew_memory, normalize_slew
 
     try:
         axis, angle = normalize_slew(args.axis, args.angle)
@@ -85,8 +84,8 @@ def _preflight(args: argparse.Namespace):
         flag = "--axis" if str(exc).startswith("axis") else "--angle"
         raise UsageError(f"{flag}: {exc}") from None
     bounded = any(v is not None for v in (args.omega_max, args.power_max, args.energy_max))
-    check_memory(compile_memory_bytes(args.nodes, bounded=bounded),
-                 f"--nodes {args.nodes}: compiling the convex subproblem")
+    check_slew_memory(args.nodes, bounded=bounded,
+                      what=f"--nodes {args.nodes}: building the convex subproblem")
     return axis, angle
 
 

@@ -367,7 +367,7 @@ def add_slew_table_arguments(parser: argparse.ArgumentParser) -> argparse.Argume
 def _validate_command(args: argparse.Namespace) -> None:
     """Every usage check, before any instance is solved (``UsageError``, one line)."""
     from baselines.common.preflight import check_memory, check_output_dir, check_output_file
-    from baselines.scp.slew import compile_memory_bytes
+    from baselines.scp.slew import check_slew_memory
 
     for flag, value, minimum in (("--axes", args.axes, 1), ("--angles", args.angles, 1),
                                  ("--workers", args.workers, 1), ("--nodes", args.nodes, 3)):
@@ -386,9 +386,9 @@ def _validate_command(args: argparse.Namespace) -> None:
     check_memory(_BYTES_PER_INSTANCE * n_instances,
                  f"--axes {args.axes} --angles {args.angles}: the {n_instances:.3g}-instance grid")
     workers = min(args.workers, n_instances)
-    check_memory(workers * compile_memory_bytes(args.nodes),
-                 f"--nodes {args.nodes} with --workers {workers}: compiling the convex "
-                 f"subproblem in each worker")
+    check_slew_memory(args.nodes, bounded=False, processes=workers,
+                      what=f"--nodes {args.nodes} with --workers {workers}: building the "
+                      f"convex subproblem in each worker")
 
 
 def run_slew_table_command(args: argparse.Namespace) -> int:

@@ -103,7 +103,7 @@ def test_unfittable_size_is_refused_with_the_estimate_before_any_work(capsys, mo
     code, out, err = _run(["solve", "slew", "--axis", "1,1,1", "--angle", "60", "--nodes",
                            "100000", "--json"], capsys)
     assert code == 2 and out == ""
-    assert "--nodes 100000" in err and "TB of memory" in err
+    assert "--nodes 100000" in err and "of memory" in err
 
 
 @pytest.mark.parametrize(("axis", "angle", "solved_axis"), [

@@ -223,3 +223,24 @@ def test_large_non_principal_slew_that_two_cycled_converges_in_one_attempt():
     assert single.relative_defect < 1e-4 and single.bounds_hold_between_nodes
     # A minimum-time slew is never slower than the fastest eigenaxis manoeuvre.
     assert single.final_time_s <= single.eigenaxis_time_s
+
+
+@pytest.mark.parametrize("bounds", [{}, dict(omega_max_rad_s=0.05, power_max_W=5.0,
+                                             energy_max_J=90.0)], ids=["plain", "bounded"])
+def test_memory_preflight_counts_the_parameters_the_subproblem_has(bounds):
+    """The per-node parameter count behind the memory refusal covers the built subproblem
+    (cvxpy's dense array grows with it) to within 5 %, from above."""
+    from baselines.scp.ptr_memory import ptr_parameters_per_node
+    from baselines.scp.slew import (
+        BOUNDED_PARAMETER_ENTRIES_PER_NODE,
+        PARAMETER_ENTRIES_PER_NODE,
+    )
+    from baselines.scp.subproblem import ConvexSubproblem
+
+    per_node = BOUNDED_PARAMETER_ENTRIES_PER_NODE if bounds else PARAMETER_ENTRIES_PER_NODE
+    for nodes in (30, 90):
+        problem = MinTimeSlewProblem(VEHICLE, axis_angle_to_quat(np.ones(3), 1.0), nodes,
+                                     **bounds)
+        count = sum(p.size for p in ConvexSubproblem(problem).problem.parameters())
+        estimate = nodes * ptr_parameters_per_node(11, 4, per_node)
+        assert 0.95 * estimate <= count <= estimate

@@ -65,15 +65,17 @@ from sc_envs.spacecraft import AgileImager
 
 __all__ = [
     "BOTH_WAYS_MIN_DEG",
+    "BOUNDED_PARAMETER_ENTRIES_PER_NODE",
     "BOUNDED_SLEW_SETTINGS",
     "BOUND_TOLERANCE",
     "CONTROL_REGULARISATION",
     "DEFECT_TOLERANCE",
     "MIN_ANGLE_DEG",
+    "PARAMETER_ENTRIES_PER_NODE",
     "SLEW_SETTINGS",
     "MinTimeSlewProblem",
     "SlewResult",
-    "compile_memory_bytes",
+    "check_slew_memory",
     "eigenaxis_manoeuvre",
     "eigenaxis_time_s",
     "normalize_slew",
@@ -130,19 +132,21 @@ def slew_settings(*, power_or_energy_bound: bool) -> PTRSettings:
     """The default PTR settings of a slew (``SLEW_SETTINGS`` or ``BOUNDED_SLEW_SETTINGS``)."""
     return BOUNDED_SLEW_SETTINGS if power_or_energy_bound else SLEW_SETTINGS
 
-def compile_memory_bytes(nodes: int, *, bounded: bool = False) -> float:
-    """Estimated peak allocation of cvxpy's DPP compile of the slew subproblem [B].
+#: The slew problem's own parameter entries per node (``baselines.scp.ptr_memory``), counted
+#: on built subproblems at K = 30 to 1920: 12 (the Bernstein momentum points), 48 with a
+#: power or energy bound (the power control points).
+PARAMETER_ENTRIES_PER_NODE, BOUNDED_PARAMETER_ENTRIES_PER_NODE = 12, 48
 
-    cvxpy (1.9) extracts the objective's coefficients as a dense (objective variables x
-    parameter entries) float64 array; here the objective's affine variables are the virtual
-    controls, 11 (K - 1) + 5, and the parameter entries 258 K (296 K with rate, power or
-    energy bounds), counted on built subproblems at K = 30 to 1920 (error < 0.1 %). At
-    K = 1920 the array is 78 GiB, which numpy asks for at once. Linux maps it lazily, so
-    the resident peak is far lower (0.26 GB at K = 960), but an allocation the machine
-    cannot hold fails.
-    """
-    entries = (296.0 if bounded else 258.0) * nodes
-    return 8.0 * (11.0 * (nodes - 1) + 5.0) * entries
+
+def check_slew_memory(nodes: int, *, bounded: bool, what: str, processes: int = 1) -> None:
+    """Refuse (``UsageError``) a slew of K = ``nodes`` whose subproblem cannot be built and
+    compiled in memory by ``processes`` processes at once (``check_ptr_memory``; at
+    K = 1920 cvxpy asks for a dense 78 GiB array)."""
+    from baselines.scp.ptr_memory import check_ptr_memory, ptr_memory_bytes
+
+    entries = BOUNDED_PARAMETER_ENTRIES_PER_NODE if bounded else PARAMETER_ENTRIES_PER_NODE
+    resident, _ = ptr_memory_bytes(nodes, 11, 4, entries)
+    check_ptr_memory(nodes, 11, 4, entries, what, extra_bytes=(processes - 1) * resident)
 
 
 def normalize_slew(axis, angle_deg: float) -> tuple[np.ndarray, float]:
