@@ -1,9 +1,12 @@
 """The ``sc-baselines`` command: one subcommand per job, each a small function.
 
     sc-baselines solve slew --axis 1,1,1 --angle 60 [--nodes 30] [--omega-max 0.05]
-                            [--power-max W] [--energy-max J] [--solver qoco|clarabel]
-                            [--max-iterations 20] [--json]
-    sc-baselines simulate areostationary --n 10 --sols 355 --seed 0 [--plots DIR] [--json]
+                            [--power-max W] [--energy-max J] [--bounds continuous|nodes]
+                            [--solver qoco|clarabel] [--max-iterations 100] [--json]
+    sc-baselines solve pointing [--random-task SEED] [--initial-rates slerp|zero] [--json]
+    sc-baselines solve orbit-raise --h0-km 250 --h1-km 550 [--band-km LOW,HIGH] [--json]
+    sc-baselines simulate areostationary --n 10 --sols 355 --seed 0 [--gains scaled|thesis]
+                                         [--plots DIR] [--json]
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR [--jobs J]
                           [--strict] [--force]
     sc-baselines bench [--quick] [--suite FILE.yaml] [--out DIR] [--resume|--force] [--strict]

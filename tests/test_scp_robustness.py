@@ -111,23 +111,23 @@ def test_convergence_test_value_is_the_nominal_weights_step():
 
 @pytest.mark.slow
 def test_adaptive_trust_region_breaks_a_slew_two_cycle_that_stalls_algorithm_1():
-    """A 122.7 deg slew about a non-principal axis (an instance of the thesis' grid): with
-    w_tr fixed at Table 3.3's 0.1 the iterates cycle until N_max; the ratio rule stiffens
-    w_tr, converges, and the open-loop defect is at the planner's usual level."""
-    from baselines.scp.slew import solve_min_time_slew
+    """60 deg about (1,1,1)/sqrt(3) with a 4 W power bound (3.27) held between the nodes:
+    with w_tr fixed the iterates alternate between two plans until N_max (a wheel's switch
+    point hops between two nodes); the ratio rule stiffens w_tr and converges."""
+    import dataclasses
 
-    axis = [0.37680189306717055, -0.25674955380875886, -0.8899999999999999]
-    common = {"max_iterations": 60, "solver": "CLARABEL", "fallback_solver": "QOCO"}
-    fixed = solve_min_time_slew(axis, 122.72727272727273,
-                                settings=PTRSettings(trust_region_update="fixed", **common),
-                                trust_region_retries=())
-    adaptive = solve_min_time_slew(axis, 122.72727272727273,
-                                   settings=PTRSettings(trust_region_update="adaptive", **common),
-                                   trust_region_retries=())
+    from baselines.scp.slew import SLEW_SETTINGS, solve_min_time_slew
+
+    common = dataclasses.replace(SLEW_SETTINGS, solver="QOCO", fallback_solver="CLARABEL",
+                                 max_iterations=60)
+    runs = {rule: solve_min_time_slew(np.ones(3), 60.0, power_max_W=4.0,
+                                      settings=dataclasses.replace(common,
+                                                                   trust_region_update=rule))
+            for rule in ("fixed", "adaptive")}
+    fixed, adaptive = runs["fixed"], runs["adaptive"]
     assert fixed.scp.status == "max_iterations"
-    assert adaptive.converged, adaptive.scp.message
-    assert adaptive.scp.iterations <= 40
-    assert max(h.w_tr for h in adaptive.scp.history) > 0.1
-    assert adaptive.scp.max_defect < 1e-3
-    # The cycle straddles the optimum: its last iterate's t_f is within 1 % of the converged.
-    assert fixed.final_time_s == pytest.approx(adaptive.final_time_s, rel=1e-2)
+    assert adaptive.converged and adaptive.scp.iterations <= 40, adaptive.scp.message
+    assert max(h.w_tr for h in adaptive.scp.history) > SLEW_SETTINGS.w_tr
+    assert adaptive.scp.max_defect < 1e-4
+    # The cycle straddles the optimum: its t_f is within 0.1 % of the converged plan's.
+    assert fixed.final_time_s == pytest.approx(adaptive.final_time_s, rel=1e-3)
