@@ -22,7 +22,7 @@ from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
 import sc_envs  # noqa: F401  (registers the ids)
 from sc_envs.dynamics.integrators import rk4
 from sc_envs.dynamics.orbital import leo_rhs
-from sc_envs.envs import orbit_raise_core as core
+from sc_envs.envs.orbit_raise import core
 
 ENV_ID = "sc_envs/OrbitRaise-v0"
 TARGET_STEPS_PER_S = 5000.0
@@ -30,7 +30,7 @@ TARGET_STEPS_PER_S = 5000.0
 
 def _ensure_registered() -> None:
     if ENV_ID not in registry:  # until the package registers it
-        gym.register(ENV_ID, entry_point="sc_envs.envs.orbit_raise:OrbitRaiseEnv",
+        gym.register(ENV_ID, entry_point="sc_envs.envs.orbit_raise.env:OrbitRaiseEnv",
                      max_episode_steps=core.OrbitRaiseParams().max_steps)
 
 

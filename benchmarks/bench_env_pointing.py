@@ -27,8 +27,8 @@ from bench_envs import VECTOR_NUM_ENVS, bench_single, bench_vector
 from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
 
 import sc_envs  # noqa: F401  (registers the ids)
-from sc_envs.envs.multi_target_pointing import MultiTargetPointingEnv
-from sc_envs.envs.multi_target_pointing_vector import MultiTargetPointingVectorEnv
+from sc_envs.envs.multi_target_pointing.env import MultiTargetPointingEnv
+from sc_envs.envs.multi_target_pointing.vector import MultiTargetPointingVectorEnv
 
 ENV_ID = "sc_envs/MultiTargetPointing-v0"
 TARGETS_STEPS_PER_S = {"gym_make": 10_000, f"vector_{VECTOR_NUM_ENVS}": 200_000}
@@ -36,8 +36,8 @@ RANDOMISED = {"inertia_mismatch": 0.2, "disturbance_torque_random_Nm": 1e-4,
               "initial_attitude_error_deg": 10.0}
 
 if ENV_ID not in registry:  # until sc_envs registers it (same values as agreed)
-    register(id=ENV_ID, entry_point="sc_envs.envs.multi_target_pointing:MultiTargetPointingEnv",
-             vector_entry_point=("sc_envs.envs.multi_target_pointing_vector:"
+    register(id=ENV_ID, entry_point="sc_envs.envs.multi_target_pointing.env:MultiTargetPointingEnv",
+             vector_entry_point=("sc_envs.envs.multi_target_pointing.vector:"
                                  "MultiTargetPointingVectorEnv"),
              max_episode_steps=600)
 

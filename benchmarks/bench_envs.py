@@ -52,7 +52,7 @@ class EnvBenchmark:
 
 
 def _slew_vector(num_envs: int) -> gym.vector.VectorEnv:
-    from sc_envs.envs.slew_vector import SlewVectorEnv
+    from sc_envs.envs.slew.vector import SlewVectorEnv
 
     return SlewVectorEnv(num_envs)
 

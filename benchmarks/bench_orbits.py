@@ -24,8 +24,8 @@ TARGETS_S = {"raise": 60.0, "raise-perturbed": 120.0, "phasing": 120.0}
 
 
 def _raise_case(perturbed: bool) -> dict:
-    from baselines.orbits_cli import orbit_raise_record
-    from baselines.scp.orbit_raise import solve_orbit_raise
+    from baselines.cli.orbits import orbit_raise_record
+    from baselines.ocp.orbit.orbit_raise import solve_orbit_raise
 
     t0 = time.perf_counter()
     result = solve_orbit_raise(250.0, 550.0, 28.5, perturbed=perturbed)
@@ -36,8 +36,8 @@ def _raise_case(perturbed: bool) -> dict:
 
 
 def _phasing_case() -> dict:
-    from baselines.orbits_cli import leo_phasing_record
-    from baselines.scp.leo_phasing import solve_leo_phasing
+    from baselines.cli.orbits import leo_phasing_record
+    from baselines.ocp.orbit.leo_phasing import solve_leo_phasing
 
     t0 = time.perf_counter()
     result = solve_leo_phasing(4)

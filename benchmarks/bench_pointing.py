@@ -70,8 +70,8 @@ def _series(problem, settings, repeats: int, solve_ptr) -> dict:
 
 
 def _random_tasks(n_seeds: int) -> dict:
-    from baselines.scp.pointing import solve_pointing
-    from baselines.scp.pointing_task import random_pointing_task
+    from baselines.ocp.pointing.solve import solve_pointing
+    from baselines.ocp.pointing.task import random_pointing_task
 
     rows = []
     for seed in range(n_seeds):
@@ -109,14 +109,14 @@ def _random_tasks(n_seeds: int) -> dict:
 
 
 def run(repeats: int, n_random: int) -> dict:
-    from baselines.scp.engine import clear_subproblem_cache, solve_ptr
-    from baselines.scp.pointing import (
+    from baselines.ocp.pointing.solve import (
         POINTING_SETTINGS,
         PointingProblem,
         nadir_attitude_quat,
         soc_restructure_by_row_permutation,
         task_from_schedule,
     )
+    from baselines.scp.engine import clear_subproblem_cache, solve_ptr
     from sc_envs.dynamics.quaternion import quat_to_rotation_matrix
     from sc_envs.scenarios.earth_observation import EarthObservationPass
     from sc_envs.scenarios.pointing_schedule import build_schedule

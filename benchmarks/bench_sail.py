@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import RESULTS_DIR, machine_info, write_json_atomic
 
-from baselines.scp.sail import solve_sail_rendezvous
+from baselines.ocp.sail.solve import solve_sail_rendezvous
 
 TARGET_S = 30.0
 

@@ -4,7 +4,7 @@
 The one-time build (cvxpy problem construction and DPP compile) is timed separately; then the
 slew is solved ``--repeats`` times on the cached subproblem, with and without the open-loop
 solve_ivp defect check. A second figure is the throughput of the slew-table runner
-(``baselines.slew_table.run_slew_table``) on a small grid with ``--workers`` processes,
+(``baselines.ocp.slew_table.table.run_slew_table``) on a small grid with ``--workers`` processes,
 everything included (process start, per-process build, defect checks, CSV writing), and its
 extrapolation to the 8,800-instance grid. Writes ``results/benchmarks/bench_scp.json``
 atomically. The machine's load average is recorded: other processes on the machine slow
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.ocp.slew.solve import SLEW_SETTINGS, solve_min_time_slew
 from baselines.scp.engine import PTRSettings, clear_subproblem_cache
-from baselines.scp.slew import SLEW_SETTINGS, solve_min_time_slew
 
 AXIS = np.ones(3) / np.sqrt(3.0)
 ANGLE_DEG = 60.0
@@ -102,7 +102,7 @@ def _load() -> list | None:
 
 def _grid_throughput(n_axes: int, n_angles: int, workers: int) -> dict:
     """Instances per second of ``run_slew_table`` on an n_axes x n_angles grid [1/s]."""
-    from baselines.slew_table import read_slew_csv, run_slew_table
+    from baselines.ocp.slew_table.table import read_slew_csv, run_slew_table
 
     load_before = _load()
     with tempfile.TemporaryDirectory(prefix="bench_scp_grid_") as tmp:
@@ -114,7 +114,7 @@ def _grid_throughput(n_axes: int, n_angles: int, workers: int) -> dict:
     rate = summary.n_solved / wall
     iterations = [row["iterations"] for row in rows]
     return {
-        "grid": f"{n_axes} axes x {n_angles} angles (baselines.slew_grid.slew_grid)",
+        "grid": f"{n_axes} axes x {n_angles} angles (baselines.ocp.slew_table.grid.slew_grid)",
         "instances": summary.n_solved, "workers": workers, "wall_s": wall,
         "instances_per_s": rate,
         "extrapolated_full_grid_min": FULL_GRID_INSTANCES / rate / 60.0,
@@ -140,7 +140,7 @@ def run(repeats: int, grid_axes: int = 10, grid_angles: int = 8, workers: int = 
     throughput = _grid_throughput(grid_axes, grid_angles, workers) if grid_axes > 0 else None
     return {
         "what": "PTR minimum-time slew, 60 deg about (1,1,1)/sqrt(3), K=30, QOCO, "
-                "baselines.scp.slew.SLEW_SETTINGS (Table 3.3 but w_tr)",
+                "baselines.ocp.slew.solve.SLEW_SETTINGS (Table 3.3 but w_tr)",
         "timestamp_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "repeats": repeats,
         "target_s_per_slew": TARGET_S,

@@ -1,40 +1,71 @@
 """sc-envs: spacecraft guidance and control environments built on the dynamics of
 E. Sin, "Trajectory Optimization and Control of Small Spacecraft Constellations" (2021).
 
-Importing the package registers every Gymnasium environment id (string entry points, so
-nothing heavy is imported until ``gym.make``). The multi-agent PettingZoo environment is
-created with ``sc_envs.areostationary_phasing_v0.parallel_env(**kwargs)``.
+Importing the package fills the one env registry (``sc_envs.registry.ENVS``) and registers
+every Gymnasium id with ``gymnasium`` (string entry points, so nothing heavy is imported until
+``gym.make``). The multi-agent PettingZoo environment is created with
+``sc_envs.areostationary_phasing_v0.parallel_env(**kwargs)`` or ``sc_envs.make(id)``.
 """
 
-from gymnasium.envs.registration import register, registry
+from sc_envs.registry import (
+    ENVS,
+    EnvEntry,
+    MainMetric,
+    TrajectoryPlot,
+    env_entry,
+    env_ids,
+    make,
+    register_env,
+)
 
 __version__ = "0.1.0"
+__all__ = ["ENVS", "EnvEntry", "MainMetric", "TrajectoryPlot", "env_entry", "env_ids", "make",
+           "register_env"]
 
 _SLEW_CONTROL_STEP_S = 0.5
 _SLEW_EPISODE_S = 120.0
 
-_ENVS = {
-    "sc_envs/Slew-v0": {
-        "entry_point": "sc_envs.envs.slew:SlewEnv",
-        "vector_entry_point": "sc_envs.envs.slew_vector:SlewVectorEnv",
-        "max_episode_steps": round(_SLEW_EPISODE_S / _SLEW_CONTROL_STEP_S),
-    },
+register_env(EnvEntry(
+    id="sc_envs/Slew-v0",
+    summary="rest-to-rest reaction-wheel slew of the Table 3.1 agile imager (Sec. 3.2)",
+    kind="gymnasium",
+    entry_point="sc_envs.envs.slew.env:SlewEnv",
+    vector_entry_point="sc_envs.envs.slew.vector:SlewVectorEnv",
+    max_episode_steps=round(_SLEW_EPISODE_S / _SLEW_CONTROL_STEP_S),
+    main_metric=MainMetric("final_time_s", lower_is_better=True, successful_only=True),
+    # Slew-v0's info calls the elapsed time final_time_s (its value at the last step).
+    trajectory=TrajectoryPlot(y="attitude_error_deg", x="final_time_s",
+                              x_label="elapsed time [s]", log_y=True),
+))
+register_env(EnvEntry(
+    id="sc_envs/MultiTargetPointing-v0",
+    summary="minimum-effort multi-target pointing over an Earth-observation pass (Sec. 3.3)",
+    kind="gymnasium",
+    entry_point="sc_envs.envs.multi_target_pointing.env:MultiTargetPointingEnv",
+    vector_entry_point="sc_envs.envs.multi_target_pointing.vector:MultiTargetPointingVectorEnv",
     # The 600 s window of the Sec. 3.3 pass at 1 s control steps.
-    "sc_envs/MultiTargetPointing-v0": {
-        "entry_point": "sc_envs.envs.multi_target_pointing:MultiTargetPointingEnv",
-        "vector_entry_point": (
-            "sc_envs.envs.multi_target_pointing_vector:MultiTargetPointingVectorEnv"
-        ),
-        "max_episode_steps": 600,
-    },
+    max_episode_steps=600,
+    main_metric=MainMetric("q_e_avg", lower_is_better=True, successful_only=False),
+    trajectory=TrajectoryPlot(y="pointing_error_deg", x="time_s", log_y=True),
+))
+register_env(EnvEntry(
+    id="sc_envs/OrbitRaise-v0",
+    summary="minimum-time low-thrust LEO orbit raise with J2 and drag (Sec. 4.2)",
+    kind="gymnasium",
+    entry_point="sc_envs.envs.orbit_raise.env:OrbitRaiseEnv",
     # 1.5 x the Edelbaum bound of the default 250 -> 550 km task (47.0 h) at 300 s steps;
     # the env truncates other tasks at their own limit (info["time_limit_steps"]).
-    "sc_envs/OrbitRaise-v0": {
-        "entry_point": "sc_envs.envs.orbit_raise:OrbitRaiseEnv",
-        "max_episode_steps": 847,
-    },
-}
-
-for _env_id, _spec in _ENVS.items():
-    if _env_id not in registry:
-        register(id=_env_id, **_spec)
+    max_episode_steps=847,
+    main_metric=MainMetric("final_time_h", lower_is_better=True, successful_only=True),
+    trajectory=TrajectoryPlot(y="a_error_km", x="time_h"),
+))
+register_env(EnvEntry(
+    id="areostationary_phasing_v0",
+    summary="distributed phasing of an areostationary constellation around Mars (Ch. 6)",
+    kind="pettingzoo",
+    entry_point="sc_envs.areostationary_phasing_v0:parallel_env",
+    # Empty (never within tolerance) rows have no value and drop out.
+    main_metric=MainMetric("time_to_tolerance_sols", lower_is_better=True,
+                           successful_only=False),
+    trajectory=TrajectoryPlot(y="spacing_error_rad_absmax", log_y=True),
+))

@@ -19,7 +19,7 @@ from typing import Any
 
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from sc_envs.envs.areostationary_phasing import AreostationaryPhasingEnv
+from sc_envs.envs.areostationary_phasing.env import AreostationaryPhasingEnv
 
 __all__ = ["env", "parallel_env", "raw_env"]
 

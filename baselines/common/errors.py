@@ -10,7 +10,7 @@ One contract for every ``sc-baselines`` subcommand and ``python -m training.trai
 * exit 130: interrupted (Ctrl-C), one line on stderr.
 
 Any other exception escaping a command is a bug or an unforeseen failure: the command line
-reports it as exit 1 with one line naming its type (``baselines.cli``).
+reports it as exit 1 with one line naming its type (``baselines.cli.main``).
 """
 
 from __future__ import annotations

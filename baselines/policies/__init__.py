@@ -13,7 +13,8 @@ modules, so they appear as soon as the modules exist. Adding a policy: write a c
 ``reset(env, seed)`` and ``predict(...)`` and add one ``_FACTORIES`` line per env.
 
 For the multi-agent ``areostationary_phasing_v0`` a policy is per agent: the evaluator makes
-one instance per agent and resets it with an ``AgentView`` of the env (``baselines.evaluate``).
+one instance per agent and resets it with an ``AgentView`` of the env
+(``baselines.evaluation.evaluate``).
 
 A planning policy (the SCP ones) records ``planning_status`` and ``planning_message`` in its
 ``episode_info`` after ``reset``; ``planning_failure`` says whether that plan failed, i.e.
@@ -85,7 +86,7 @@ class _Factory:
 
 
 _H = "baselines.policies.heuristics"
-_S = "baselines.policies.scp_policies"
+_S = "baselines.policies.scp"
 _O = "baselines.policies.scp_orbit"
 _FACTORIES: dict[tuple[str, str], _Factory] = {
     ("scp-openloop", SLEW): _Factory(f"{_S}:SlewSCPPolicy", (("track", False),)),
@@ -94,25 +95,27 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
     ("random", SLEW): _Factory(f"{_H}:RandomPolicy"),
     ("zero", SLEW): _Factory(f"{_H}:ZeroPolicy"),
     ("scp-openloop", ORBIT_RAISE): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", False),),
-                                            ("baselines.scp.orbit_raise",)),
+                                            ("baselines.ocp.orbit.orbit_raise",)),
     ("scp-lqr", ORBIT_RAISE): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", True),),
-                                       ("baselines.scp.orbit_raise",)),
+                                       ("baselines.ocp.orbit.orbit_raise",)),
     ("tangential-thrust", ORBIT_RAISE): _Factory(f"{_H}:TangentialThrust"),
     ("random", ORBIT_RAISE): _Factory(f"{_H}:RandomPolicy"),
     ("zero", ORBIT_RAISE): _Factory(f"{_H}:ZeroPolicy"),
     ("scp-openloop", POINTING): _Factory(f"{_S}:PointingSCPPolicy", (("track", False),),
-                                         ("sc_envs.envs.multi_target_pointing",
-                                          "baselines.scp.pointing")),
+                                         ("sc_envs.envs.multi_target_pointing.env",
+                                          "baselines.ocp.pointing.solve")),
     ("scp-lqr", POINTING): _Factory(f"{_S}:PointingSCPPolicy", (("track", True),),
-                                    ("sc_envs.envs.multi_target_pointing",
-                                     "baselines.scp.pointing")),
+                                    ("sc_envs.envs.multi_target_pointing.env",
+                                     "baselines.ocp.pointing.solve")),
     ("eigenaxis-pd", POINTING): _Factory(f"{_H}:EigenaxisPD", (),
-                                         ("sc_envs.envs.multi_target_pointing",)),
+                                         ("sc_envs.envs.multi_target_pointing.env",)),
     ("random", POINTING): _Factory(f"{_H}:RandomPolicy", (),
-                                   ("sc_envs.envs.multi_target_pointing",)),
-    ("zero", POINTING): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.envs.multi_target_pointing",)),
-    ("passivity", PHASING): _Factory("baselines.passivity:PassivityController", (),
-                                     ("baselines.passivity", "sc_envs.areostationary_phasing_v0")),
+                                   ("sc_envs.envs.multi_target_pointing.env",)),
+    ("zero", POINTING): _Factory(f"{_H}:ZeroPolicy", (),
+                                 ("sc_envs.envs.multi_target_pointing.env",)),
+    ("passivity", PHASING): _Factory("baselines.control.passivity:PassivityController", (),
+                                     ("baselines.control.passivity",
+                                      "sc_envs.areostationary_phasing_v0")),
     ("random", PHASING): _Factory(f"{_H}:RandomPolicy", (), ("sc_envs.areostationary_phasing_v0",)),
     ("zero", PHASING): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.areostationary_phasing_v0",)),
 }

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies.scp_policies import foh_step_average
+from baselines.policies.scp import foh_step_average
 
 __all__ = ["OrbitRaiseSCPPolicy"]
 
@@ -35,7 +35,7 @@ def _in_plane(vectors_rtn_r, vectors_rtn_t, cos_u, sin_u):
 
 
 class OrbitRaiseSCPPolicy:
-    """Minimum-time transfer plan (``baselines.scp.orbit_raise``) for ``OrbitRaise-v0``.
+    """Minimum-time transfer plan (``baselines.ocp.orbit.orbit_raise``) for ``OrbitRaise-v0``.
 
     The plan's ECI thrust is expressed in the RTN frame of the plan's own state at each node,
     then averaged over each 300 s control step: held in RTN as the env does, it keeps its
@@ -71,8 +71,8 @@ class OrbitRaiseSCPPolicy:
         self._problem = None
 
     def reset(self, env: Any, seed: int | None = None) -> None:
+        from baselines.ocp.orbit.orbit_raise import solve_orbit_raise_from_problem
         from baselines.policies.heuristics import TangentialThrust
-        from baselines.scp.orbit_raise import solve_orbit_raise_from_problem
 
         problem = env.unwrapped.reference_problem()
         self._problem, self._step, self._plan = problem, 0, None

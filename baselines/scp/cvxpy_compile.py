@@ -34,7 +34,8 @@ def soc_restructure_by_row_permutation():
     K = 200 take 6 GB and K = 601 ask for 26 GiB (see the module docstring). The spacing matrix of
     an SOC block is a permutation, so the product is a row selection, O(nnz) in memory.
     Within this context ``as_linear_operator`` turns permutation matrices into that row
-    selection (identical result, ``tests/test_pointing.py``) and leaves every other operator
+    selection (identical result, ``tests/baselines/ocp/test_pointing.py``) and leaves every other
+    operator
     alone. Measured at K = 121: compile 34.6 s and 6.7 GB peak without, 0.84 s and 0.16 GB
     with it. It patches a cvxpy module attribute for the duration of the block, so it is
     not thread-safe (the engine's subproblem cache is not either).

@@ -80,7 +80,7 @@ class PassGeometry:
             reproduces the thesis' "~10-minute window from the time when one of the 726 GPs
             first becomes accessible to the time that none are accessible" for this pass
             (measured: 610 s). A 45 deg limit keeps the cluster in view for only 278 s,
-            room for about 66 observations (tests/test_scenarios.py).
+            room for about 66 observations (tests/sc_envs/test_scenarios.py).
         earth_rotation_angle_at_epoch_rad: angle of ECEF x from ECI x at t = 0 [rad].
         crossing_time_s: time the ground track crosses the cluster centroid [s];
             ``None`` = mid-window.

@@ -1,0 +1,1 @@
+"""The ``sc-baselines`` command: ``main`` dispatches to one module per command group."""

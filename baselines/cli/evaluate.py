@@ -1,0 +1,90 @@
+"""``sc-baselines evaluate`` from the shell: flags, the one-line summary and the exit code.
+
+    sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR
+                          [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON] [--strict]
+                          [--force]
+
+Exit codes (the ``sc-baselines`` contract of ``baselines.common.errors``):
+
+- 0: every episode ran. Failed plans (a planning policy flying its fallback because its
+  planner failed) are counted on the summary line (``failed plans K``) and in summary.json
+  (``n_failed_plans``, ``failed_plan_statuses``), but do not change the code unless
+  ``--strict``;
+- 1: an episode errored, or, with ``--strict``, a plan failed: one line on stderr saying how
+  many and the first one's reason; summary.json holds the same ``status`` and ``message``.
+  The results are written all the same;
+- 2: a usage error (unknown env or policy, bad keyword arguments, an ``--out`` that is a file,
+  lies under a file or holds another evaluation without ``--force``, a size that does not fit
+  in memory): one line, before any episode runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from baselines.common.argtypes import int_at_least
+from baselines.common.errors import ComputationFailed
+from baselines.evaluation.evaluate import evaluate, parse_json_object
+
+__all__ = ["add_evaluate_arguments", "run_evaluate_command", "summary_line"]
+
+
+def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
+    """Flags of ``sc-baselines evaluate`` (the rest is checked by ``evaluate`` itself)."""
+    parser.add_argument("--env", required=True, metavar="ID",
+                        help="environment id, e.g. sc_envs/Slew-v0 or areostationary_phasing_v0")
+    parser.add_argument("--policy", required=True, metavar="NAME",
+                        help="policy name (scp-openloop, scp-lqr, eigenaxis-pd, ..., sb3:PATH)")
+    parser.add_argument("--episodes", type=int_at_least(1), default=10, metavar="N",
+                        help="number of episodes (default 10)")
+    parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
+                        help="first seed, >= 0; episodes use S..S+N-1 (default 0)")
+    parser.add_argument("--out", required=True, metavar="DIR",
+                        help="output directory (new or empty; see --force)")
+    parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
+                        help="worker processes (default 1)")
+    parser.add_argument("--env-kwargs", default="", metavar="JSON",
+                        help="JSON object of env keyword arguments")
+    parser.add_argument("--policy-kwargs", default="", metavar="JSON",
+                        help="JSON object of policy keyword arguments")
+    parser.add_argument("--strict", action="store_true",
+                        help="exit 1 if any plan failed (the policy flew its fallback)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace an earlier evaluation in DIR")
+
+
+def summary_line(summary: dict, out_dir) -> str:
+    """The line printed after an evaluation: episodes, success rate, return, errors and,
+    for a planning policy, failed plans with their statuses."""
+    ret = summary["metrics"].get("return")
+    shown = f"{ret['mean']:.4g} ± {ret['std']:.2g}" if ret else "–"
+    line = (f"{summary['policy']} on {summary['env']}: {summary['episodes']} episodes, "
+            f"success rate {summary['success_rate']:.2f}, return {shown}, "
+            f"errors {summary['n_errors']}")
+    if summary.get("planning_statuses"):
+        failed = summary["failed_plan_statuses"]
+        line += f", failed plans {summary['n_failed_plans']}" + (
+            " (" + ", ".join(f"{s}: {n}" for s, n in failed.items()) + ")" if failed else "")
+    return f"{line} -> {out_dir}"
+
+
+def run_evaluate_command(args: argparse.Namespace) -> int:
+    """Run ``evaluate`` from parsed flags and print the summary line.
+
+    Returns:
+        0 (see the module docstring for the other outcomes).
+
+    Raises:
+        UsageError: a bad request, before any episode runs.
+        ComputationFailed: an errored episode, or a failed plan with ``--strict``.
+    """
+    env_kwargs = parse_json_object(args.env_kwargs, "--env-kwargs")
+    policy_kwargs = parse_json_object(args.policy_kwargs, "--policy-kwargs")
+    result = evaluate(args.env, args.policy, args.episodes, args.seed, args.out,
+                      jobs=args.jobs, env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
+                      extra_config={"strict": bool(args.strict)}, overwrite=args.force)
+    summary = result.summary
+    print(summary_line(summary, result.out_dir), flush=True)
+    if summary["n_errors"] or (args.strict and summary["n_failed_plans"]):
+        raise ComputationFailed(f"{summary['message']} -> {result.out_dir}")
+    return 0

@@ -1,0 +1,352 @@
+"""``sc-baselines solve orbit-raise`` and ``solve leo-phasing``: parsers and handlers.
+
+``baselines.cli.main`` wires ``add_*_arguments(parser)`` and ``run_*(args) -> int``. The exit
+codes follow ``baselines.cli.orbits_common``: 2 for a mistake the user can fix (a
+``UsageError``, raised before any work: flag values, the altitude band, output paths, a
+discretisation that cannot fit in memory), 1 for a computation that failed or did not
+converge (one stderr line; ``status`` and ``message`` in the record), 0 otherwise.
+``--json`` prints one strict-JSON object (SI units in the key names); ``--out FILE`` also
+writes it atomically; ``--plots DIR`` writes the figures.
+
+    sc-baselines solve orbit-raise --h0-km 250 --h1-km 550 --inc-deg 28.5 [--perturbed]
+                                   [--band-km 200,700] [--nodes K] [--plots DIR]
+                                   [--out FILE] [--json]
+    sc-baselines solve leo-phasing --n 4 [--altitude-km 600] [--band-km 300,900]
+                                   [--nodes K] [--plots DIR] [--out FILE] [--json]
+
+``--h1-km`` below ``--h0-km`` is a lowering (thrust against the velocity).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+from baselines.cli.orbits_common import (
+    ComputationError,
+    check_outputs,
+    compute,
+    finish,
+    write_figures,
+)
+from baselines.common.argtypes import finite_float
+from baselines.common.errors import UsageError
+from baselines.common.jsonio import finite_or_none
+from sc_envs.constants import R_EARTH_M
+
+__all__ = [
+    "add_solve_leo_phasing_arguments",
+    "add_solve_orbit_raise_arguments",
+    "band_km",
+    "leo_phasing_record",
+    "main",
+    "orbit_raise_record",
+    "run_solve_leo_phasing",
+    "run_solve_orbit_raise",
+]
+
+_PROG = "sc-baselines solve"
+#: Problem parameters per node of the orbit subproblems besides the engine's: r̂ (3) and
+#: the thrust facets (3 per facet), per satellite (see ``baselines.scp.ptr_memory``).
+_ORBIT_ENTRIES_PER_NODE = 3 + 3 * 7
+
+
+def band_km(text: str) -> tuple[float, float]:
+    """argparse type of ``--band-km LOW,HIGH``: two numbers [km] (checked in the handler)."""
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LOW,HIGH altitudes [km], got {text!r}") \
+            from None
+    if len(values) != 2 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected two finite altitudes LOW,HIGH [km], "
+                                         f"got {text!r}")
+    return values
+
+
+def _fmt(value, spec: str, unit: str = "") -> str:
+    value = finite_or_none(value)
+    return "n/a" if value is None else f"{value:{spec}}{unit}"
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--nodes", type=int, default=None, metavar="K",
+                        help="temporal nodes K >= 3 (default: from the revolutions flown)")
+    parser.add_argument("--max-iterations", type=int, default=None, metavar="N",
+                        help="N_max >= 1 of each PTR solve (default 40)")
+    parser.add_argument("--plots", default=None, metavar="DIR", help="write the figures to DIR")
+    parser.add_argument("--out", default=None, metavar="FILE", help="also write the JSON to FILE")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _settings(args):
+    """PTR settings from --nodes/--max-iterations, validated (``UsageError``)."""
+    from baselines.ocp.orbit.orbit_raise import with_settings
+
+    if args.nodes is not None and args.nodes < 3:
+        raise UsageError(f"--nodes must be an integer >= 3, got {args.nodes}")
+    if args.max_iterations is None:
+        return None
+    if args.max_iterations < 1:
+        raise UsageError(f"--max-iterations must be an integer >= 1, got {args.max_iterations}")
+    return with_settings(None, max_iterations=args.max_iterations)
+
+
+# ----------------------------------------------------------------------------- orbit raise
+#: OrbitTransfer fields and the flags that set them (for the usage-error messages).
+_TRANSFER_FLAGS = {"h0_km": "--h0-km", "h1_km": "--h1-km", "inc_deg": "--inc-deg",
+                   "band_km": "--band-km"}
+
+
+def add_solve_orbit_raise_arguments(parser: argparse.ArgumentParser) -> None:
+    """Flags of ``solve orbit-raise`` (thesis Sec. 4.2, (4.12)-(4.33), either direction)."""
+    parser.add_argument("--h0-km", type=finite_float, default=250.0,
+                        help="initial circular altitude [km] (default 250)")
+    parser.add_argument("--h1-km", type=finite_float, default=550.0,
+                        help="target circular altitude [km] (default 550); below --h0-km "
+                        "is a lowering")
+    parser.add_argument("--inc-deg", type=finite_float, default=28.5,
+                        help="inclination [deg] (default 28.5; no plane change)")
+    parser.add_argument("--band-km", type=band_km, default=None, metavar="LOW,HIGH",
+                        help="altitude band (4.16) [km], 0 < LOW < HIGH, containing both "
+                        "altitudes (default 200,700, the thesis')")
+    parser.add_argument("--perturbed", action="store_true",
+                        help="J2 and drag, terminal a and e (4.24)-(4.33)")
+    _common(parser)
+
+
+def _transfer(args):
+    """The ``OrbitTransfer`` of the flags; its ValueErrors become UsageErrors naming flags."""
+    from baselines.ocp.orbit.transfer import DEFAULT_BAND_KM, OrbitTransfer
+
+    try:
+        return OrbitTransfer(args.h0_km, args.h1_km, args.inc_deg,
+                             args.band_km or DEFAULT_BAND_KM, bool(args.perturbed))
+    except ValueError as exc:
+        message = str(exc).replace("OrbitTransfer.", "")
+        subject = message.split(" ", 1)[0]
+        for name, flag in _TRANSFER_FLAGS.items():
+            message = re.sub(rf"\b{name}\b", flag, message)
+        if subject in _TRANSFER_FLAGS:  # name the flag and the library field it sets
+            message = message.replace(_TRANSFER_FLAGS[subject], f"{_TRANSFER_FLAGS[subject]} "
+                                      f"({subject})", 1)
+        raise UsageError(message) from None
+
+
+def _orbit_raise_nodes(transfer, nodes: int | None) -> int:
+    """K of the solve: --nodes, or the default estimated from t_lb before any work (the
+    spiral guess is within a few % of t_lb two-body, up to ~1.2 t_lb with drag)."""
+    from baselines.ocp.orbit.orbit_raise import MIN_NODES, nodes_for
+
+    if nodes is not None:
+        return int(nodes)
+    t_est = transfer.lower_bound_s * (1.5 if transfer.perturbed else 1.05)
+    return nodes_for([transfer.initial_radius_m, 0.0, 0.0], transfer.target_radius_m, t_est,
+                     24, MIN_NODES)
+
+
+def orbit_raise_record(result) -> dict:
+    """The JSON record of an ``OrbitRaiseResult``."""
+    scp, check = result.scp, result.check
+    return {
+        "problem": "orbit-raise",
+        "direction": result.direction,
+        "perturbed": result.problem.perturbed,
+        "converged": scp.converged,
+        "status": scp.status,
+        "message": scp.message,
+        "nodes": result.problem.nodes,
+        "band_km": [(result.problem.radius_min_m - R_EARTH_M) / 1e3,
+                    (result.problem.radius_max_m - R_EARTH_M) / 1e3],
+        "final_time_s": result.final_time_s,
+        "final_time_h": result.final_time_s / 3600.0,
+        "lower_bound_s": result.lower_bound_s,
+        "strict_lower_bound_s": result.strict_lower_bound_s,
+        "time_ratio": result.final_time_s / result.lower_bound_s,
+        "propellant_kg": result.propellant_kg,
+        "a_err_m": result.a_err_m,
+        "e_final": result.e_final,
+        "min_altitude_km": check.altitude_min_m / 1e3 if check else None,
+        "max_altitude_km": check.altitude_max_m / 1e3 if check else None,
+        "thrust_excess": check.thrust_excess if check else None,
+        "max_defect_m": result.max_defect_m,
+        "iterations": scp.iterations,
+        "iterations_total": result.total_iterations,
+        "time_updates": result.time_updates,
+        "solve_time_s": result.solve_time_s,
+        "wall_time_s": result.wall_time_s,
+    }
+
+
+def run_solve_orbit_raise(args: argparse.Namespace) -> int:
+    from baselines.scp.ptr_memory import check_ptr_memory
+
+    transfer = _transfer(args)
+    settings = _settings(args)
+    check_outputs(args)
+    nodes = _orbit_raise_nodes(transfer, args.nodes)
+    check_ptr_memory(nodes, 7, 3, _ORBIT_ENTRIES_PER_NODE,
+                     f"solve orbit-raise with K = {nodes} nodes")
+    fields = {"direction": transfer.direction, "h0_km": transfer.h0_km,
+              "h1_km": transfer.h1_km, "inc_deg": transfer.inc_deg,
+              "band_km": list(transfer.band_km), "perturbed": transfer.perturbed}
+    try:
+        from baselines.ocp.orbit.orbit_raise import solve_orbit_transfer
+
+        captured: list[str] = []
+        result = compute("orbit-raise", lambda: solve_orbit_transfer(
+            transfer, nodes=args.nodes, settings=settings), captured, **fields)
+        record = {**compute("orbit-raise", lambda: orbit_raise_record(result), captured,
+                            **fields), **fields, "warnings": captured}
+    except ComputationError as exc:
+        return finish(args, f"{_PROG} orbit-raise", exc.record, [])
+    error = None
+    if args.plots and result.check is not None:
+        from baselines.plots.orbits import orbit_raise_figures
+
+        label = "perturbed" if args.perturbed else "unperturbed"
+        error = write_figures(lambda: orbit_raise_figures({label: result}, args.plots), record)
+    case = "J2 + drag" if args.perturbed else "two-body"
+    return finish(args, f"{_PROG} orbit-raise", record, [
+        f"Minimum-time orbit {transfer.direction} {transfer.h0_km:g} -> {transfer.h1_km:g} km "
+        f"at {transfer.inc_deg:g} deg ({case}, band {transfer.band_km[0]:g}-"
+        f"{transfer.band_km[1]:g} km, K={result.problem.nodes})",
+        f"  status        {result.scp.status}: {result.scp.message}",
+        f"  final time    {_fmt(record['final_time_h'], '.3f', ' h')} (t_lb "
+        f"{_fmt(result.lower_bound_s / 3600, '.3f', ' h')}, ratio "
+        f"{_fmt(record['time_ratio'], '.4f')})",
+        f"  propellant    {_fmt(result.propellant_kg, '.3f', ' kg')}",
+        f"  terminal      |a - a_des| {_fmt(result.a_err_m, '.1f', ' m')}, e "
+        f"{_fmt(result.e_final, '.2e')} (open loop)",
+        f"  altitude      {_fmt(record['min_altitude_km'], '.2f')} .. "
+        f"{_fmt(record['max_altitude_km'], '.2f', ' km')}",
+        f"  time          solve {result.solve_time_s:.1f} s, {result.total_iterations} iterations",
+    ], error)
+
+
+# ----------------------------------------------------------------------------- phasing
+def add_solve_leo_phasing_arguments(parser: argparse.ArgumentParser) -> None:
+    """Flags of ``solve leo-phasing`` (thesis Sec. 5.2, (5.1)-(5.15))."""
+    parser.add_argument("--n", type=int, default=4, help="number of satellites >= 2 "
+                        "(default 4)")
+    parser.add_argument("--altitude-km", type=finite_float, default=600.0,
+                        help="circular equatorial altitude [km] inside --band-km (default 600)")
+    parser.add_argument("--band-km", type=band_km, default=None, metavar="LOW,HIGH",
+                        help="altitude band (5.5) [km], 0 < LOW < HIGH (default 300,900, "
+                        "the thesis')")
+    parser.add_argument("--method", choices=("separable", "centralized"), default="separable",
+                        help="one stacked PTR problem, or N problems with the mean phase "
+                        "fixed to a coasting satellite's (default separable; see "
+                        "baselines.ocp.orbit.leo_phasing)")
+    _common(parser)
+
+
+def leo_phasing_record(result) -> dict:
+    """The JSON record of a ``LeoPhasingResult``."""
+    scp = result.scp
+    return {
+        "problem": "leo-phasing",
+        "n": result.n,
+        "method": result.method,
+        "converged": scp.converged,
+        "status": scp.status,
+        "message": scp.message,
+        "nodes": result.problem.nodes,
+        "final_time_s": result.final_time_s,
+        "final_time_h": result.final_time_s / 3600.0,
+        "spacing_err_deg_max": result.spacing_err_deg_max,
+        "e_max_coast": result.e_max_coast,
+        "propellant_kg": list(result.propellant_kg),
+        "thrust_excess": result.check.thrust_excess if result.check else None,
+        "max_defect_m": result.max_defect_m,
+        "iterations": scp.iterations,
+        "iterations_total": result.total_iterations,
+        "time_updates": result.time_updates,
+        "solve_time_s": result.solve_time_s,
+        "wall_time_s": result.wall_time_s,
+    }
+
+
+def _check_phasing_memory(n: int, nodes: int, method: str) -> None:
+    from baselines.ocp.orbit.leo_phasing import PHASING_BYTES_PER_SATELLITE_NODE
+    from baselines.scp.ptr_memory import check_ptr_memory
+
+    what = f"solve leo-phasing --n {n} --method {method} with K = {nodes} nodes"
+    # The solve's own arrays (guesses, open-loop check, coast) grow with N x K.
+    extra = PHASING_BYTES_PER_SATELLITE_NODE * n * nodes
+    sats = n if method == "centralized" else 1  # separable: one 7-state subproblem reused
+    check_ptr_memory(nodes, 7 * sats, 3 * sats, _ORBIT_ENTRIES_PER_NODE * sats, what, extra)
+
+
+def run_solve_leo_phasing(args: argparse.Namespace) -> int:
+    from baselines.ocp.orbit.leo_phasing import (
+        DEFAULT_PHASING_BAND_KM,
+        default_phasing_nodes,
+        solve_leo_phasing,
+    )
+    from baselines.ocp.orbit.transfer import validate_band_km
+
+    if args.n < 2:
+        raise UsageError(f"--n must be an integer >= 2, got {args.n}")
+    try:
+        band = validate_band_km(args.band_km or DEFAULT_PHASING_BAND_KM, "--band-km")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if not band[0] < args.altitude_km < band[1]:
+        raise UsageError(f"--altitude-km must lie strictly inside --band-km ({band[0]:g}, "
+                         f"{band[1]:g}), got {args.altitude_km:g}")
+    settings = _settings(args)
+    check_outputs(args)
+    nodes = args.nodes or default_phasing_nodes(args.n, args.altitude_km)
+    _check_phasing_memory(args.n, nodes, args.method)
+    fields = {"n": args.n, "method": args.method, "altitude_km": args.altitude_km,
+              "band_km": list(band)}
+    try:
+        captured: list[str] = []
+        result = compute("leo-phasing", lambda: solve_leo_phasing(
+            args.n, altitude_km=args.altitude_km, nodes=args.nodes, settings=settings,
+            band_km=band, method=args.method), captured, **fields)
+        record = {**compute("leo-phasing", lambda: leo_phasing_record(result), captured,
+                            **fields), **fields, "warnings": captured}
+    except ComputationError as exc:
+        return finish(args, f"{_PROG} leo-phasing", exc.record, [])
+    error = None
+    if args.plots and result.check is not None:
+        from baselines.plots.orbits import leo_phasing_figures
+
+        error = write_figures(lambda: leo_phasing_figures(result, args.plots), record)
+    props = ", ".join(_fmt(p, ".3f") for p in result.propellant_kg)
+    return finish(args, f"{_PROG} leo-phasing", record, [
+        f"Minimum-time phasing of {args.n} satellites at {args.altitude_km:g} km "
+        f"(K={result.problem.nodes})",
+        f"  status        {result.scp.status}: {result.scp.message}",
+        f"  final time    {_fmt(record['final_time_h'], '.3f', ' h')}",
+        f"  spacing       max error {_fmt(result.spacing_err_deg_max, '.3f', ' deg')} over 10 "
+        f"coasting orbits; max e {_fmt(result.e_max_coast, '.2e')}",
+        f"  propellant    [{props}] kg",
+        f"  time          solve {result.solve_time_s:.1f} s, {result.total_iterations} iterations",
+    ], error)
+
+
+def main(argv=None) -> int:
+    """Standalone entry: ``python -m baselines.cli.orbits {orbit-raise,leo-phasing} ...``
+    (the same flags as ``sc-baselines solve ...``)."""
+    import sys
+
+    parser = argparse.ArgumentParser(prog="python -m baselines.cli.orbits")
+    problems = parser.add_subparsers(dest="problem", required=True)
+    add_solve_orbit_raise_arguments(problems.add_parser("orbit-raise"))
+    add_solve_leo_phasing_arguments(problems.add_parser("leo-phasing"))
+    args = parser.parse_args(argv)
+    run = run_solve_orbit_raise if args.problem == "orbit-raise" else run_solve_leo_phasing
+    try:
+        return run(args)
+    except UsageError as exc:
+        print(f"{parser.prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Evaluation of policies on envs, the benchmark suite, reports and statistics."""

@@ -1,0 +1,193 @@
+"""What ``baselines.evaluation.evaluate`` records: episode rows from env infos, CSV text, the
+summary,
+and the provenance of a run (package versions, git revision).
+
+The summary (``summarize``) holds mean, std (ddof=1; 0 for one episode), min, max and count
+of every numeric column over the episodes with finite values, the success rate, the number
+of errored episodes, and the planning record of a planning policy: ``n_failed_plans``
+(episodes whose plan failed, so that the policy flew its fallback; see
+``baselines.policies.planning_failure``), ``failed_plan_statuses`` (their statuses, counted)
+and ``planning_statuses`` (every episode's, counted). ``status`` and ``message`` say in one
+word and one line whether the evaluation went through: "ok", "failed_plans" or "errors".
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import platform
+import subprocess
+from collections import Counter
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.common.errors import one_line
+
+__all__ = ["FIXED_COLUMNS", "TIMING_COLUMNS", "csv_text", "flatten_info", "git_revision",
+           "merge_agent_infos", "scalar", "subsample", "summarize", "versions"]
+
+FIXED_COLUMNS = ("env", "policy", "seed", "return", "length", "success", "termination",
+                 "error", "policy_reset_s", "policy_predict_s_per_step",
+                 "policy_compute_s_per_step", "episode_wall_s")
+#: Columns that measure wall time (they differ between runs; everything else must not).
+TIMING_COLUMNS = ("policy_reset_s", "policy_predict_s_per_step", "policy_compute_s_per_step",
+                  "episode_wall_s", "planning_s")
+TRAJECTORY_MAX_ROWS = 2000
+_VERSIONED = ("sc-envs", "numpy", "scipy", "gymnasium", "pettingzoo", "cvxpy", "qoco",
+              "clarabel", "stable-baselines3", "torch")
+SKIP = object()
+
+
+def scalar(value: Any):
+    """A CSV-able Python scalar for ``value`` (size-1 arrays unwrapped), else ``SKIP``."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, str) or value is None:
+        return value
+    if isinstance(value, np.ndarray) and value.size == 1:
+        return scalar(value.reshape(()).item())
+    return SKIP
+
+
+def flatten_info(info: dict, prefix: str = "") -> dict:
+    """Scalar entries of an info dict; nested dicts flattened with "."; arrays dropped."""
+    out = {}
+    for key, value in info.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten_info(value, f"{name}."))
+            continue
+        value = scalar(value)
+        if value is not SKIP:
+            out[name] = value
+    return out
+
+
+def merge_agent_infos(infos: dict) -> dict:
+    """One info of a multi-agent step: a value shared by every agent as is, one that differs
+    as its mean (``key``) and maximum (``key_max``), a numeric array entry as its largest
+    magnitude (``key_absmax``); success requires every agent's ``is_success``."""
+    flats = [flatten_info(i) for i in infos.values()]
+    merged: dict = {}
+    for key in sorted(set().union(*flats)) if flats else ():
+        values = [f[key] for f in flats if key in f]
+        if all(v == values[0] for v in values):
+            merged[key] = values[0]
+        elif all(isinstance(v, (int, float)) for v in values):
+            merged[key] = float(np.mean(values))
+            merged[f"{key}_max"] = float(np.max(values))
+    arrays: dict = {}
+    for info in infos.values():
+        for key, value in info.items():
+            if isinstance(value, np.ndarray) and value.size > 1 and value.dtype.kind in "fi":
+                arrays.setdefault(key, []).append(np.abs(value).max())
+    for key, peaks in arrays.items():
+        merged[f"{key}_absmax"] = float(max(peaks))
+    merged["is_success"] = all(bool(i.get("is_success", False)) for i in infos.values())
+    return merged
+
+
+def csv_text(rows: list[dict], leading: tuple[str, ...] = FIXED_COLUMNS) -> str:
+    """CSV of ``rows``: the ``leading`` columns, then every other key in first-seen order."""
+    columns = list(leading)
+    for row in rows:
+        columns += [k for k in row if k not in columns]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if row.get(k) is None else row.get(k, "")) for k in columns})
+    return buffer.getvalue()
+
+
+def subsample(rows: list[dict]) -> list[dict]:
+    """At most ~``TRAJECTORY_MAX_ROWS`` of ``rows``: every k-th, and the last."""
+    stride = max(1, math.ceil(len(rows) / TRAJECTORY_MAX_ROWS))
+    picked = rows[::stride]
+    if rows and picked[-1] is not rows[-1]:
+        picked.append(rows[-1])
+    return picked
+
+
+def _planning_record(rows: list[dict]) -> dict:
+    planned = [r for r in rows if "planning_status" in r]
+    failed = [r for r in planned if r.get("plan_failed")]
+    return {"n_failed_plans": len(failed),
+            "failed_plan_statuses": dict(Counter(str(r.get("planning_status") or "unfinished")
+                                                 for r in failed)),
+            "planning_statuses": dict(Counter(str(r.get("planning_status") or "")
+                                              for r in planned))}
+
+
+def _status(rows: list[dict], planning: dict) -> tuple[str, str]:
+    """("errors" | "failed_plans" | "ok", one line naming the counts and the first case)."""
+    parts = []
+    errored = [r for r in rows if r["termination"] == "error"]
+    if errored:
+        parts.append(f"{len(errored)} of {len(rows)} episodes errored (first: seed "
+                     f"{errored[0]['seed']}: {errored[0]['error']})")
+    if planning["n_failed_plans"]:
+        first = next(r for r in rows if r.get("plan_failed"))
+        statuses = ", ".join(f"{s}: {n}" for s, n in planning["failed_plan_statuses"].items())
+        parts.append(f"{planning['n_failed_plans']} of {len(rows)} plans failed ({statuses}; "
+                     f"first: seed {first['seed']}: {first.get('planning_message', '')})")
+    if not parts:
+        return "ok", f"{len(rows)} episodes ran"
+    return ("errors" if errored else "failed_plans"), one_line("; ".join(parts))
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Statistics of every numeric column (bools count as 0/1) over finite values, with the
+    error and planning counts and the status (see the module docstring)."""
+    metrics = {}
+    columns: dict[str, None] = {}
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    for column in columns:
+        values = [row[column] for row in rows if column in row]
+        if not values or not all(isinstance(v, (int, float, bool)) for v in values):
+            continue
+        arr = np.array([float(v) for v in values])
+        arr = arr[np.isfinite(arr)]
+        if column == "seed" or arr.size == 0:
+            continue
+        metrics[column] = {"mean": float(arr.mean()),
+                           "std": float(arr.std(ddof=1)) if arr.size > 1 else 0.0,
+                           "min": float(arr.min()), "max": float(arr.max()),
+                           "count": int(arr.size)}
+    n = len(rows)
+    planning = _planning_record(rows)
+    status, message = _status(rows, planning)
+    return {"episodes": n,
+            "success_rate": float(np.mean([bool(r["success"]) for r in rows])) if n else 0.0,
+            "n_errors": sum(r["termination"] == "error" for r in rows), **planning,
+            "status": status, "message": message, "metrics": metrics}
+
+
+def versions() -> dict:
+    """Versions of Python and of the packages a result depends on (None: not installed)."""
+    out = {"python": platform.python_version()}
+    for name in _VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def git_revision() -> str | None:
+    """``git rev-parse HEAD`` of the source tree, or None (no git, not a checkout)."""
+    try:
+        done = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent,
+                              capture_output=True, text=True, timeout=10, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() or None if done.returncode == 0 else None

@@ -1,0 +1,1 @@
+"""The thesis' optimal control problems, each solved with the PTR engine of ``baselines.scp``."""

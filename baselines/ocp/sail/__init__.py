@@ -1,0 +1,1 @@
+"""The minimum-time solar-sail rendezvous (thesis Sec. 4.3, (4.34)-(4.41))."""

@@ -1,0 +1,1 @@
+"""Figures of the thesis' problems, one module per problem family (matplotlib, Agg canvases)."""

@@ -1,0 +1,1 @@
+"""``areostationary_phasing_v0`` (PettingZoo): core, params, env."""

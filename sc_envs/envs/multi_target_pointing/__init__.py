@@ -1,0 +1,1 @@
+"""``sc_envs/MultiTargetPointing-v0``: core, params, env, vector, render."""

@@ -1,0 +1,1 @@
+"""``sc_envs/OrbitRaise-v0``: core, params, options, env."""

@@ -1,0 +1,1 @@
+"""``sc_envs/Slew-v0``: core (pure transition), env (Gymnasium shell), vector, render."""
