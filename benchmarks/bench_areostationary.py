@@ -28,7 +28,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
 
-from baselines.control.passivity import PassivityTeam, simulate_areostationary
+from baselines.control.passivity.sim import simulate_areostationary
+from baselines.policies.passivity import PassivityTeam
 from sc_envs import areostationary_phasing_v0
 
 STEPS_PER_SAMPLE = 500

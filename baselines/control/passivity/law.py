@@ -5,9 +5,9 @@ built from the link outputs (6.34) of its own links only, and the decreasing coo
 (6.35)-(6.36); gains of Sec. 6.6, scaled to the constellation size by
 ``gains_for_constellation`` (the thesis' values at N = 10). The law is written once,
 vectorised over agents, on the local observation layout of
-``sc_envs.envs.areostationary_phasing.core``: row i of the input produces row i of the output, so a
-per-agent ``PassivityController`` and the team-level ``PassivityTeam`` are the same
-computation.
+``sc_envs.envs.areostationary_phasing.core``: row i of the input produces row i of the
+output, so the per-agent and the team-level policies of ``baselines.policies.passivity`` are
+the same computation.
 
 Notation:
     r, v, ω                 own radius [m], radial speed [m/s], angular rate [rad/s]
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 
@@ -50,9 +49,7 @@ __all__ = [
     "REFERENCE_N_SATELLITES",
     "SAMPLED_DATA_GAINS",
     "THESIS_GAINS",
-    "PassivityController",
     "PassivityGains",
-    "PassivityTeam",
     "chain_slowest_eigenvalue",
     "coordination_gain",
     "gains_for_constellation",
@@ -238,7 +235,8 @@ def thrust_from_observation(
 
     Args:
         observation: local observation(s), shape (..., OBS_DIM) in the layout of
-            ``areostationary_core`` (float32 or float64); each row is one agent.
+            ``sc_envs.envs.areostationary_phasing.core`` (float32 or float64); each row is
+            one agent.
         params: the task model (scales, m, μ, r_d, ω_d, episode duration).
         gains: controller gains.
 
@@ -320,75 +318,3 @@ def storage_rate(
     rate_err_sq = (states[..., 2] - params.omega_desired_rad_s) ** 2
     return (-k_c * gains.k_omega * np.sum(rate_err_sq / states[..., 0], axis=-1)
             + 0.5 * k_c_dot * np.sum(rate_err_sq, axis=-1))
-
-
-def _problem_of(env: Any) -> AreostationaryParams:
-    problem = env.unwrapped.reference_problem() if hasattr(env, "unwrapped") else None
-    if not isinstance(problem, AreostationaryParams):
-        raise TypeError(
-            "passivity policy: env.unwrapped.reference_problem() must return "
-            f"AreostationaryParams, got {type(problem).__name__}"
-        )
-    return problem
-
-
-class _PassivityPolicyBase:
-    """Shared reset logic: the env's task model and the gains for its constellation size."""
-
-    def __init__(self, gains: PassivityGains | None = None) -> None:
-        self._fixed_gains = gains
-        self.gains = SAMPLED_DATA_GAINS if gains is None else gains
-        self.problem: AreostationaryParams | None = None
-        self.peak_command_N = np.zeros(2)
-
-    def reset(self, env: Any, seed: int | None = None) -> None:
-        self.problem = _problem_of(env)
-        if self._fixed_gains is None:
-            self.gains = gains_for_constellation(
-                self.problem.n_satellites, SAMPLED_DATA_GAINS,
-                spacing_tolerance_rad=self.problem.spacing_tolerance_rad)
-        self.peak_command_N = np.zeros(2)
-
-
-class PassivityController(_PassivityPolicyBase):
-    """One satellite's passivity controller (the ``Policy`` protocol of baselines.policy).
-
-    The action is the saturated thrust (6.10) over the per-axis bound, in [-1, 1]. Its chain
-    position needs no constructor argument: the link masks of the observation carry it (an
-    end satellite has one link, (6.9)). ``peak_command_N`` keeps the largest commanded
-    |thrust| per axis before saturation since ``reset``.
-
-    Args:
-        gains: controller gains; default: ``SAMPLED_DATA_GAINS`` (the env holds thrust over
-            its control step) scaled to the env's N by ``gains_for_constellation`` at reset.
-    """
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        if self.problem is None:
-            raise RuntimeError("PassivityController.predict called before reset(env)")
-        thrust = thrust_from_observation(observation, self.problem, self.gains)
-        self.peak_command_N = np.maximum(self.peak_command_N, np.abs(thrust))
-        action = np.clip(thrust / self.problem.thrust_max_N, -1.0, 1.0).astype(np.float32)
-        return action, state
-
-
-class PassivityTeam(_PassivityPolicyBase):
-    """All agents' controllers at once: ``predict(obs_dict) -> (action_dict, None)``.
-
-    Identical to one ``PassivityController`` per agent (the law is row-local) but a single
-    vectorised call. Gains as ``PassivityController``.
-    """
-
-    def predict(self, observations: dict, state=None, episode_start=None,
-                deterministic: bool = True):
-        if self.problem is None:
-            raise RuntimeError("PassivityTeam.predict called before reset(env)")
-        agents = list(observations)
-        thrust = thrust_from_observation(
-            np.array([observations[a] for a in agents]), self.problem, self.gains
-        )
-        self.peak_command_N = np.maximum(self.peak_command_N, np.abs(thrust).max(axis=0))
-        # = np.clip(thrust / τ_max, -1, 1), without its Python-level dispatch
-        actions = np.minimum(np.maximum(thrust / self.problem.thrust_max_N, -1.0), 1.0)
-        actions = actions.astype(np.float32)
-        return dict(zip(agents, actions)), state

@@ -1,29 +1,25 @@
-"""Tests of the distributed passivity controller of thesis Ch. 6
-(baselines/control/passivity/__init__.py)."""
+"""Tests of the distributed passivity controller of thesis Ch. 6: the law, the fused closed
+loop and the simulation (baselines/control/passivity/); its policies are tested in
+tests/baselines/policies/test_passivity_policy.py."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from baselines.control.passivity import (
+from baselines.control.passivity.closed_loop import closed_loop_rhs, closed_loop_step_scalar
+from baselines.control.passivity.law import (
     SAMPLED_DATA_GAINS,
     THESIS_GAINS,
-    PassivityController,
     PassivityGains,
-    PassivityTeam,
-    closed_loop_rhs,
-    closed_loop_step_scalar,
     coordination_gain,
-    plot_areostationary,
-    simulate_areostationary,
     storage_function,
     storage_rate,
     thrust_from_observation,
     thrust_from_states,
 )
-from baselines.policy import Policy
-from sc_envs import areostationary_phasing_v0
+from baselines.control.passivity.sim import simulate_areostationary
+from baselines.plots.passivity import plot_areostationary
 from sc_envs.constants import SOL_S
 from sc_envs.dynamics.planar import areostationary_state, moon_perturbation_accel, planar_rhs
 from sc_envs.dynamics.planar_chain import rk4_columns
@@ -130,34 +126,7 @@ def test_thesis_gains_need_continuous_feedback_sampled_gains_hold_the_orbit():
     assert np.abs(held["history"]["states"][-1, :, 0] - r_d).max() < 300.0
 
 
-def test_policies_on_the_env_match_each_other_and_the_core_simulation():
-    env = areostationary_phasing_v0.parallel_env(episode_sols=1.0)
-    observations, _ = env.reset(seed=5)
-    controllers = {a: PassivityController() for a in env.agents}
-    team = PassivityTeam()
-    for policy in [*controllers.values(), team]:
-        assert isinstance(policy, Policy)
-        policy.reset(env)
-    while env.agents:
-        actions = {a: controllers[a].predict(observations[a])[0] for a in env.agents}
-        team_actions, _ = team.predict(observations)
-        for a in actions:
-            assert actions[a].dtype == np.float32 and np.all(np.abs(actions[a]) <= 1)
-            np.testing.assert_array_equal(actions[a], team_actions[a])
-        observations, *_ = env.step(actions)
-    final_env = env.unwrapped._states
-    core = simulate_areostationary(10, 1.0, 5, feedback="sampled", history_stride=1)
-    final_core = core["history"]["states"][-1]
-    np.testing.assert_allclose(final_env[:, 0], final_core[:, 0], atol=1e-3)
-    np.testing.assert_allclose(final_env[:, 3], final_core[:, 3], atol=1e-9)
-    assert team.peak_command_N.max() == pytest.approx(core["max_thrust_N"], rel=1e-6)
-
-
-def test_controller_contract_errors():
-    with pytest.raises(RuntimeError, match="before reset"):
-        PassivityController().predict(np.zeros(8, dtype=np.float32))
-    with pytest.raises(TypeError, match="reference_problem"):
-        PassivityController().reset(object())
+def test_gain_and_simulation_argument_errors():
     with pytest.raises(ValueError, match="k_c_initial"):
         PassivityGains(k_c_initial=1e8)
     with pytest.raises(ValueError, match="feedback"):

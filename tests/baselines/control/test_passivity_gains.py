@@ -8,10 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from baselines.control.passivity import (
+from baselines.control.passivity.law import (
     SAMPLED_DATA_GAINS,
     THESIS_GAINS,
-    PassivityController,
     PassivityGains,
     chain_slowest_eigenvalue,
     coordination_gain,
@@ -19,7 +18,6 @@ from baselines.control.passivity import (
     slowest_mode_amplitude_rad,
     thrust_from_states,
 )
-from sc_envs import areostationary_phasing_v0
 from sc_envs.constants import SOL_S
 from sc_envs.dynamics.planar import areostationary_state, chain_incidence_matrix
 from sc_envs.envs.areostationary_phasing.core import AreostationaryParams
@@ -106,14 +104,3 @@ def test_rule_refuses_bad_sizes_and_bases_that_break_6_20():
     base = PassivityGains(k_c_initial=1e9, k_c_final=1e9)
     with pytest.raises(ValueError, match=r"\(6\.20\)"):
         gains_for_constellation(2, base)
-
-
-def test_policies_take_the_gains_of_the_env_size():
-    env = areostationary_phasing_v0.parallel_env(n_satellites=4, episode_sols=0.01)
-    env.reset(seed=0)
-    controller = PassivityController()
-    controller.reset(env)
-    assert controller.gains == gains_for_constellation(4, SAMPLED_DATA_GAINS)
-    fixed = PassivityController(gains=THESIS_GAINS)
-    fixed.reset(env)
-    assert fixed.gains is THESIS_GAINS

@@ -14,12 +14,12 @@ import pytest
 
 import baselines.control.passivity.sim as passivity_sim
 from baselines.common.jsonio import dumps
-from baselines.control.passivity import (
+from baselines.control.passivity.law import (
     SAMPLED_DATA_GAINS,
     THESIS_GAINS,
     gains_for_constellation,
-    simulate_areostationary,
 )
+from baselines.control.passivity.sim import simulate_areostationary
 from sc_envs.constants import SOL_S
 
 

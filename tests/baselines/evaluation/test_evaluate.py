@@ -183,7 +183,7 @@ def test_an_episode_error_is_recorded_and_the_evaluation_goes_on(tmp_path, monke
 
 def test_multi_agent_episode_uses_one_policy_per_agent():
     pytest.importorskip("sc_envs.areostationary_phasing_v0")
-    from baselines.control.passivity import PassivityTeam
+    from baselines.policies.passivity import PassivityTeam
     from sc_envs import areostationary_phasing_v0
 
     kwargs = {"n_satellites": 4, "episode_sols": 0.05}
