@@ -3,10 +3,9 @@
 
 ``closed_loop_rhs`` works on the column-form state (4, N) of ``sc_envs.dynamics.planar_chain``;
 ``closed_loop_step_scalar`` is the same arithmetic in Python floats for short chains (equal bit
-for bit). Both are checked against ``baselines.control.passivity.law.thrust_from_states`` followed
-by
-``sc_envs.dynamics.planar.planar_rhs`` in tests/baselines/control/test_passivity.py. Notation as
-``baselines.control.passivity.law``.
+for bit). Both are checked against ``baselines.control.passivity.law.thrust_from_states``
+followed by ``sc_envs.dynamics.planar.planar_rhs`` in tests/baselines/control/test_passivity.py.
+Notation as ``baselines.control.passivity.law``.
 """
 
 from __future__ import annotations
@@ -22,6 +21,15 @@ from sc_envs.dynamics.planar_chain import moon_accel_columns
 from sc_envs.envs.areostationary_phasing.core import AreostationaryParams
 
 __all__ = ["closed_loop_rhs", "closed_loop_step_scalar"]
+
+
+def _loop_constants(params: AreostationaryParams, gains: PassivityGains) -> tuple:
+    """The plant and gain constants both kernels read, in one order:
+    (m, μ, r_d, ω_d, θ_d, k_r, k_v, k_ω, k̄_c - k̲_c, k̲_c, c, t_f, τ_max)."""
+    return (params.mass_kg, params.mu_m3_s2, params.radius_desired_m,
+            params.omega_desired_rad_s, params.spacing_desired_rad, gains.k_r, gains.k_v,
+            gains.k_omega, gains.k_c_initial - gains.k_c_final, gains.k_c_final,
+            gains.c_decay, gains.formation_time_s, params.thrust_max_N)
 
 
 def closed_loop_rhs(
@@ -48,14 +56,8 @@ def closed_loop_rhs(
         (if moons and not per stage), read ``io["thrust"]``, the commanded (τ_r, τ_θ) [N]
         before saturation of the last call.
     """
-    m = params.mass_kg
-    mu = params.mu_m3_s2
-    r_d, omega_d = params.radius_desired_m, params.omega_desired_rad_s
-    theta_d = params.spacing_desired_rad
-    k_r, k_v, k_omega = gains.k_r, gains.k_v, gains.k_omega
-    span = gains.k_c_initial - gains.k_c_final
-    k_c_final, c_decay, t_f = gains.k_c_final, gains.c_decay, gains.formation_time_s
-    tau_max = params.thrust_max_N
+    (m, mu, r_d, omega_d, theta_d, k_r, k_v, k_omega, span, k_c_final, c_decay, t_f,
+     tau_max) = _loop_constants(params, gains)
     per_stage_moons = params.moons and params.moon_force_per_stage
     padded_err = np.zeros(params.n_satellites + 1)  # [0, e_1 .. e_M, 0], (6.34)
     err, err_ahead, err_behind = padded_err[1:-1], padded_err[:-1], padded_err[1:]
@@ -114,14 +116,8 @@ def closed_loop_step_scalar(
     Returns:
         (rows at t_s + h, [(τ_r, τ_θ)] commanded at (rows, t_s) before saturation [N]).
     """
-    m = params.mass_kg
-    mu = params.mu_m3_s2
-    r_d, omega_d = params.radius_desired_m, params.omega_desired_rad_s
-    theta_d = params.spacing_desired_rad
-    k_r, k_v, k_omega = gains.k_r, gains.k_v, gains.k_omega
-    span = gains.k_c_initial - gains.k_c_final
-    k_c_final, c_decay, t_f = gains.k_c_final, gains.c_decay, gains.formation_time_s
-    tau_max = params.thrust_max_N
+    (m, mu, r_d, omega_d, theta_d, k_r, k_v, k_omega, span, k_c_final, c_decay, t_f,
+     tau_max) = _loop_constants(params, gains)
     force = held_force if held_force is not None else [(0.0, 0.0)] * len(rows)
     moons = held_force is not None
 

@@ -46,7 +46,7 @@ ORBIT_PTR_SETTINGS = PTRSettings(max_iterations=40, w_vc=1e4, w_tr=1e-2, eps_vc=
 SIGMA_WEIGHT = 1.0
 #: Weight w_u of (w_u / K) Σ_k ||T_k / T_max||², which makes the fixed-t_f optimum unique.
 THRUST_REGULARISATION = 1e-3
-#: Facet rings of the thrust polytope (see ``orbit_constraints.thrust_direction_facets``).
+#: Facet rings of the thrust polytope (see ``constraints.thrust_direction_facets``).
 THRUST_FACET_RINGS = ((0.0, 1, 0.0), (10.0, 6, 0.0))
 _N_FACETS = sum(count for _, count, _ in THRUST_FACET_RINGS)
 
@@ -66,7 +66,7 @@ def thrust_bound_constraints(u_bar: cp.Expression, nodes: int, name: str,
     """Cone-free ||T|| <= bound T_max on scaled thrusts (K, 3) (Ū = T / T_max).
 
     |Ū_j| <= bound and n_j · Ū <= bound for the facets n_j of
-    ``orbit_constraints.thrust_direction_facets`` about the reference direction d_k
+    ``constraints.thrust_direction_facets`` about the reference direction d_k
     (parameters, set with ``set_thrust_parameters``); ``bound`` may be a variable.
 
     Returns (constraints, {"facets": [...]}).

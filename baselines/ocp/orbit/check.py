@@ -1,7 +1,7 @@
 """Open-loop verification of a planned orbit manoeuvre (the check behind every orbit result).
 
 The plan's FOH thrust, each node projected onto ||T|| <= T_max (the cone-free subproblem
-bounds it only by an outer polytope, see ``orbit_blocks``), is propagated through the
+bounds it only by an outer polytope, see ``blocks``), is propagated through the
 nonlinear dynamics with DOP853 interval by interval; the altitude band, the terminal
 elements and the node defects are measured on that propagation, not on the plan.
 """

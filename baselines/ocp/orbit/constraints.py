@@ -99,7 +99,7 @@ def radius_upper_bound(r_ref) -> AffineMap:
     r̂(r̄) · r <= r_max is an outer approximation (r̂ · r <= ||r||): it can admit ||r|| above
     r_max by ||r_⊥||² / (2 r_max) to second order in the component r_⊥ normal to r̄, which
     vanishes at a converged solution (r = r̄). Used because a cone per node makes cvxpy's
-    DPP compile explode at large K (DESIGN.md Sec. 6). Coef (..., 3) [-]."""
+    DPP compile explode at large K (docs/ARCHITECTURE.md). Coef (..., 3) [-]."""
     return radius_lower_bound(r_ref)
 
 

@@ -31,7 +31,7 @@ Choices where the thesis is silent:
       forward first: a higher orbit is slower). Guess t_f = sqrt(4 Δθ_max a / (3 a_T)), the
       bang-bang time of the linearised along-track drift θ'' = -3 a_T / a.
     * (5.13) constrains cos θ, which does not tell θ from -θ; the guess fixes the order.
-    * The altitude band is any 0 < LOW < HIGH [km] (``orbit_transfer.validate_band_km``),
+    * The altitude band is any 0 < LOW < HIGH [km] (``transfer.validate_band_km``),
       default the thesis' 300-900 km, with the orbit strictly inside.
     * Nodes: 12 per revolution (an FOH chord of 30 deg keeps 98.9 % of the mean thrust, and
       the subproblem of the 28-state stack stays small enough to solve in seconds).
@@ -204,7 +204,7 @@ def solve_leo_phasing(n: int = 4, *, altitude_km: float = 600.0, nodes: int | No
             centralized N = 4 thesis case (K = 307) asked for a 32.5 GiB array (measured).
 
     Raises:
-        ValueError: for N < 2, a bad band (``orbit_transfer.validate_band_km``), an
+        ValueError: for N < 2, a bad band (``transfer.validate_band_km``), an
             altitude outside it, nodes < 3 or an unknown method.
     """
     if method not in ("centralized", "separable"):

@@ -1,11 +1,8 @@
 """The fixed-t_f subproblems of the LEO constellation phasing (5.1)-(5.15): the stacked
 N-satellite problem (``LeoPhasingProblem``, "centralized") and one satellite of the
-separable form (``SatellitePhaseProblem``); the method, the minimum-time iteration and the
-choices where the thesis is silent are in the ``leo_phasing`` module docstring.
-
-Notation:
-    x = [x_1, ..., x_N], x_i = [r_i, v_i, m_i] ECI (7N,); u = [T_1, ..., T_N] ECI (3N,) [N]
-    θ_des = 2π/N; ĥ_des = initial orbit normal; σ peak thrust fraction [-]
+separable form (``SatellitePhaseProblem``); the method, the minimum-time iteration, the
+choices where the thesis is silent and the notation are in the ``leo_phasing`` module
+docstring.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Unperturbed (4.12)-(4.23): two-body gravity and thrust; terminal radius (4.19), 
 tangential speed (4.20) and zero radial speed (4.21). Perturbed (4.24)-(4.33): J2 and drag
 added; terminal semi-major axis (4.31) and eccentricity (4.32). Objective t_f. Thesis case
 (Sec. 4.2): 250 km circular at 28.5 deg to 550 km, 100 kg wet, 20 kg propellant, 0.1 N,
-3000 s, 200 km <= altitude <= 700 km. The task (``orbit_transfer.OrbitTransfer``) may go
+3000 s, 200 km <= altitude <= 700 km. The task (``transfer.OrbitTransfer``) may go
 either way, h1 > h0 or h1 < h0, inside any band 0 < LOW < HIGH.
 
 Either direction: nothing in the problem assumes a raise. The band (4.16), the mass floor
@@ -13,7 +13,7 @@ Either direction: nothing in the problem assumes a raise. The band (4.16), the m
 (|g - g_des| <= eps), the objective and the minimum-time iteration measure the thrust
 magnitude only, and t_lb (Edelbaum's |v0 - v1| through the rocket equation from m0) is the
 same for a transfer and its mirror. What carries the sign: the initial guess (tangential
-thrust along +t̂ up, -t̂ down, ``orbit_guess``), its throttle (kept on the side of its
+thrust along +t̂ up, -t̂ down, ``guess``), its throttle (kept on the side of its
 sign), and the reference direction of the thrust facets where the previous thrust is ~0
 (± t̂). The mirror of a raise (same end orbits swapped) takes the raise's time to within
 the mass effect: the lowering starts at m0 at the higher orbit, the raise's time reversal
@@ -38,7 +38,7 @@ within one half-period (~48 min) of a local minimum time.
 
 Other choices where the thesis is silent (or where cvxpy at large K forces one):
     * Cone-free subproblem. ||T|| <= T_max (4.17) is replaced, per node, by |T_j| <= σ T_max
-      on the ECI components plus the facets of ``orbit_constraints.thrust_direction_facets``
+      on the ECI components plus the facets of ``constraints.thrust_direction_facets``
       (``THRUST_FACET_RINGS``) about the previous iterate's thrust direction (± t̂ by the
       transfer's direction where that thrust is ~0). Every facet's half-space contains the
       ball, so this is an outer approximation, exact at a converged iterate (T parallel to
@@ -52,7 +52,7 @@ Other choices where the thesis is silent (or where cvxpy at large K forces one):
       optimum unique (at σ < 1 the thrust is not needed at full magnitude everywhere).
     * (4.22) is dropped: v_N of (2.11) is identically zero, and the thesis case has no plane
       change; plane changes are refused (``solve_orbit_raise_from_problem``). (C.106) with
-      a fixed plane normal is available in ``orbit_constraints``.
+      a fixed plane normal is available in ``constraints``.
     * (4.32) with e_des = 0 is enforced on the linearised eccentricity-vector components
       (|e_j| <= eps_e / √3), smooth at e = 0, instead of the scalar (C.100).
     * Terminal equalities are the eps-intervals of (C.93)-(C.109) with eps_r = 50 m,
@@ -68,10 +68,11 @@ Other choices where the thesis is silent (or where cvxpy at large K forces one):
       propagated (with J2 and drag in the perturbed case) until a = a_des; that time is
       the first fixed t_f.
 
-Modules: the task and its analytic references ``orbit_transfer``; the subproblem
-``orbit_raise_problem`` built from ``orbit_blocks`` (scaling, settings, thrust facets); the
-guesses ``orbit_guess``; the t_f search ``orbit_min_time``; the open-loop verification
-``orbit_check``. This module solves; every public name of those is importable from here.
+Modules, all in ``baselines.ocp.orbit``: the task and its analytic references ``transfer``;
+the subproblem ``orbit_raise_problem`` built from ``blocks`` (scaling, settings, thrust facets)
+and ``constraints`` (the linearised maps); the guesses ``guess``; the t_f search ``min_time``;
+the open-loop verification ``check``. This module solves; every public name of those is
+importable from here.
 
 Notation:
     x = [r (3), v (3), m] ECI [m, m/s, kg], u = T ECI [N] (C.117)-(C.118)
@@ -167,7 +168,7 @@ class OrbitRaiseResult:
 
     Attributes:
         final_time_s: t_f [s]; lower_bound_s: t_lb [s] (module docstring);
-            strict_lower_bound_s: ``orbit_transfer.impulsive_time_bound_s`` [s].
+            strict_lower_bound_s: ``transfer.impulsive_time_bound_s`` [s].
         propellant_kg: m0 - m(t_f) of the open-loop propagation [kg].
         a_err_m: |a(t_f) - a_des| of the propagation [m]; e_final: e(t_f) [-].
         check: the ``OpenLoopCheck``; problem: the ``MinTimeOrbitRaiseProblem`` solved.

@@ -3,7 +3,8 @@
 Sun gravity plus the SRP of an ideal flat sail (C.145)-(C.151), inputs cone α and clock β with
 the box bounds (4.37)-(4.38), rendezvous tolerances (4.39)-(4.40) as two second-order cones on
 the terminal state, free t_f; solved with the PTR engine. The mission model (target
-ephemeris, initial guess, target-phase rule, a lower bound on t_f) is ``sail_model``.
+ephemeris, initial guess, target-phase rule, a lower bound on t_f) is
+``baselines.ocp.sail.model``.
 
 Choices where the thesis is silent (measured numbers: ``results/sail/README.md``):
     * The dynamics do not depend on time; the target only enters the terminal constraints, so
@@ -77,6 +78,8 @@ from sc_envs.spacecraft import SolarSail
 __all__ = [
     "DEFAULT_POSITION_TOL_M",
     "DEFAULT_VELOCITY_TOL_M_S",
+    "INPUT_BOUND_RAD",
+    "INPUT_SCALE_RAD",
     "SAIL_PTR_SETTINGS",
     "SEMI_MAJOR_AXIS_OPTIMAL_CONE_RAD",
     "TOLERANCE_MARGIN",
@@ -112,8 +115,8 @@ _TF_MIN_FRACTION = 0.2
 _INPUT_STEP_RAD = float(np.deg2rad(5.0))
 _TF_STEP_FRACTION = 0.05
 #: Input scale [rad] and half-ranges of (4.37)-(4.38) about their centres (0, π) [rad].
-_INPUT_SCALE_RAD = 1.0
-_INPUT_BOUND_RAD = np.array([0.5 * np.pi, np.pi])
+INPUT_SCALE_RAD = 1.0
+INPUT_BOUND_RAD = np.array([0.5 * np.pi, np.pi])
 #: Trust-region weight on the target phase u_T0 [1/rad^2] when it is a decision variable.
 _PHASE_TRUST_WEIGHT = 1.0
 _DAY_S = 86_400.0
@@ -124,7 +127,7 @@ def _sail_scaling() -> Scaling:
     s0 = 2.0 * np.pi * np.sqrt(AU_M**3 / MU_SUN_M3_S2)  # (2.75): one year [s]
     v0 = AU_M / s0  # (2.76)
     return Scaling(np.array([AU_M] * 3 + [v0] * 3), np.zeros(6),
-                   np.full(2, _INPUT_SCALE_RAD), np.array([0.0, np.pi]), s0)
+                   np.full(2, INPUT_SCALE_RAD), np.array([0.0, np.pi]), s0)
 
 
 class SailRendezvousProblem:
@@ -199,11 +202,11 @@ class SailRendezvousProblem:
         terminal = v.x[n - 1, :] - target
         constraints = [
             v.x[0, :] == x_initial,                       # (4.41)
-            cp.abs(v.u) <= _INPUT_BOUND_RAD / _INPUT_SCALE_RAD,  # (4.37)-(4.38), scaled box
+            cp.abs(v.u) <= INPUT_BOUND_RAD / INPUT_SCALE_RAD,  # (4.37)-(4.38), scaled box
             cp.norm(terminal[0:3], 2) <= tol_r,           # (4.39)
             cp.norm(terminal[3:6], 2) <= tol_v,           # (4.40)
             v.tf >= tf_min,
-            cp.abs(v.u - u_ref) <= _INPUT_STEP_RAD / _INPUT_SCALE_RAD,   # hard trust region
+            cp.abs(v.u - u_ref) <= _INPUT_STEP_RAD / INPUT_SCALE_RAD,   # hard trust region
             cp.abs(v.tf - tf_ref) <= _TF_STEP_FRACTION * tf_ref,
         ]
         return objective, constraints, handles

@@ -33,9 +33,7 @@ problem converges alike down to 1e-18 deg; at 1e-20 deg the rounding of the quat
 scalar part (1 to 1.1e-16) is no longer small against sin(θ/2) and PTR stops at N_max, so the
 floor keeps a margin of 10^6.
 
-Notation:
-    x = [q (4), ω (3), ρ_r (n_r)], u = τ_r (n_r)      state and input (3.1)-(3.2)
-    d, θ          unit Euler axis and angle of the target attitude [-], [rad]
+Notation as ``baselines.ocp.slew.problem``.
 """
 
 from __future__ import annotations
@@ -78,6 +76,7 @@ __all__ = [
     "check_slew_memory",
     "eigenaxis_manoeuvre",
     "eigenaxis_time_s",
+    "judge_convergence",
     "normalize_slew",
     "principal_axis_min_time_s",
     "slew_settings",
@@ -235,9 +234,17 @@ def _bound_excess(profile: ContinuousProfile, vehicle: AgileImager, omega_max_ra
             if bound is not None and value > bound * (1.0 + BOUND_TOLERANCE)}
 
 
-def _judge(scp: SCPResult, problem: MinTimeSlewProblem, relative_defect: float,
-           excess: dict) -> SCPResult:
-    """Downgrade a PTR convergence that the plan itself does not bear out."""
+def judge_convergence(scp: SCPResult, problem: MinTimeSlewProblem, relative_defect: float,
+                      excess: dict) -> SCPResult:
+    """Downgrade a PTR convergence that the plan itself does not bear out (what "converged"
+    means here, module docstring): ``scp`` itself, or a copy with ``converged`` false and the
+    status "tf_at_floor", "defect_above_tolerance" or "converged_at_nodes".
+
+    Args:
+        scp: the PTR result; problem: the problem it solved (its t_f guess sets the floor).
+        relative_defect: open-loop quaternion defect / sin(θ/2) [-].
+        excess: {bound name: relative excess} of the bounds exceeded between the nodes.
+    """
     if not scp.converged:
         return scp
     floor = TF_MIN_FRACTION * problem.t_f_guess_s
@@ -345,7 +352,7 @@ def _evaluate(problem: MinTimeSlewProblem, result: SCPResult, axis, reduced_deg:
     excess = _bound_excess(profile, vehicle, problem.omega_max_rad_s, problem.power_max_W,
                            problem.energy_max_J)
     relative_defect = result.max_defect / math.sin(angle_rad / 2.0)
-    slew.scp = _judge(result, problem, relative_defect, excess)
+    slew.scp = judge_convergence(result, problem, relative_defect, excess)
     slew.energy_J, slew.peak_power_W = profile.energy_J, profile.peak_power_W
     slew.peak_rate_rad_s, slew.peak_momentum_Nms = (profile.peak_rate_rad_s,
                                                     profile.peak_momentum_Nms)

@@ -1,6 +1,6 @@
 """Orbit raise (4.12)-(4.33) on the PTR engine and the App. C.2 constraint linearisations.
 
-Fast: every ``orbit_constraints`` map equals its nonlinear function at the reference and
+Fast: every ``constraints`` map equals its nonlinear function at the reference and
 its coefficients match central finite differences; the thrust polytope contains the ball
 and is tight along the reference direction. Slow (one module-scoped solve each): a
 250 -> 300 km transfer (unperturbed, and with J2 + drag) checked by open-loop solve_ivp

@@ -25,10 +25,10 @@ from baselines.ocp.pointing.solve import (
     PointingProblem,
     PointingTask,
     _trapezoid_weights,
-    soc_restructure_by_row_permutation,
     solve_pointing,
     task_from_schedule,
 )
+from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from sc_envs.scenarios.earth_observation import EarthObservationPass
 from sc_envs.scenarios.pointing_schedule import NodeTargets, build_schedule
 from sc_envs.spacecraft import AgileImager

@@ -72,8 +72,8 @@ def test_scaling_is_the_designer_units_and_input_box_is_the_thesis_range():
     s = _problem().scaling
     assert s.time_scale_s == pytest.approx(YEAR_S, rel=1e-12)  # (2.75) at 1 AU
     np.testing.assert_allclose(s.x_scale, [AU_M] * 3 + [AU_M / YEAR_S] * 3, rtol=1e-12)
-    from baselines.ocp.sail.solve import _INPUT_BOUND_RAD, _INPUT_SCALE_RAD
-    bound_bar = _INPUT_BOUND_RAD / _INPUT_SCALE_RAD
+    from baselines.ocp.sail.solve import INPUT_BOUND_RAD, INPUT_SCALE_RAD
+    bound_bar = INPUT_BOUND_RAD / INPUT_SCALE_RAD
     np.testing.assert_allclose(s.unscale_u(-bound_bar), [-np.pi / 2, 0.0], atol=1e-15)  # (4.37)
     np.testing.assert_allclose(s.unscale_u(bound_bar), [np.pi / 2, 2 * np.pi], atol=1e-15)
 

@@ -19,7 +19,7 @@ import pytest
 from baselines.ocp.slew.solve import (
     DEFECT_TOLERANCE,
     MinTimeSlewProblem,
-    _judge,
+    judge_convergence,
     normalize_slew,
     solve_min_time_slew,
 )
@@ -109,13 +109,13 @@ def test_a_converged_test_that_the_plan_does_not_bear_out_is_not_convergence():
     defect the size of the rotation."""
     problem = MinTimeSlewProblem(VEHICLE, axis_angle_to_quat([1, 0, 0], math.radians(1e-5)))
     floor = 0.2 * problem.t_f_guess_s
-    judged = _judge(_converged(floor), problem, 1.0, {})
+    judged = judge_convergence(_converged(floor), problem, 1.0, {})
     assert (judged.status, judged.converged) == ("tf_at_floor", False)
-    judged = _judge(_converged(problem.t_f_guess_s), problem, 1.0, {})
+    judged = judge_convergence(_converged(problem.t_f_guess_s), problem, 1.0, {})
     assert judged.status == "defect_above_tolerance" and "defect" in judged.message
-    judged = _judge(_converged(problem.t_f_guess_s), problem, 1e-9, {"power": 0.5})
+    judged = judge_convergence(_converged(problem.t_f_guess_s), problem, 1e-9, {"power": 0.5})
     assert judged.status == "converged_at_nodes" and "50 %" in judged.message
-    assert _judge(_converged(problem.t_f_guess_s), problem, 1e-9, {}).converged
+    assert judge_convergence(_converged(problem.t_f_guess_s), problem, 1e-9, {}).converged
 
 
 def test_scaling_makes_the_subproblem_data_order_one_for_tiny_and_large_slews():
