@@ -58,7 +58,7 @@ from baselines.ocp.orbit.leo_phasing_problems import (
     LeoPhasingProblem,
     SatellitePhaseProblem,
 )
-from baselines.ocp.orbit.min_time import minimum_time_iteration
+from baselines.ocp.orbit.min_time import MinimumTimeResult, minimum_time_iteration
 from baselines.ocp.orbit.transfer import validate_band_km
 from baselines.scp.engine import Guess, PTRSettings, SCPResult, solve_ptr
 from sc_envs.constants import R_EARTH_M
@@ -126,8 +126,9 @@ def spacing_history(x: np.ndarray, n: int, h_des) -> np.ndarray:
 
 
 @dataclass
-class LeoPhasingResult:
-    """A solved phasing: ``scp`` (``SCPResult``) and the acceptance figures.
+class LeoPhasingResult(MinimumTimeResult):
+    """A solved phasing: ``scp`` (``SCPResult``) and the acceptance figures (totals and
+    defect: ``MinimumTimeResult``).
 
     Attributes:
         n: N; final_time_s: t_f [s]; propellant_kg: per satellite, from the propagation (N,).
@@ -150,26 +151,6 @@ class LeoPhasingResult:
     time_updates: list
     wall_time_s: float = math.nan
     method: str = "separable"
-
-    @property
-    def converged(self) -> bool:
-        return self.scp.converged
-
-    @property
-    def solve_time_s(self) -> float:
-        """PTR iteration time of all fixed-t_f solves, without compile and checks [s]."""
-        return float(sum(u["solve_s"] for u in self.time_updates))
-
-    @property
-    def total_iterations(self) -> int:
-        return int(sum(u["iterations"] for u in self.time_updates))
-
-    @property
-    def max_defect_m(self) -> float:
-        """Largest node position error over satellites, propagation against plan [m]."""
-        if self.check is None:
-            return math.nan
-        return float(np.max(self.problem.defect(self.check.x_nodes, self.scp.x)))
 
 
 def _coast(problem: LeoPhasingProblem, x_f: np.ndarray, orbits: float = 10.0):

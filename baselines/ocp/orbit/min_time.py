@@ -15,7 +15,7 @@ import numpy as np
 
 from baselines.scp.engine import SCPResult
 
-__all__ = ["MAX_TIME_UPDATES", "SIGMA_TOLERANCE", "minimum_time_iteration"]
+__all__ = ["MAX_TIME_UPDATES", "SIGMA_TOLERANCE", "MinimumTimeResult", "minimum_time_iteration"]
 
 #: Fixed-t_f solves of the minimum-time iteration, and the |σ - 1| that ends it.
 MAX_TIME_UPDATES, SIGMA_TOLERANCE = 6, 1e-3
@@ -74,3 +74,31 @@ def minimum_time_iteration(solve_at, t_f: float, exponent: float,
         _, _, result, problem = solves[-1]
     return result, problem, records
 
+
+class MinimumTimeResult:
+    """What the orbit results (``OrbitRaiseResult``, ``LeoPhasingResult``) read off their
+    fixed-t_f solves and their open-loop check. A subclass has ``scp`` (the ``SCPResult``
+    kept), ``problem`` (with ``defect(x_prop, x_plan)``), ``check`` (``OpenLoopCheck`` or
+    None) and ``time_updates`` (the records of ``minimum_time_iteration``)."""
+
+    @property
+    def converged(self) -> bool:
+        return self.scp.converged
+
+    @property
+    def solve_time_s(self) -> float:
+        """Wall time of the PTR iterations of all fixed-t_f solves, without compile and
+        defect checks [s]."""
+        return float(sum(u["solve_s"] for u in self.time_updates))
+
+    @property
+    def total_iterations(self) -> int:
+        return int(sum(u["iterations"] for u in self.time_updates))
+
+    @property
+    def max_defect_m(self) -> float:
+        """Largest node position error of the open-loop propagation against the plan (over
+        the satellites of a constellation) [m]."""
+        if self.check is None:
+            return math.nan
+        return float(np.max(self.problem.defect(self.check.x_nodes, self.scp.x)))

@@ -111,6 +111,7 @@ from baselines.ocp.orbit.guess import (
 from baselines.ocp.orbit.min_time import (
     MAX_TIME_UPDATES,
     SIGMA_TOLERANCE,
+    MinimumTimeResult,
     minimum_time_iteration,
 )
 from baselines.ocp.orbit.orbit_raise_problem import TERMINAL_TOLERANCES, MinTimeOrbitRaiseProblem
@@ -162,9 +163,9 @@ MIN_NODES = 25
 
 
 @dataclass
-class OrbitRaiseResult:
+class OrbitRaiseResult(MinimumTimeResult):
     """A solved orbit transfer (raise or lowering): ``scp`` (``SCPResult``: status, history,
-    t, x, u [SI]) and metrics.
+    t, x, u [SI]) and metrics (totals and defect: ``MinimumTimeResult``).
 
     Attributes:
         final_time_s: t_f [s]; lower_bound_s: t_lb [s] (module docstring);
@@ -194,29 +195,8 @@ class OrbitRaiseResult:
         return "raise" if self.problem.direction > 0 else "lowering"
 
     @property
-    def converged(self) -> bool:
-        return self.scp.converged
-
-    @property
     def iterations(self) -> int:
         return self.scp.iterations
-
-    @property
-    def solve_time_s(self) -> float:
-        """Wall time of the PTR iterations of all fixed-t_f solves, without compile and
-        defect checks [s]."""
-        return float(sum(u["solve_s"] for u in self.time_updates))
-
-    @property
-    def total_iterations(self) -> int:
-        return int(sum(u["iterations"] for u in self.time_updates))
-
-    @property
-    def max_defect_m(self) -> float:
-        """Largest node position error of the open-loop propagation against the plan [m]."""
-        if self.check is None:
-            return math.nan
-        return float(np.max(self.problem.defect(self.check.x_nodes, self.scp.x)))
 
 
 def _solve(x0, target_radius_m: float, vehicle: LowThrustSmallsat, perturbed: bool,
