@@ -1,11 +1,11 @@
-"""Figures of the orbit problems from their open-loop propagations (matplotlib, Agg backend).
+"""Figures of the orbit problems from their open-loop propagations (matplotlib, Agg canvas).
 
 ``orbit_raise_figures`` draws the analogues of thesis Figs. 4.2-4.8 (thrust, accelerations,
 altitude, speed, RTN velocity, elements) for one or more solved orbit raises (e.g. the
 unperturbed and perturbed cases overlaid); ``leo_phasing_figures`` those of Figs. 5.3-5.10
 (thrust, final constellation, spacing, altitude, speed, RTN velocity, elements, mass) for a
-solved phasing, the 10 coasting orbits after t_f included. Every PNG is written to a
-temporary file and renamed, so no half-written figure is left behind.
+solved phasing, the 10 coasting orbits after t_f included. Every PNG is drawn on its own Agg
+canvas and written atomically (``baselines.plots.figure``).
 
 Notation: t [h]; RTN frame (2.12) of the propagated state; accelerations [m/s^2].
 """
@@ -13,12 +13,11 @@ Notation: t [h]; RTN frame (2.12) of the propagated state; accelerations [m/s^2]
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from baselines.plots.figure import save_figure, subplots
 from sc_envs.constants import J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 from sc_envs.dynamics import orbit_geometry as geo
 from sc_envs.dynamics.orbital import drag_accel, gravity_accel, j2_accel, thrust_accel
@@ -29,28 +28,8 @@ MU = MU_EARTH_M3_S2
 _AXES = ("radial", "tangential", "normal")
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    finally:
-        fig.clf()
-    return path
+    return save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def _thrust_at(t: np.ndarray, t_f: float, u_nodes: np.ndarray, thrust_max_N: float):
@@ -64,7 +43,6 @@ def _thrust_at(t: np.ndarray, t_f: float, u_nodes: np.ndarray, thrust_max_N: flo
 
 def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
     """Figs. 4.2-4.8 for ``{label: OrbitRaiseResult}``; returns the written paths."""
-    plt = _pyplot()
     out_dir = Path(out_dir)
     series = {}
     for label, res in results.items():
@@ -82,7 +60,7 @@ def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
                              acc={k: geo.to_rtn(a, r, v) for k, a in acc.items()},
                              r_des=res.problem.target_radius_m)
     paths = []
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
     for label, s in series.items():
         for j, ax in enumerate(axes):
             ax.plot(s["t"], s["thrust"][:, j], label=label, lw=0.8)
@@ -92,7 +70,7 @@ def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
     fig.suptitle("Optimal thrust in RTN (cf. Fig. 4.2)")
     paths.append(_save(fig, out_dir / "thrust_rtn.png"))
     for label, s in series.items():
-        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+        fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
         for name, a in s["acc"].items():
             for j, ax in enumerate(axes):
                 ax.plot(s["t"], np.abs(a[:, j]), label=name, lw=0.6)
@@ -102,13 +80,13 @@ def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
         axes[-1].set_xlabel("time [h]")
         fig.suptitle(f"Accelerations, {label} (cf. Figs. 4.3-4.4)")
         paths.append(_save(fig, out_dir / f"accelerations_{label}.png"))
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = subplots(figsize=(8, 4))
     for label, s in series.items():
         ax.plot(s["t"], (np.linalg.norm(s["r"], axis=1) - R_EARTH_M) / 1e3, label=label, lw=0.8)
     ax.set(xlabel="time [h]", ylabel="altitude [km]", title="Altitude (cf. Fig. 4.5)")
     ax.legend()
     paths.append(_save(fig, out_dir / "altitude.png"))
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = subplots(figsize=(8, 4))
     for label, s in series.items():
         ax.plot(s["t"], np.linalg.norm(s["v"], axis=1), label=label, lw=0.8)
         ax.axhline(math.sqrt(MU / s["r_des"]), color="k", ls=":", lw=0.8)
@@ -116,7 +94,7 @@ def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
            "(cf. Fig. 4.6)")
     ax.legend()
     paths.append(_save(fig, out_dir / "speed.png"))
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
     for label, s in series.items():
         comps = (geo.radial_speed(s["r"], s["v"]), geo.tangential_speed(s["r"], s["v"]),
                  geo.normal_speed(s["r"], s["v"]))
@@ -127,7 +105,7 @@ def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [h]")
     fig.suptitle("Velocity in RTN (cf. Fig. 4.7)")
     paths.append(_save(fig, out_dir / "velocity_rtn.png"))
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
     for label, s in series.items():
         axes[0].plot(s["t"], (geo.semi_major_axis(s["r"], s["v"], MU) - R_EARTH_M) / 1e3,
                      label=label, lw=0.8)
@@ -139,7 +117,6 @@ def orbit_raise_figures(results: dict, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [h]")
     fig.suptitle("Osculating elements (cf. Fig. 4.8)")
     paths.append(_save(fig, out_dir / "elements.png"))
-    plt.close("all")
     return paths
 
 
@@ -147,7 +124,6 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
     """Figs. 5.3-5.10 for a ``LeoPhasingResult``; returns the written paths."""
     from baselines.ocp.orbit.leo_phasing import spacing_history
 
-    plt = _pyplot()
     out_dir = Path(out_dir)
     n, prob = result.n, result.problem
     t_man = result.check.t
@@ -161,7 +137,7 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
     labels = [f"sat {i + 1}" for i in range(n)]
     t_f_h = result.final_time_s / 3600.0
     paths = []
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
     for i in range(n):
         for j, ax in enumerate(axes):
             ax.plot(t_man / 3600.0, thrust_rtn[:, i, j], label=labels[i], lw=0.8)
@@ -170,7 +146,7 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [h]")
     fig.suptitle("Optimal thrust in RTN (cf. Fig. 5.3)")
     paths.append(_save(fig, out_dir / "thrust_rtn.png"))
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = subplots(figsize=(6, 6))
     circle = np.linspace(0.0, 2.0 * math.pi, 361)
     ax.plot(prob.radius_m / 1e3 * np.cos(circle), prob.radius_m / 1e3 * np.sin(circle), "k:",
             lw=0.8)
@@ -181,7 +157,7 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
            title="Constellation at t_f (cf. Fig. 5.4)")
     ax.legend()
     paths.append(_save(fig, out_dir / "constellation.png"))
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = subplots(figsize=(8, 4))
     gaps = np.degrees(np.abs(spacing_history(x.reshape(len(t), -1), n, prob.h_des)))
     for i in range(n - 1):
         ax.plot(t, gaps[:, i], label=f"{labels[i]} - {labels[i + 1]}", lw=0.8)
@@ -196,14 +172,14 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
         "mass": (m, "mass [kg]", "5.10"),
     }
     for name, (values, ylabel, fig_no) in per_sat.items():
-        fig, ax = plt.subplots(figsize=(8, 4))
+        fig, ax = subplots(figsize=(8, 4))
         for i in range(n):
             ax.plot(t, values[:, i], label=labels[i], lw=0.8)
         ax.axvline(t_f_h, color="k", ls=":", lw=0.8)
         ax.set(xlabel="time [h]", ylabel=ylabel, title=f"{name.capitalize()} (cf. Fig. {fig_no})")
         ax.legend(ncol=n)
         paths.append(_save(fig, out_dir / f"{name}.png"))
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
     normal = np.einsum("tki,i->tk", v, prob.h_des)  # v . ĥ_des, (C.106)
     comps = (geo.radial_speed(r, v), geo.tangential_speed(r, v), normal)
     for j, ax in enumerate(axes):
@@ -215,7 +191,7 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [h]")
     fig.suptitle("Velocity in RTN, normal along the target-plane normal (cf. Fig. 5.8)")
     paths.append(_save(fig, out_dir / "velocity_rtn.png"))
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(8, 7))
     elements = ((geo.semi_major_axis(r, v, MU) - R_EARTH_M) / 1e3, geo.eccentricity(r, v, MU),
                 np.degrees(geo.inclination(r, v)))
     for ax, values, name in zip(axes, elements, ("a - R_E [km]", "e [-]", "i [deg]"),
@@ -228,5 +204,4 @@ def leo_phasing_figures(result, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [h]")
     fig.suptitle("Osculating elements (cf. Fig. 5.9)")
     paths.append(_save(fig, out_dir / "elements.png"))
-    plt.close("all")
     return paths

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.common.jsonio import atomic_path
+from baselines.plots.figure import save_figure, subplots
 from sc_envs.constants import SOL_S
 from sc_envs.envs.areostationary_phasing.core import AreostationaryParams
 
@@ -17,18 +17,12 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     """Figures like thesis Figs. 6.4-6.6 from ``simulate_areostationary(...)["history"]``.
 
     Writes ``areostationary_states.png`` (r - r_d, v, ω - ω_d, link angles), ``..._thrust.png``
-    (τ_r, τ_θ) and ``..._snapshots.png`` (polar views at five times). Agg backend.
-
-    Each file is written to a temporary name and renamed, so a reader never sees half a PNG.
+    (τ_r, τ_θ) and ``..._snapshots.png`` (polar views at five times), each drawn on its own
+    Agg canvas and written atomically (``baselines.plots.figure``).
 
     Returns:
         The written paths.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from sc_envs.envs.areostationary_phasing.env import draw_constellation
 
     out = Path(out_dir)
@@ -38,7 +32,7 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     x = np.asarray(history["states"])
     paths = []
 
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    fig, axes = subplots(4, 1, figsize=(8, 10), sharex=True)
     series = [(x[..., 0] - params.radius_desired_m) / 1e3, x[..., 1],
               x[..., 2] - params.omega_desired_rad_s,
               np.degrees(-np.diff(x[..., 3], axis=-1))]
@@ -52,10 +46,9 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     axes[-1].set_xlabel("time [sol]")
     paths.append(out / "areostationary_states.png")
     fig.tight_layout()
-    _save(fig, paths[-1], dpi=120)
-    plt.close(fig)
+    save_figure(fig, paths[-1], dpi=120)
 
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, axes = subplots(2, 1, figsize=(8, 6), sharex=True)
     thrust = np.asarray(history["thrust_N"]) * 1e3
     for ax, j, label in zip(axes, (0, 1), (r"$\tau_r$ [mN]", r"$\tau_\theta$ [mN]")):
         ax.plot(t_sol, thrust[..., j], lw=0.8)
@@ -66,22 +59,16 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     axes[-1].set_xlabel("time [sol]")
     paths.append(out / "areostationary_thrust.png")
     fig.tight_layout()
-    _save(fig, paths[-1], dpi=120)
-    plt.close(fig)
+    save_figure(fig, paths[-1], dpi=120)
 
     picks = np.linspace(0, len(t_sol) - 1, 5).astype(int)
-    fig, axes = plt.subplots(1, 5, figsize=(20, 4.4), subplot_kw={"projection": "polar"})
+    fig, axes = subplots(1, 5, figsize=(20, 4.4), subplot_kw={"projection": "polar"})
     for ax, k in zip(axes, picks):
         draw_constellation(ax, params, x[k], float(history["t_s"][k]),
                            history["moon_phases_rad"])
         ax.set_title(f"t = {t_sol[k]:.0f} sol")
     paths.append(out / "areostationary_snapshots.png")
     fig.tight_layout()
-    _save(fig, paths[-1], dpi=100)
-    plt.close(fig)
+    save_figure(fig, paths[-1], dpi=100)
     return paths
 
-
-def _save(fig, path: Path, *, dpi: int) -> None:
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=dpi)

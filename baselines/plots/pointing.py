@@ -1,18 +1,18 @@
 """Figures of the Minimum-Effort Multi-Target Pointing example (thesis Figs. 3.11-3.23).
 
-Each function writes one PNG (Agg backend, matplotlib imported lazily) through a temporary
-file and a rename, so an interrupted run leaves no half-written figure, and returns its path.
+Each function draws on its own Agg canvas and writes its PNGs atomically
+(``baselines.plots.figure``; matplotlib imported on the first figure), so an interrupted run
+leaves no half-written figure, and returns the paths.
 Times on the axes are seconds from the window start; angles in degrees only on the axes.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from baselines.plots.figure import save_figure, subplots
 from sc_envs.dynamics.attitude import OMEGA_SLICE, RHO_START, adcs_power_W
 from sc_envs.dynamics.quaternion import QUAT_IDENTITY, error_quaternion, quat_canonical
 
@@ -25,32 +25,8 @@ __all__ = [
 ]
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".png.tmp")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png", dpi=120, bbox_inches="tight")
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        fig.clf()
-        _pyplot().close(fig)
-    return path
+def _save(fig, path) -> Path:
+    return save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def _region_latlon_deg(scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -63,10 +39,9 @@ def _region_latlon_deg(scenario) -> tuple[np.ndarray, np.ndarray]:
 
 def plot_ground_track(scenario, schedule, path) -> Path:
     """Fig. 3.11 analog: sub-satellite track over the regions, chosen points in red."""
-    plt = _pyplot()
     lat_gp, lon_gp = _region_latlon_deg(scenario)
     lat, lon = scenario.subsatellite_latlon_deg()
-    fig, ax = plt.subplots(figsize=(8, 7))
+    fig, ax = subplots(figsize=(8, 7))
     ax.plot(lon, lat, "k-", lw=1.2, label=f"ground track ({scenario.t_s[-1]:g} s)")
     ax.plot(lon[0], lat[0], "k>", ms=7, label="window start")
     ax.scatter(lon_gp.ravel(), lat_gp.ravel(), s=2, c="tab:green", label="grid points")
@@ -87,9 +62,8 @@ def plot_ground_track(scenario, schedule, path) -> Path:
 
 def plot_schedule(scenario, schedule, path) -> Path:
     """Fig. 3.13 analog: inter-region order and the intra-region sweep (pointing path)."""
-    plt = _pyplot()
     lat_gp, lon_gp = _region_latlon_deg(scenario)
-    fig, (ax_map, ax_time) = plt.subplots(1, 2, figsize=(12, 5))
+    fig, (ax_map, ax_time) = subplots(1, 2, figsize=(12, 5))
     ax_map.scatter(lon_gp.ravel(), lat_gp.ravel(), s=2, c="tab:green")
     rows, cols = schedule.grid_index[:, 0], schedule.grid_index[:, 1]
     lon_s, lat_s = lon_gp[schedule.region, rows, cols], lat_gp[schedule.region, rows, cols]
@@ -115,9 +89,8 @@ def plot_schedule(scenario, schedule, path) -> Path:
 
 def plot_convergence(scp_result, settings, path) -> Path:
     """Fig. 3.14 analog: J_vc and J_tr per PTR iteration against ε_vc and ε_tr."""
-    plt = _pyplot()
     it = [h.iteration for h in scp_result.history]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = subplots(figsize=(6, 4))
     ax.semilogy(it, [max(h.j_vc, 1e-300) for h in scp_result.history], "o-", label="J_vc")
     ax.semilogy(it, [max(h.j_tr, 1e-300) for h in scp_result.history], "s-", label="J_tr")
     ax.axhline(settings.eps_vc, color="tab:blue", ls="--", lw=0.8, label="ε_vc")
@@ -132,12 +105,11 @@ def plot_convergence(scp_result, settings, path) -> Path:
 def plot_solution(t, x, u, targets, vehicle, out_dir) -> list[Path]:
     """Figs. 3.15-3.20 analogs: quaternions with targets, rates, wheel momenta and torques
     with their bounds, ADCS power (B.38) and energy (B.39)."""
-    plt = _pyplot()
     out_dir = Path(out_dir)
     paths = []
     mask = np.asarray(targets.q_mask, dtype=bool)
 
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    fig, ax = subplots(figsize=(10, 4.5))
     for i, colour in enumerate(("tab:blue", "tab:orange", "tab:green", "tab:red")):
         ax.plot(t, x[:, i], color=colour, lw=1.0, label=f"q{i + 1}")
         ax.plot(t[mask], targets.q_desired[mask, i], "o", mfc="none", mec=colour, ms=4)
@@ -154,7 +126,7 @@ def plot_solution(t, x, u, targets, vehicle, out_dir) -> list[Path]:
         ("wheel_torques.png", u, "wheel torque [N m]", "τ", vehicle.wheel_torque_max_Nm),
     ]
     for name, values, ylabel, symbol, bound in series:
-        fig, ax = plt.subplots(figsize=(10, 4))
+        fig, ax = subplots(figsize=(10, 4))
         for j in range(values.shape[1]):
             ax.plot(t, values[:, j], lw=0.9, label=f"{symbol}{j + 1}")
         if bound is not None:
@@ -169,7 +141,7 @@ def plot_solution(t, x, u, targets, vehicle, out_dir) -> list[Path]:
     energy = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
     for name, values, ylabel in (("power.png", power, "ADCS power [W]"),
                                  ("energy.png", energy, "ADCS energy [J]")):
-        fig, ax = plt.subplots(figsize=(10, 3.5))
+        fig, ax = subplots(figsize=(10, 3.5))
         ax.plot(t, values, "k-", lw=1.0)
         ax.set_xlabel("time [s]")
         ax.set_ylabel(ylabel)
@@ -182,13 +154,12 @@ def plot_solution(t, x, u, targets, vehicle, out_dir) -> list[Path]:
 def plot_tracking(t, x_ref, runs: dict, targets, out_dir) -> list[Path]:
     """Figs. 3.21-3.23 analogs: simulated quaternions and rates of each run (e.g.
     {"open loop": x, "LQR": x}) against the reference, and their attitude and rate errors."""
-    plt = _pyplot()
     out_dir = Path(out_dir)
     paths = []
     mask = np.asarray(targets.q_mask, dtype=bool)
     styles = {name: ls for name, ls in zip(runs, ("--", "-", ":", "-."))}
 
-    fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+    fig, axes = subplots(4, 1, figsize=(10, 8), sharex=True)
     for i, ax in enumerate(axes):
         ax.plot(t, x_ref[:, i], color="0.6", lw=2.0, label="reference")
         ax.plot(t[mask], targets.q_desired[mask, i], "o", mfc="none", mec="k", ms=3)
@@ -199,7 +170,7 @@ def plot_tracking(t, x_ref, runs: dict, targets, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [s]")
     paths.append(_save(fig, out_dir / "tracking_quaternions.png"))
 
-    fig, axes = plt.subplots(3, 1, figsize=(10, 6.5), sharex=True)
+    fig, axes = subplots(3, 1, figsize=(10, 6.5), sharex=True)
     for i, ax in enumerate(axes):
         ax.plot(t, np.degrees(x_ref[:, 4 + i]), color="0.6", lw=2.0, label="reference")
         for name, x in runs.items():
@@ -209,7 +180,7 @@ def plot_tracking(t, x_ref, runs: dict, targets, out_dir) -> list[Path]:
     axes[-1].set_xlabel("time [s]")
     paths.append(_save(fig, out_dir / "tracking_rates.png"))
 
-    fig, (ax_q, ax_w) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    fig, (ax_q, ax_w) = subplots(2, 1, figsize=(10, 6), sharex=True)
     for name, x in runs.items():
         q_e = quat_canonical(error_quaternion(x_ref[:, :4], x[:, :4]))
         ax_q.semilogy(t, np.maximum(np.linalg.norm(q_e - QUAT_IDENTITY, axis=1), 1e-12),

@@ -1,17 +1,16 @@
 """Figures of a solved sail rendezvous, analogues of thesis Figs. 4.10-4.18 (PNG, Agg).
 
-Each figure is drawn on a ``matplotlib.figure.Figure`` (no pyplot state, no display needed)
-and written atomically (temporary file in the target directory, then a rename).
+Each figure is drawn on its own Agg canvas (no pyplot state, no display needed) and written
+atomically (``baselines.plots.figure``).
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from baselines.plots.figure import new_figure, save_figure
 from sc_envs.constants import AU_M, MU_SUN_M3_S2
 from sc_envs.dynamics.orbit_elements import rv_to_elements
 from sc_envs.dynamics.orbit_geometry import to_rtn
@@ -25,24 +24,11 @@ _SAIL, _TARGET = "tab:blue", "tab:red"
 
 
 def _save(fig, directory: Path, name: str) -> Path:
-    directory.mkdir(parents=True, exist_ok=True)
-    path = directory / name
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=name, suffix=".tmp.png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return path
+    return save_figure(fig, directory / name, dpi=120, bbox_inches="tight")
 
 
 def _figure(rows: int = 1, cols: int = 1, height: float = 3.2):
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(7.0, height * rows), layout="constrained")
+    fig = new_figure(7.0, height * rows, layout="constrained")
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
     return fig, axes[:, 0] if cols == 1 else axes
 
@@ -70,9 +56,7 @@ def write_sail_figures(result, directory) -> list[Path]:
     paths = []
 
     # Fig. 4.10: trajectory with SRP acceleration directions
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    fig = new_figure(7.0, 6.0, layout="constrained")
     ax = fig.add_subplot(projection="3d")
     ax.plot(*(r.T / AU_M), color=_SAIL, label="sail")
     ax.plot(*(r_td.T / AU_M), color=_TARGET, label="target")
