@@ -14,7 +14,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.envs.registration import registry
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
@@ -26,12 +25,6 @@ from sc_envs.envs.orbit_raise import core
 
 ENV_ID = "sc_envs/OrbitRaise-v0"
 TARGET_STEPS_PER_S = 5000.0
-
-
-def _ensure_registered() -> None:
-    if ENV_ID not in registry:  # until the package registers it
-        gym.register(ENV_ID, entry_point="sc_envs.envs.orbit_raise.env:OrbitRaiseEnv",
-                     max_episode_steps=core.OrbitRaiseParams().max_steps)
 
 
 def _stepping(env, step, actions: np.ndarray):
@@ -49,7 +42,6 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--steps", type=int, default=2000, help="steps per timed sample")
     parser.add_argument("--repeats", type=int, default=7, help="timed samples (median kept)")
     args = parser.parse_args(argv)
-    _ensure_registered()
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1.0, 1.0, size=(args.steps, 3)).astype(np.float32)
 

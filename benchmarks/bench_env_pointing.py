@@ -20,10 +20,9 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
-from gymnasium.envs.registration import register, registry
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_envs import VECTOR_NUM_ENVS, bench_single, bench_vector
+from bench_envs import VECTOR_NUM_ENVS, bench_single, bench_vector, print_rates, with_target
 from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
 
 import sc_envs  # noqa: F401  (registers the ids)
@@ -34,20 +33,6 @@ ENV_ID = "sc_envs/MultiTargetPointing-v0"
 TARGETS_STEPS_PER_S = {"gym_make": 10_000, f"vector_{VECTOR_NUM_ENVS}": 200_000}
 RANDOMISED = {"inertia_mismatch": 0.2, "disturbance_torque_random_Nm": 1e-4,
               "initial_attitude_error_deg": 10.0}
-
-if ENV_ID not in registry:  # until sc_envs registers it (same values as agreed)
-    register(id=ENV_ID, entry_point="sc_envs.envs.multi_target_pointing.env:MultiTargetPointingEnv",
-             vector_entry_point=("sc_envs.envs.multi_target_pointing.vector:"
-                                 "MultiTargetPointingVectorEnv"),
-             max_episode_steps=600)
-
-
-def _with_target(result: dict, key: str) -> dict:
-    target = TARGETS_STEPS_PER_S.get(key)
-    if target is not None:
-        result["target_steps_per_s"] = target
-        result["meets_target"] = result["steps_per_s_median"] >= target
-    return result
 
 
 def bench_resets(repeats: int) -> dict:
@@ -71,15 +56,16 @@ def main(argv: list[str] | None = None) -> dict:
     for name, options in (("default", {}), ("randomised", RANDOMISED)):
         env = gym.make(ENV_ID, **options)
         res = {
-            "gym_make": _with_target(
-                bench_single(env, env.step, env.reset, n_steps, repeats), "gym_make"),
+            "gym_make": with_target(bench_single(env, env.step, env.reset, n_steps, repeats),
+                                    TARGETS_STEPS_PER_S.get("gym_make")),
             "raw_step": bench_single(env, env.unwrapped.step, env.unwrapped.reset, n_steps,
                                      repeats),
         }
         env.close()
         vec = MultiTargetPointingVectorEnv(VECTOR_NUM_ENVS, **options)
         key = f"vector_{VECTOR_NUM_ENVS}"
-        res[key] = _with_target(bench_vector(vec, vector_steps, repeats), key)
+        res[key] = with_target(bench_vector(vec, vector_steps, repeats),
+                               TARGETS_STEPS_PER_S.get(key))
         vec.close()
         results[name] = {"options": options, **res}
     record = {
@@ -92,16 +78,7 @@ def main(argv: list[str] | None = None) -> dict:
         "load_average_after_1_5_15_min": list(os.getloadavg()),
     }
     path = write_json_atomic(RESULTS_DIR / "bench_env_pointing.json", record)
-    for name, res in results.items():
-        for kind, r in res.items():
-            if kind == "options":
-                continue
-            target = r.get("target_steps_per_s")
-            note = "" if target is None else (
-                f"  target {target:,}: {'met' if r['meets_target'] else 'NOT met'}")
-            print(f"{name:10s} {kind:12s} {r['steps_per_s_median']:12,.0f} steps/s "
-                  f"({r['us_per_step_median']:.2f} us/step; CPU-time rate "
-                  f"{r['cpu_steps_per_s_mean']:,.0f}/s){note}")
+    print_rates(results)
     for kind, r in record["reset"].items():
         print(f"reset {kind:16s} median {r['median_s'] * 1e3:8.2f} ms")
     print(f"load average {record['load_average_1_5_15_min']} -> "

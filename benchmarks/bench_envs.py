@@ -139,9 +139,33 @@ def run_entry(entry: EnvBenchmark, n_steps: int, vector_steps: int, repeats: int
         vec.close()
     for key, target in entry.targets_steps_per_s.items():
         if key in result:
-            result[key]["target_steps_per_s"] = target
-            result[key]["meets_target"] = result[key]["steps_per_s_median"] >= target
+            with_target(result[key], target)
     return result
+
+
+def with_target(rate: dict, target: float | None) -> dict:
+    """``rate`` (a ``bench_single`` / ``bench_vector`` record) with ``target_steps_per_s``
+    and ``meets_target`` added when there is a target."""
+    if target is not None:
+        rate["target_steps_per_s"] = target
+        rate["meets_target"] = rate["steps_per_s_median"] >= target
+    return rate
+
+
+def print_rates(results: dict) -> None:
+    """One line per env and measurement of ``{env: {measurement: rate}}`` (an ``options``
+    entry beside the measurements is skipped): median steps/s, us/step, CPU-time rate,
+    target."""
+    for name, res in results.items():
+        for kind, r in res.items():
+            if kind == "options":
+                continue
+            target = r.get("target_steps_per_s")
+            note = "" if target is None else (
+                f"  target {target:,}: {'met' if r['meets_target'] else 'NOT met'}")
+            print(f"{name:10s} {kind:12s} {r['steps_per_s_median']:12,.0f} steps/s "
+                  f"({r['us_per_step_median']:.2f} us/step; CPU-time rate "
+                  f"{r['cpu_steps_per_s_mean']:,.0f}/s){note}")
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -156,14 +180,7 @@ def main(argv: list[str] | None = None) -> dict:
         "results": {e.name: run_entry(e, n_steps, vector_steps, repeats) for e in ENTRIES},
     }
     path = write_json_atomic(RESULTS_DIR / "bench_envs.json", record)
-    for name, res in record["results"].items():
-        for kind, r in res.items():
-            target = r.get("target_steps_per_s")
-            note = "" if target is None else (
-                f"  target {target:,}: {'met' if r['meets_target'] else 'NOT met'}")
-            print(f"{name:10s} {kind:12s} {r['steps_per_s_median']:12,.0f} steps/s "
-                  f"({r['us_per_step_median']:.2f} us/step; CPU-time rate "
-                  f"{r['cpu_steps_per_s_mean']:,.0f}/s){note}")
+    print_rates(record["results"])
     print(f"wrote {path}")
     return record
 
