@@ -20,9 +20,10 @@ phase equal to that of a coasting satellite: (5.13) then splits into one final-d
 constraint per satellite and the problem into N 7-state problems sharing t_f
 (``SatellitePhaseProblem``). Why: the engine writes the dynamics as dense (7N x 7N)
 parameter blocks, and cvxpy's compile of the centralized thesis case (N = 4, K = 307) asked
-for a 32.5 GiB array (measured; ``ptr_memory`` gives the formula the CLI checks before any
-work); the centralized form is used for small cases (the tests solve N = 3 both ways: t_f
-22.59 h centralized, 22.70 h separable). Both subproblems are in ``leo_phasing_problems``.
+for a 32.5 GiB array (measured; ``baselines.scp.ptr_memory`` gives the formula the CLI
+checks before any work); the centralized form is used for small cases (the tests solve N = 3
+both ways: t_f 22.59 h centralized, 22.70 h separable). Both subproblems are in
+``leo_phasing_problems``.
 
 Choices where the thesis is silent:
     * Initial guess (Fig. 5.2 style): zero radial and normal thrust, a bang-bang tangential

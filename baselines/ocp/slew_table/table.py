@@ -4,14 +4,14 @@ The thesis solves the Minimum-Time Slew OCP (3.4)-(3.12), rest to rest from the 
 quaternion, for 100 equidistributed rotation axes (Fig. 3.1) times 88 rotation magnitudes,
 and records the minimum slew time and the ADCS energy of each instance (Figs. 3.9-3.10).
 This module runs such instances (the grid is ``baselines.ocp.slew_table.grid``) in parallel
-processes
-and streams one CSV row per solved instance, so that an interrupted run can be resumed; it
-also holds the ``sc-baselines`` hook. Fits and plots live in ``baselines.ocp.slew_table.fit``.
+processes and streams one CSV row per solved instance, so that an interrupted run can be
+resumed; it also holds the ``sc-baselines`` hook. Fits and their figures are in
+``baselines.ocp.slew_table.fit``.
 
 CSV columns (SI, degrees only in ``angle_deg``): instance id, unit axis n (body frame),
 rotation magnitude [deg], minimum slew time t_f of (3.13) [s], ADCS energy of the FOH torques
-in continuous time (B.39) [J], converged flag and status (``baselines.ocp.slew.solve``: PTR's test,
-the open-loop defect and the bounds between nodes), SCP iterations, wall-clock solve time
+in continuous time (B.39) [J], converged flag and status (``baselines.ocp.slew.solve``: PTR's
+test, the open-loop defect and the bounds between nodes), SCP iterations, wall-clock solve time
 [s]. The CSV is streamed, not written atomically: each row is appended and fsync'ed, and a
 partial last line left by a kill is dropped on ``--resume``.
 
@@ -19,9 +19,9 @@ A solve function has the signature ``solve_fn(axis, angle_deg, *, nodes) -> resu
 ``result`` has the attributes (or mapping keys) ``converged``, ``status``, ``iterations``,
 ``final_time_s``, ``energy_J`` and optionally ``solve_time_s``. It must be a module-level
 function so that it pickles into spawned worker processes. The default,
-:func:`scp_min_time_solve`, calls ``baselines.ocp.slew.solve.solve_min_time_slew``, which caches its
-compiled convex subproblem per process; worker processes live for the whole run, so that
-cache is reused by every instance a worker receives; a killed run leaves no worker behind
+:func:`scp_min_time_solve`, calls ``baselines.ocp.slew.solve.solve_min_time_slew``, which
+caches its compiled convex subproblem per process; worker processes live for the whole run, so
+that cache is reused by every instance a worker receives; a killed run leaves no worker behind
 (``baselines.ocp.slew_table.pool``).
 
 Exit codes of the subcommand: 0 every instance converged; 1 some did not (or raised, or a

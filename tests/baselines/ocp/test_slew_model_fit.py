@@ -18,20 +18,23 @@ def _foh_bang_bang_energy_per_rad(nodes: int = 30) -> float:
                               vehicle).energy_J
 
 
-def _sweep(axis, angles_deg):
+def _sweep_fits_table_3_4(axis, angles_deg, a_expected, a_rel, b_expected, b_abs):
+    """Solve the slews about ``axis``, fit t_f = a θ^b and compare a, b with Table 3.4;
+    returns θ [rad] and the plans' energies [J]."""
     results = [solve_min_time_slew(axis, a) for a in angles_deg]
     assert all(r.converged for r in results)
-    return (np.radians(angles_deg), np.array([r.final_time_s for r in results]),
-            np.array([r.energy_J for r in results]))
+    theta = np.radians(angles_deg)
+    a, b = fit_power_law(theta, np.array([r.final_time_s for r in results]))
+    assert a == pytest.approx(a_expected, rel=a_rel)
+    assert b == pytest.approx(b_expected, abs=b_abs)
+    return theta, np.array([r.energy_J for r in results])
 
 
 @pytest.mark.slow
 def test_x_axis_sweep_reproduces_table_3_4():
     # Every 11th magnitude of the thesis' 88-step grid (16.4 .. 180 deg).
-    theta, t_f, energy = _sweep((1.0, 0.0, 0.0), 180.0 * np.arange(11, 89, 11) / 88.0)
-    a, b = fit_power_law(theta, t_f)
-    assert a == pytest.approx(14.437, rel=3e-3)
-    assert b == pytest.approx(0.500, abs=2e-3)
+    theta, energy = _sweep_fits_table_3_4((1.0, 0.0, 0.0), 180.0 * np.arange(11, 89, 11) / 88.0,
+                                          14.437, 3e-3, 0.500, 2e-3)
     c, _ = fit_line(theta, energy)
     # Instantaneous bang-bang: E = tau^2 T^2 / J_r = 75.0 theta J (thesis: 78.03). The K = 30
     # FOH plan reverses the torques over one interval, right where the momenta peak, and
@@ -44,7 +47,5 @@ def test_x_axis_sweep_reproduces_table_3_4():
 def test_z_axis_sweep_reproduces_table_3_4():
     # Every 4th magnitude: the momentum-limited bend above ~106 deg needs the resolution
     # (with every 8th the fitted exponent drifts to 0.510, outside the thesis' 0.503 +/- 0.005).
-    theta, t_f, _ = _sweep((0.0, 0.0, 1.0), 180.0 * np.arange(4, 85, 4) / 88.0)
-    a, b = fit_power_law(theta, t_f)
-    assert a == pytest.approx(19.73, rel=5e-3)
-    assert b == pytest.approx(0.503, abs=5e-3)
+    _sweep_fits_table_3_4((0.0, 0.0, 1.0), 180.0 * np.arange(4, 85, 4) / 88.0,
+                          19.73, 5e-3, 0.503, 5e-3)
