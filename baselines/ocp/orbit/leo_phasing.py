@@ -20,9 +20,10 @@ phase equal to that of a coasting satellite: (5.13) then splits into one final-d
 constraint per satellite and the problem into N 7-state problems sharing t_f
 (``SatellitePhaseProblem``). Why: the engine writes the dynamics as dense (7N x 7N)
 parameter blocks, and cvxpy's compile of the centralized thesis case (N = 4, K = 307) asked
-for a 32.5 GiB array (measured; ``ptr_memory`` gives the formula the CLI checks before any
-work); the centralized form is used for small cases (the tests solve N = 3 both ways: t_f
-22.59 h centralized, 22.70 h separable). Both subproblems are in ``leo_phasing_problems``.
+for a 32.5 GiB array (measured; ``baselines.scp.ptr_memory`` gives the formula the CLI
+checks before any work); the centralized form is used for small cases (the tests solve N = 3
+both ways: t_f 22.59 h centralized, 22.70 h separable). Both subproblems are in
+``leo_phasing_problems``.
 
 Choices where the thesis is silent:
     * Initial guess (Fig. 5.2 style): zero radial and normal thrust, a bang-bang tangential
@@ -31,7 +32,7 @@ Choices where the thesis is silent:
       forward first: a higher orbit is slower). Guess t_f = sqrt(4 Δθ_max a / (3 a_T)), the
       bang-bang time of the linearised along-track drift θ'' = -3 a_T / a.
     * (5.13) constrains cos θ, which does not tell θ from -θ; the guess fixes the order.
-    * The altitude band is any 0 < LOW < HIGH [km] (``orbit_transfer.validate_band_km``),
+    * The altitude band is any 0 < LOW < HIGH [km] (``transfer.validate_band_km``),
       default the thesis' 300-900 km, with the orbit strictly inside.
     * Nodes: 12 per revolution (an FOH chord of 30 deg keeps 98.9 % of the mean thrust, and
       the subproblem of the 28-state stack stays small enough to solve in seconds).
@@ -58,7 +59,7 @@ from baselines.ocp.orbit.leo_phasing_problems import (
     LeoPhasingProblem,
     SatellitePhaseProblem,
 )
-from baselines.ocp.orbit.min_time import minimum_time_iteration
+from baselines.ocp.orbit.min_time import MinimumTimeResult, minimum_time_iteration
 from baselines.ocp.orbit.transfer import validate_band_km
 from baselines.scp.engine import Guess, PTRSettings, SCPResult, solve_ptr
 from sc_envs.constants import R_EARTH_M
@@ -126,8 +127,9 @@ def spacing_history(x: np.ndarray, n: int, h_des) -> np.ndarray:
 
 
 @dataclass
-class LeoPhasingResult:
-    """A solved phasing: ``scp`` (``SCPResult``) and the acceptance figures.
+class LeoPhasingResult(MinimumTimeResult):
+    """A solved phasing: ``scp`` (``SCPResult``) and the acceptance figures (totals and
+    defect: ``MinimumTimeResult``).
 
     Attributes:
         n: N; final_time_s: t_f [s]; propellant_kg: per satellite, from the propagation (N,).
@@ -150,26 +152,6 @@ class LeoPhasingResult:
     time_updates: list
     wall_time_s: float = math.nan
     method: str = "separable"
-
-    @property
-    def converged(self) -> bool:
-        return self.scp.converged
-
-    @property
-    def solve_time_s(self) -> float:
-        """PTR iteration time of all fixed-t_f solves, without compile and checks [s]."""
-        return float(sum(u["solve_s"] for u in self.time_updates))
-
-    @property
-    def total_iterations(self) -> int:
-        return int(sum(u["iterations"] for u in self.time_updates))
-
-    @property
-    def max_defect_m(self) -> float:
-        """Largest node position error over satellites, propagation against plan [m]."""
-        if self.check is None:
-            return math.nan
-        return float(np.max(self.problem.defect(self.check.x_nodes, self.scp.x)))
 
 
 def _coast(problem: LeoPhasingProblem, x_f: np.ndarray, orbits: float = 10.0):
@@ -204,7 +186,7 @@ def solve_leo_phasing(n: int = 4, *, altitude_km: float = 600.0, nodes: int | No
             centralized N = 4 thesis case (K = 307) asked for a 32.5 GiB array (measured).
 
     Raises:
-        ValueError: for N < 2, a bad band (``orbit_transfer.validate_band_km``), an
+        ValueError: for N < 2, a bad band (``transfer.validate_band_km``), an
             altitude outside it, nodes < 3 or an unknown method.
     """
     if method not in ("centralized", "separable"):
