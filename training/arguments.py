@@ -1,5 +1,6 @@
 """Checks of the training script's flags, made before any work starts: argparse ``type=``
-parsers (one-line messages) and the device and thread-count checks that need torch.
+parsers (one-line messages, built on ``baselines.common.argtypes``) and the device and
+thread-count checks that need torch.
 
 Light on imports: torch is imported only by the functions that need it.
 """
@@ -11,8 +12,10 @@ import json
 import math
 import os
 import re
+from collections.abc import Callable
 from typing import Any
 
+from baselines.common.argtypes import finite_float, int_in
 from baselines.common.errors import UsageError
 
 __all__ = ["MAX_SEED", "MAX_STEPS", "json_object", "resolve_device", "seed", "step_count",
@@ -26,39 +29,50 @@ MAX_STEPS = 2**53
 _DEVICE = re.compile(r"^(auto|cpu|mps|cuda)(?::(\d+))?$")
 
 
-def step_count(minimum: int):
-    """An integer number of steps >= ``minimum`` (and <= ``MAX_STEPS``); scientific
-    notation of an integer is fine (``1e6``), as in the hyperparameter files."""
+def _integer_digits(text: str) -> str:
+    """``text`` if it is an integer, else the integer it writes in float notation (``1e6``);
+    ``ArgumentTypeError`` for anything else (``2.5``, ``nan``)."""
+    try:
+        int(text)
+        return text
+    except ValueError:
+        pass
+    try:
+        number = finite_float(text)
+    except argparse.ArgumentTypeError:
+        number = math.nan
+    if not number.is_integer():
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}")
+    return str(int(number))
+
+
+def step_count(minimum: int) -> Callable[[str], int]:
+    """An integer number of steps in [``minimum``, ``MAX_STEPS``] (``argtypes.int_in``);
+    scientific notation of an integer is fine (``1e6``), as in the hyperparameter files."""
+    in_range = int_in(minimum, MAX_STEPS)
 
     def parse(text: str) -> int:
+        digits = _integer_digits(text)
         try:
-            value = int(text)
-        except ValueError:
-            try:
-                number = float(text)
-            except ValueError:
-                raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-            if not (math.isfinite(number) and number.is_integer()):
-                raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-            value = int(number)
-        if not minimum <= value <= MAX_STEPS:
+            return in_range(digits)
+        except argparse.ArgumentTypeError:
             raise argparse.ArgumentTypeError(f"expected an integer in [{minimum}, 2**53], "
-                                             f"got {text!r}")
-        return value
+                                             f"got {text!r}") from None
 
     parse.__name__ = f"integer >= {minimum}"
     return parse
 
 
+_SEED_RANGE = int_in(0, MAX_SEED)
+
+
 def seed(text: str) -> int:
-    """A seed in [0, MAX_SEED]."""
+    """A seed in [0, MAX_SEED] (``argtypes.int_in``, with a message naming the seed)."""
     try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
-    if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"expected a seed in [0, {MAX_SEED}], got {text!r}")
-    return value
+        return _SEED_RANGE(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed in [0, {MAX_SEED}], "
+                                         f"got {text!r}") from None
 
 
 def _reject_constant(name: str):

@@ -1,24 +1,22 @@
 """Callbacks of the training script: checkpoints that survive a killed run, evaluation on a
 step schedule with fixed seeds, and a tqdm progress bar.
 
-A checkpoint at N env steps is the set of files ``checkpoints/rl_model_N_steps.zip`` (the
-model), ``rl_model_vecnormalize_N_steps.pkl`` (VecNormalize statistics, when normalizing) and
-``rl_model_replay_buffer_N_steps.pkl`` (off-policy algorithms), SB3's CheckpointCallback
-names, plus ``rl_model_state_N_steps.pkl`` (random streams, env states and the rest of
-``training.resume_state``). Every file is written to a temporary name and renamed, the model
-last, so a model file on disk means its companions are complete: a run killed at any moment
-resumes from the newest complete checkpoint. A checkpoint is never written from a model
-whose parameters (or normalization statistics) are no longer finite: training stops with
-``ComputationFailed`` instead, and the previous checkpoint stays the newest.
+A checkpoint at N env steps is a set of files in ``checkpoints/`` named by
+``baselines.common.checkpoints``: the model, its VecNormalize statistics (when normalizing)
+and replay buffer (off-policy algorithms) under SB3's CheckpointCallback names, plus the rest
+of the training state (random streams, env states..., ``training.resume_state``). Every file
+is written to a temporary name and renamed, the model last, so a model file on disk means
+its companions are complete: a run killed at any moment resumes from the newest complete
+checkpoint. A checkpoint is never written from a model whose parameters (or normalization
+statistics) are no longer finite: training stops with ``ComputationFailed`` instead, and the
+previous checkpoint stays the newest.
 """
 
 from __future__ import annotations
 
 import os
-import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,25 +24,20 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from tqdm import tqdm
 
+from baselines.common.checkpoints import CHECKPOINT_PREFIX, Checkpoint
 from baselines.common.errors import ComputationFailed
 from baselines.common.jsonio import atomic_path
 from training import resume_state
 
 __all__ = [
-    "CHECKPOINT_PREFIX",
     "AtomicCheckpointCallback",
-    "Checkpoint",
     "SaveVecNormalizeCallback",
     "SeededEvalCallback",
     "TqdmProgressCallback",
     "atomic_save",
     "check_finite",
-    "latest_checkpoint",
     "restore_eval_history",
 ]
-
-CHECKPOINT_PREFIX = "rl_model"
-_MODEL_NAME = re.compile(rf"^{CHECKPOINT_PREFIX}_(\d+)_steps\.zip$")
 
 
 def atomic_save(path: str | Path, save: Callable[[str], None]) -> None:
@@ -53,47 +46,6 @@ def atomic_save(path: str | Path, save: Callable[[str], None]) -> None:
     (``baselines.common.jsonio.atomic_path``)."""
     with atomic_path(path) as tmp:
         save(str(tmp))
-
-
-@dataclass(frozen=True)
-class Checkpoint:
-    """The files of one checkpoint; ``num_timesteps`` is the env-step count it was taken at."""
-
-    num_timesteps: int
-    model_path: Path
-    vecnormalize_path: Path
-    replay_buffer_path: Path
-    state_path: Path
-
-    @classmethod
-    def at(cls, directory: str | Path, num_timesteps: int) -> Checkpoint:
-        directory = Path(directory)
-        stem = f"{num_timesteps}_steps"
-        return cls(num_timesteps=num_timesteps,
-                   model_path=directory / f"{CHECKPOINT_PREFIX}_{stem}.zip",
-                   vecnormalize_path=directory / f"{CHECKPOINT_PREFIX}_vecnormalize_{stem}.pkl",
-                   replay_buffer_path=directory / f"{CHECKPOINT_PREFIX}_replay_buffer_{stem}.pkl",
-                   state_path=directory / f"{CHECKPOINT_PREFIX}_state_{stem}.pkl")
-
-
-def latest_checkpoint(directory: str | Path, *, needs_vecnormalize: bool,
-                      needs_replay_buffer: bool) -> Checkpoint | None:
-    """The checkpoint with the most steps whose files are all present, or None."""
-    directory = Path(directory)
-    if not directory.is_dir():
-        return None
-    found = []
-    for entry in directory.iterdir():
-        match = _MODEL_NAME.match(entry.name)
-        if match is None:
-            continue
-        checkpoint = Checkpoint.at(directory, int(match.group(1)))
-        if needs_vecnormalize and not checkpoint.vecnormalize_path.is_file():
-            continue
-        if needs_replay_buffer and not checkpoint.replay_buffer_path.is_file():
-            continue
-        found.append(checkpoint)
-    return max(found, key=lambda c: c.num_timesteps, default=None)
 
 
 class AtomicCheckpointCallback(CheckpointCallback):

@@ -1,36 +1,35 @@
-"""Env ids the training script accepts: every registered Gymnasium id (``import sc_envs``
-registers ours) and the multi-agent PettingZoo envs below. Light on imports, so that a bad
+"""Env ids the training script accepts: every env of the sc-envs registry
+(``sc_envs.registry.ENVS``; its PettingZoo envs are trained with parameter sharing) and any
+other registered Gymnasium id (``Pendulum-v1``...). Light on imports, so that a bad
 ``--env`` is reported without loading torch."""
 
 from __future__ import annotations
 
-import difflib
-import importlib
 from typing import Any
 
-__all__ = ["MULTI_AGENT_ENVS", "make_parallel_env", "unknown_env_message"]
+import gymnasium as gym
 
-#: Multi-agent env ids accepted by ``--env``, mapped to their ``parallel_env`` factories.
-MULTI_AGENT_ENVS = {
-    "areostationary_phasing_v0": "sc_envs.areostationary_phasing_v0:parallel_env",
-}
+from sc_envs import registry
+
+__all__ = ["is_multi_agent", "make_parallel_env", "unknown_env_message"]
+
+
+def is_multi_agent(env_id: str) -> bool:
+    """Whether ``env_id`` is a PettingZoo env of the registry."""
+    return env_id in registry.env_ids("pettingzoo")
 
 
 def make_parallel_env(env_id: str, **env_kwargs: Any):
-    """Create the PettingZoo ParallelEnv registered as ``env_id`` in MULTI_AGENT_ENVS."""
-    module_name, factory_name = MULTI_AGENT_ENVS[env_id].split(":")
-    factory = getattr(importlib.import_module(module_name), factory_name)
-    return factory(**env_kwargs)
+    """A new PettingZoo ParallelEnv of the registry's multi-agent ``env_id``."""
+    if not is_multi_agent(env_id):
+        raise ValueError(f"{env_id!r} is not a multi-agent env of the sc-envs registry")
+    return registry.make(env_id, **env_kwargs)
 
 
 def unknown_env_message(env_id: str) -> str | None:
-    """None if ``env_id`` is known, else a one-line message with close matches."""
-    import gymnasium as gym
-
-    import sc_envs  # noqa: F401  (registers the sc-envs ids)
-
-    if env_id in MULTI_AGENT_ENVS or env_id in gym.registry:
+    """None if ``env_id`` is in the registry or a Gymnasium id, else one line: the
+    registry's (close matches and the sc-envs ids), and that Gymnasium ids work too."""
+    if env_id in gym.registry:
         return None
-    close = difflib.get_close_matches(env_id, [*gym.registry, *MULTI_AGENT_ENVS], n=3)
-    hint = f" (did you mean {', '.join(close)}?)" if close else ""
-    return f"unknown env id {env_id!r}{hint}"
+    message = registry.unknown_env_message(env_id)
+    return None if message is None else f"{message} (or any registered Gymnasium id)"

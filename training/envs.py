@@ -26,11 +26,11 @@ from stable_baselines3.common.vec_env import (
 from training.env_ids import make_parallel_env
 from training.hyperparameters import algorithm_class
 from training.multiagent import ParallelEnvVecEnv
+from training.plan import EVAL_SEED_OFFSET, RunPlan
 from training.resume_state import ResumableEnv
 
 if TYPE_CHECKING:
-    from training.callbacks import Checkpoint
-    from training.train import RunPlan
+    from baselines.common.checkpoints import Checkpoint
 
 __all__ = [
     "agents_per_copy",
@@ -82,7 +82,7 @@ def make_training_env(plan: RunPlan) -> VecEnv:
     """The training envs, with the entry's ``env_wrapper`` (VecNormalize added by
     ``new_model``/``load_checkpoint``)."""
     return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed, plan.env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env,
+                        multi_agent=plan.multi_agent, vec_env=plan.vec_env,
                         wrappers=plan.hyperparams.env_wrappers, resumable=True)
 
 
@@ -91,11 +91,9 @@ def make_eval_env(plan: RunPlan) -> VecEnv:
     ``eval_env_kwargs`` and without the training wrappers (its returns are the benchmark's);
     with normalization, a frozen VecNormalize whose statistics EvalCallback copies from
     training."""
-    from training.train import EVAL_SEED_OFFSET
-
     venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
                                   plan.eval_env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env)
+                        multi_agent=plan.multi_agent, vec_env=plan.vec_env)
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:
         venv = VecNormalize(venv, training=False, norm_reward=False,
@@ -136,7 +134,7 @@ def new_model(plan: RunPlan, venv: VecEnv):
     if hp.noise_type is not None:
         kwargs["action_noise"] = hp.action_noise(int(np.prod(venv.action_space.shape)))
     return algorithm_class(plan.algo)(hp.policy, venv, seed=plan.seed, device=plan.device,
-                                      verbose=plan.args.verbose, **kwargs)
+                                      verbose=plan.verbose, **kwargs)
 
 
 def load_checkpoint(checkpoint: Checkpoint, plan: RunPlan, venv: VecEnv):
@@ -159,7 +157,7 @@ def load_checkpoint(checkpoint: Checkpoint, plan: RunPlan, venv: VecEnv):
                          f"steps, its name says {checkpoint.num_timesteps}")
     if hasattr(model, "replay_buffer"):
         model.load_replay_buffer(checkpoint.replay_buffer_path)
-    model.verbose = plan.args.verbose
+    model.verbose = plan.verbose
     if not exact:
         # Without a new seed the resumed part would replay the first episodes of the run.
         model.set_random_seed(resume_seed(plan.seed, checkpoint.num_timesteps))

@@ -34,10 +34,10 @@ from typing import Any
 
 import yaml
 
+from baselines.common.checkpoints import TRAINING_ALGORITHMS
 from training.hyperparam_checks import check_ranges
 
 __all__ = [
-    "ALGORITHMS",
     "DEFAULT_KEY",
     "Hyperparams",
     "HyperparamsError",
@@ -51,7 +51,6 @@ __all__ = [
     "resolve_hyperparams",
 ]
 
-ALGORITHMS = ("ppo", "sac", "td3")
 DEFAULT_KEY = "default"
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 
@@ -123,8 +122,9 @@ def algorithm_class(algo: str):
     """The SB3 class of ``algo`` (``ppo``, ``sac`` or ``td3``)."""
     import stable_baselines3
 
-    if algo not in ALGORITHMS:
-        raise HyperparamsError(f"unknown algorithm {algo!r}; choose from {', '.join(ALGORITHMS)}")
+    if algo not in TRAINING_ALGORITHMS:
+        raise HyperparamsError(f"unknown algorithm {algo!r}; choose from "
+                               f"{', '.join(TRAINING_ALGORITHMS)}")
     return getattr(stable_baselines3, algo.upper())
 
 

@@ -19,10 +19,16 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from baselines.common.checkpoints import (
+    CHECKPOINT_DIR,
+    MODEL_FILE,
+    VECNORMALIZE_FILE,
+    is_checkpoint_file,
+)
 from baselines.common.jsonio import atomic_write, write_json
 
 if TYPE_CHECKING:
-    from training.train import RunPlan
+    from training.plan import RunPlan
 
 __all__ = ["CONFIG_KEYS", "append_command", "atomic_write_text", "clear_run", "finish_run",
            "is_run_config", "read_config", "run_record", "versions", "write_config",
@@ -34,13 +40,11 @@ VERSIONS_NAME = "versions.json"
 #: Keys every config.yml of ours has (the marker of a run directory).
 CONFIG_KEYS = frozenset({"env", "algo", "seed", "env_kwargs", "total_timesteps", "hyperparams",
                          "hyperparams_key", "hyperparams_file"})
-_TOP_NAMES = (CONFIG_NAME, COMMAND_NAME, VERSIONS_NAME, "model.zip", "vecnormalize.pkl",
+_TOP_NAMES = (CONFIG_NAME, COMMAND_NAME, VERSIONS_NAME, MODEL_FILE, VECNORMALIZE_FILE,
               "best_model.zip", "best_vecnormalize.pkl", "evaluations.npz")
 _TOP_FILE = re.compile(rf"^(?:{'|'.join(map(re.escape, _TOP_NAMES))}|evaluations_until_\d+\.npz)$")
 _TOP_TEMPORARY = re.compile(rf"^\.(?:{'|'.join(map(re.escape, _TOP_NAMES))}|evaluations)\."
                             rf"[^/]*\.tmp(?:\.npz)?$")
-_CHECKPOINT_FILE = re.compile(r"^\.?rl_model_(?:(?:vecnormalize|replay_buffer|state)_)?\d+"
-                              r"_steps\.(?:zip|pkl)(?:\.[^/]*\.tmp)?$")
 _DISTRIBUTIONS = {"torch": "torch", "stable_baselines3": "stable-baselines3",
                   "gymnasium": "gymnasium", "numpy": "numpy", "pettingzoo": "pettingzoo",
                   "sc_envs": "sc-envs"}
@@ -99,9 +103,9 @@ def clear_run(out_dir: Path) -> list[Path]:
         config = None
     if not is_run_config(config):
         raise ValueError(f"{out_dir} has no training config.yml; not deleting anything there")
-    checkpoints = out_dir / "checkpoints"
+    checkpoints = out_dir / CHECKPOINT_DIR
     doomed = [p for p in sorted(checkpoints.iterdir()) if p.is_file()
-              and _CHECKPOINT_FILE.match(p.name)] if checkpoints.is_dir() else []
+              and is_checkpoint_file(p.name)] if checkpoints.is_dir() else []
     doomed += [p for p in sorted(out_dir.iterdir()) if p.is_file() and p.name != CONFIG_NAME
                and (_TOP_FILE.match(p.name) or _TOP_TEMPORARY.match(p.name))]
     for path in [*doomed, out_dir / CONFIG_NAME]:
@@ -144,7 +148,6 @@ def finish_run(out_dir: Path, status: str, num_timesteps: int, message: str | No
 def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
     """Write ``config.yml``: arguments, the hyperparameter entry as read (reused on resume),
     its resolved form (for reading), and the list of (re)starts."""
-    args = plan.args
     hp = plan.hyperparams
     runs = [*(plan.previous_config or {}).get("runs", []), record]
     config = {
@@ -169,12 +172,12 @@ def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
                             for cls, kwargs in hp.env_wrappers],
         }),
         "args": {
-            "eval_freq": args.eval_freq,
-            "eval_episodes": args.eval_episodes,
-            "checkpoint_freq": args.checkpoint_freq,
-            "vec_env": args.vec_env,
-            "device": args.device,  # as requested; runs[*].device: the one used
-            "torch_threads": args.torch_threads,
+            "eval_freq": plan.eval_freq,
+            "eval_episodes": plan.eval_episodes,
+            "checkpoint_freq": plan.checkpoint_freq,
+            "vec_env": plan.vec_env,
+            "device": plan.requested_device,  # runs[*].device: the one used
+            "torch_threads": plan.torch_threads,
         },
         "runs": runs,
     }

@@ -1,4 +1,4 @@
-"""One training run of a validated ``training.train.RunPlan``: build the envs and the model
+"""One training run of a validated ``training.plan.RunPlan``: build the envs and the model
 (or load the checkpoint), check the memory the sample buffer needs, write the run files,
 train with the checkpoint and evaluation callbacks, save.
 
@@ -12,10 +12,24 @@ recorded in config.yml, and names the checkpoint a ``--resume`` would continue f
 from __future__ import annotations
 
 import sys
-from typing import TYPE_CHECKING
 
-from baselines.common.errors import ComputationFailed, UsageError
+import torch
+from stable_baselines3.common.callbacks import CallbackList
+
+from baselines.common.checkpoints import MODEL_FILE, VECNORMALIZE_FILE
+from baselines.common.errors import ComputationFailed, UsageError, one_line
 from baselines.common.preflight import check_memory
+from training import envs
+from training.callbacks import (
+    AtomicCheckpointCallback,
+    SaveVecNormalizeCallback,
+    SeededEvalCallback,
+    TqdmProgressCallback,
+    atomic_save,
+    check_finite,
+    restore_eval_history,
+)
+from training.plan import EVAL_SEED_OFFSET, RunPlan, RunResult, newest_checkpoint
 from training.run_files import (
     append_command,
     clear_run,
@@ -24,9 +38,6 @@ from training.run_files import (
     write_config,
     write_versions,
 )
-
-if TYPE_CHECKING:
-    from training.train import RunPlan, RunResult
 
 __all__ = ["run_plan"]
 
@@ -42,8 +53,6 @@ def _close(*venvs) -> None:
 def _build(plan: RunPlan):
     """(training venv, eval venv or None, model); UsageError for a configuration that
     cannot be built."""
-    from training import envs
-
     venv = eval_venv = None
     try:
         venv = envs.make_training_env(plan)
@@ -51,7 +60,7 @@ def _build(plan: RunPlan):
         check_memory(copies * envs.buffer_bytes(plan, venv),
                      f"the {'rollout' if plan.algo == 'ppo' else 'replay'} buffer of "
                      f"{plan.algo.upper()} ({venv.num_envs} envs)")
-        if plan.args.eval_freq > 0:
+        if plan.eval_freq > 0:
             eval_venv = envs.make_eval_env(plan)
         if plan.checkpoint is None:
             model = envs.new_model(plan, venv)
@@ -63,7 +72,7 @@ def _build(plan: RunPlan):
     except _SETUP_ERRORS as exc:
         _close(venv, eval_venv)
         raise UsageError(f"cannot set up {plan.algo.upper()} on {plan.env_id}: "
-                         f"{' '.join(str(exc).split())}") from None
+                         f"{one_line(exc)}") from None
     except BaseException:
         _close(venv, eval_venv)
         raise
@@ -71,40 +80,28 @@ def _build(plan: RunPlan):
 
 
 def _callbacks(plan: RunPlan, model, eval_venv):
-    from training import envs
-    from training.callbacks import (
-        AtomicCheckpointCallback,
-        SaveVecNormalizeCallback,
-        SeededEvalCallback,
-        TqdmProgressCallback,
-        restore_eval_history,
-    )
-    from training.train import CHECKPOINT_DIR, EVAL_SEED_OFFSET
-
-    args, out_dir = plan.args, plan.out_dir
+    out_dir = plan.out_dir
     companions = []
     if eval_venv is not None:
-        eval_episodes = args.eval_episodes * envs.agents_per_copy(eval_venv)
+        eval_episodes = plan.eval_episodes * envs.agents_per_copy(eval_venv)
         evaluation = SeededEvalCallback(
-            eval_venv, eval_freq_steps=args.eval_freq, eval_seed=plan.seed + EVAL_SEED_OFFSET,
+            eval_venv, eval_freq_steps=plan.eval_freq, eval_seed=plan.seed + EVAL_SEED_OFFSET,
             n_eval_episodes=eval_episodes, log_path=str(out_dir),
-            best_model_save_path=str(out_dir), deterministic=True, verbose=args.verbose,
+            best_model_save_path=str(out_dir), deterministic=True, verbose=plan.verbose,
             callback_on_new_best=SaveVecNormalizeCallback(out_dir / "best_vecnormalize.pkl"))
         if plan.checkpoint is not None:
             restore_eval_history(evaluation, out_dir / "evaluations.npz", model.num_timesteps)
         companions.append(evaluation)
-    if not args.no_progress and sys.stdout.isatty() and sys.stderr.isatty():
+    if plan.progress and sys.stdout.isatty() and sys.stderr.isatty():
         companions.append(TqdmProgressCallback())
-    checkpoints = AtomicCheckpointCallback(save_freq=args.checkpoint_freq,
-                                           save_path=str(out_dir / CHECKPOINT_DIR),
+    checkpoints = AtomicCheckpointCallback(save_freq=plan.checkpoint_freq,
+                                           save_path=str(plan.checkpoint_dir),
                                            resume_state=plan.resume_state,
                                            companions=companions)
     return [checkpoints, *companions]
 
 
 def _resume_hint(plan: RunPlan) -> str:
-    from training.train import newest_checkpoint
-
     checkpoint = newest_checkpoint(plan.out_dir, plan.hyperparams, plan.algo)
     if checkpoint is None:
         return "no checkpoint was written; --overwrite starts the run over"
@@ -113,13 +110,7 @@ def _resume_hint(plan: RunPlan) -> str:
 
 def run_plan(plan: RunPlan) -> RunResult:
     """Train ``plan`` to its ``total_timesteps``; see the module docstring for errors."""
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList
-
-    from training.callbacks import atomic_save, check_finite
-    from training.train import RunResult
-
-    torch.set_num_threads(plan.args.torch_threads)
+    torch.set_num_threads(plan.torch_threads)
     venv, eval_venv, model = _build(plan)
     out_dir = plan.out_dir
     start = model.num_timesteps
@@ -147,16 +138,16 @@ def run_plan(plan: RunPlan) -> RunResult:
             model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
                         reset_num_timesteps=plan.checkpoint is None, progress_bar=False)
         check_finite(model)
-        model_path = out_dir / "model.zip"
+        model_path = out_dir / MODEL_FILE
         atomic_save(model_path, model.save)
         vec_normalize = model.get_vec_normalize_env()
         if vec_normalize is not None:
-            atomic_save(out_dir / "vecnormalize.pkl", vec_normalize.save)
+            atomic_save(out_dir / VECNORMALIZE_FILE, vec_normalize.save)
     except KeyboardInterrupt:
         finish_run(out_dir, "interrupted", model.num_timesteps)
         raise
     except Exception as exc:  # reported as one line, exit status 1
-        reason = " ".join(str(exc).split()) or type(exc).__name__
+        reason = one_line(exc) or type(exc).__name__
         if not isinstance(exc, ComputationFailed):
             reason = f"training failed at {model.num_timesteps} steps: " \
                      f"{type(exc).__name__}: {reason}"

@@ -7,9 +7,10 @@ Usage::
     python -m training.train --env sc_envs/Slew-v0 --algo ppo --timesteps 1000000 \\
         --seed 0 --out runs/slew_ppo_0 --resume        # continue a killed run
 
-``--env`` is any registered Gymnasium id (``import sc_envs`` registers ours) or a multi-agent
-id of ``training.env_ids.MULTI_AGENT_ENVS`` (``areostationary_phasing_v0``), trained with
-parameter sharing: one policy for all agents, timesteps counted in agent-steps.
+``--env`` is an env id of the sc-envs registry (``sc_envs.registry.ENVS``) or any other
+registered Gymnasium id; a multi-agent (PettingZoo) id of the registry
+(``areostationary_phasing_v0``) is trained with parameter sharing: one policy for all agents,
+timesteps counted in agent-steps.
 Hyperparameters come from ``training/hyperparams/<algo>.yml`` (``--hyperparams`` to use
 another file), keyed by env id with a ``default`` entry; ``--n-envs`` overrides ``n_envs``
 and ``--timesteps`` overrides ``n_timesteps``.
@@ -20,7 +21,7 @@ per (re)start with the torch device actually used and how it ended), ``command.t
 command line per (re)start), ``versions.json``, ``model.zip`` and ``vecnormalize.pkl``
 (final), ``evaluations.npz``, ``best_model.zip`` and ``best_vecnormalize.pkl`` (EvalCallback
 on an env seeded ``seed + 10000``), and ``checkpoints/`` (model, VecNormalize statistics,
-replay buffer and training state; see ``training.callbacks``).
+replay buffer and training state; see ``baselines.common.checkpoints``).
 
 ``--resume`` continues the run in ``--out`` from its newest complete checkpoint until
 ``--timesteps`` in total; the run's saved configuration is reused (conflicting
@@ -42,40 +43,42 @@ the CPU; config.yml records the device the model was actually put on.
 Exit status (``baselines.common.errors``): 0 done; 2 usage error (a bad flag, hyperparameter
 file or output directory), one line on stderr before any work starts; 1 training failed
 (diverged, env error), one line on stderr, the reason also in config.yml; 130 interrupted.
+
+This module reads the command line into a ``training.plan.RunPlan`` (``prepare``); the run
+itself is ``training.runner``'s.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from baselines.common.argtypes import int_at_least
-from baselines.common.errors import EXIT_FAILED, ComputationFailed, UsageError
+from baselines.common.checkpoints import (
+    CHECKPOINT_DIR,
+    MODEL_FILE,
+    TRAINING_ALGORITHMS,
+    checkpoints_in,
+)
+from baselines.common.errors import EXIT_FAILED, ComputationFailed, UsageError, one_line
+from baselines.common.jsonio import dumps
 from baselines.common.preflight import check_output_dir
 from training import arguments
+from training.env_ids import is_multi_agent, unknown_env_message
 from training.hyperparameters import (
-    ALGORITHMS,
     Hyperparams,
     HyperparamsError,
     default_hyperparams_path,
     load_entry,
     resolve_hyperparams,
 )
-from training.run_files import (
-    CONFIG_KEYS,
-    is_run_config,
-    read_config,
-)
+from training.plan import VEC_ENVS, RunPlan, RunResult, newest_checkpoint
+from training.run_files import CONFIG_KEYS, is_run_config, read_config
 
-__all__ = ["EVAL_SEED_OFFSET", "RunPlan", "RunResult", "UsageError", "build_parser", "main",
-           "prepare", "run"]
+__all__ = ["build_parser", "main", "prepare", "run"]
 
-#: The evaluation env is seeded ``seed + EVAL_SEED_OFFSET`` (never a training seed).
-EVAL_SEED_OFFSET = 10_000
-CHECKPOINT_DIR = "checkpoints"
 PROG = "python -m training.train"
 
 
@@ -88,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(prog=PROG,
                             description="Train an SB3 agent on an env made with gymnasium.make.")
     parser.add_argument("--env", required=True, help="env id, e.g. sc_envs/Slew-v0")
-    parser.add_argument("--algo", required=True, choices=ALGORITHMS)
+    parser.add_argument("--algo", required=True, choices=TRAINING_ALGORITHMS)
     parser.add_argument("--timesteps", type=arguments.step_count(1), default=None,
                         help="total env steps, e.g. 1e6 (default: the entry's n_timesteps)")
     parser.add_argument("--seed", type=arguments.seed, default=None,
@@ -104,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
                               "start over")
     parser.add_argument("--n-envs", type=int_at_least(1), default=None,
                         help="parallel envs (default: the entry's n_envs)")
-    parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy",
+    parser.add_argument("--vec-env", choices=VEC_ENVS, default="dummy",
                         help="DummyVecEnv (default) or SubprocVecEnv")
     parser.add_argument("--eval-freq", type=arguments.step_count(0), default=10_000,
                         help="evaluate every F env steps (0: no evaluation)")
@@ -124,55 +127,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-@dataclass
-class RunPlan:
-    """Everything a run needs, validated. ``device``: the torch device the model is put
-    on; ``overwrite``: clear the previous run in ``out_dir`` before writing;
-    ``resume_state``: the training state of ``checkpoint`` (None for a new run or a
-    checkpoint written without one)."""
-
-    env_id: str
-    algo: str
-    multi_agent: bool
-    total_timesteps: int
-    seed: int
-    out_dir: Path
-    env_kwargs: dict[str, Any]
-    eval_env_kwargs: dict[str, Any]
-    hyperparams_file: str
-    hyperparams_key: str
-    raw_hyperparams: dict[str, Any]
-    hyperparams: Hyperparams
-    args: argparse.Namespace
-    argv: list[str]
-    device: str = "cpu"
-    previous_config: dict[str, Any] | None = None
-    checkpoint: Any = None  # training.callbacks.Checkpoint when resuming
-    resume_state: dict[str, Any] | None = None
-    overwrite: bool = False
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """``start_timesteps``: the step count training started from (the checkpoint's when
-    resuming); ``num_timesteps``: the final count."""
-
-    model_path: Path
-    start_timesteps: int
-    num_timesteps: int
-
-
 def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
-    """Validate the arguments and resolve the configuration; raises UsageError. Reads
-    files only (torch is imported for the device check)."""
-    from training.env_ids import MULTI_AGENT_ENVS, unknown_env_message
-
+    """The plan of the run the arguments ask for: arguments validated, configuration
+    resolved (the saved one when resuming), checkpoint found; raises UsageError. Reads
+    files only (torch is imported for the device check, SB3 to read a training state)."""
     message = unknown_env_message(args.env)
     if message is not None:
         raise UsageError(message)
-    multi_agent = args.env in MULTI_AGENT_ENVS
-    if multi_agent and args.vec_env == "subproc":
-        raise UsageError("--vec-env subproc is not available for multi-agent envs")
     check_output_dir(args.out, "--out")
     device = arguments.resolve_device(args.device)
     arguments.torch_threads(args.torch_threads)
@@ -190,62 +151,49 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
             raise UsageError(f"--resume: the run in {args.out} has --seed {previous['seed']}")
         if args.env_kwargs is not None and env_kwargs != previous["env_kwargs"]:
             raise UsageError(f"--resume: the run in {args.out} has --env-kwargs "
-                             f"{_json(previous['env_kwargs'])}")
+                             f"{dumps(previous['env_kwargs'])}")
         seed, env_kwargs = previous["seed"], dict(previous["env_kwargs"])
     eval_env_kwargs = env_kwargs if args.eval_env_kwargs is None else dict(args.eval_env_kwargs)
     if previous is not None:
         saved = previous.get("eval_env_kwargs", previous["env_kwargs"])
         if args.eval_env_kwargs is not None and eval_env_kwargs != saved:
             raise UsageError(f"--resume: the run in {args.out} has --eval-env-kwargs "
-                             f"{_json(saved)}")
+                             f"{dumps(saved)}")
         eval_env_kwargs = dict(saved)
     total = args.timesteps or (previous or {}).get("total_timesteps") or hyperparams.n_timesteps
     if total is None:
         raise UsageError(f"no --timesteps given and entry {key!r} has no n_timesteps")
+    checkpoint, resume_state = _resume_point(args.out, hyperparams, args.algo) \
+        if args.resume else (None, None)
 
-    plan = RunPlan(env_id=args.env, algo=args.algo, multi_agent=multi_agent,
+    return RunPlan(env_id=args.env, algo=args.algo, multi_agent=is_multi_agent(args.env),
                    total_timesteps=int(total), seed=seed, out_dir=args.out,
                    env_kwargs=env_kwargs, eval_env_kwargs=eval_env_kwargs,
                    hyperparams_file=str(path), hyperparams_key=key,
-                   raw_hyperparams=raw, hyperparams=hyperparams, args=args, argv=argv,
-                   device=device, previous_config=previous, overwrite=overwrite)
-    if args.resume:
-        _plan_resume(plan)
-    return plan
+                   raw_hyperparams=raw, hyperparams=hyperparams, argv=tuple(argv),
+                   vec_env=args.vec_env, eval_freq=args.eval_freq,
+                   eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
+                   requested_device=args.device, device=device,
+                   torch_threads=args.torch_threads, progress=not args.no_progress,
+                   verbose=args.verbose, previous_config=previous, checkpoint=checkpoint,
+                   resume_state=resume_state, overwrite=overwrite)
 
 
-def _plan_resume(plan: RunPlan) -> None:
-    """Find the checkpoint to resume from and read its training state."""
-    from training.resume_state import read_state
+def _resume_point(out: Path, hyperparams: Hyperparams, algo: str):
+    """(the checkpoint to resume from, its training state or None)."""
+    from training.resume_state import read_state  # imports SB3
 
-    out = plan.out_dir
-    plan.checkpoint = newest_checkpoint(out, plan.hyperparams, plan.algo)
-    if plan.checkpoint is None:
+    checkpoint = newest_checkpoint(out, hyperparams, algo)
+    if checkpoint is None:
         raise UsageError(f"--resume: the run in {out} has no complete checkpoint in "
                          f"{out / CHECKPOINT_DIR} (it stopped before the first one); pass "
                          f"--overwrite instead of --resume to start it over")
-    if plan.checkpoint.num_timesteps > plan.total_timesteps:
-        raise UsageError(f"--resume: the checkpoint is at {plan.checkpoint.num_timesteps} "
-                         f"steps, beyond --timesteps {plan.total_timesteps}")
-    if plan.checkpoint.state_path.is_file():
-        try:
-            plan.resume_state = read_state(plan.checkpoint.state_path)
-        except ValueError as exc:
-            raise UsageError(f"--resume: {exc}") from None
-
-
-def newest_checkpoint(out: Path, hyperparams: Hyperparams, algo: str):
-    from training.callbacks import latest_checkpoint
-
-    return latest_checkpoint(out / CHECKPOINT_DIR,
-                             needs_vecnormalize=hyperparams.normalize_kwargs is not None,
-                             needs_replay_buffer=algo != "ppo")
-
-
-def _json(value: Any) -> str:
-    from baselines.common.jsonio import dumps
-
-    return dumps(value)
+    if not checkpoint.state_path.is_file():
+        return checkpoint, None
+    try:
+        return checkpoint, read_state(checkpoint.state_path)
+    except ValueError as exc:
+        raise UsageError(f"--resume: {exc}") from None
 
 
 def _read_config(out_dir: Path) -> tuple[bool, Any]:
@@ -270,7 +218,7 @@ def _previous_run(args: argparse.Namespace) -> tuple[dict[str, Any] | None, bool
                              f"choose another --out")
         if exists and args.overwrite:
             return None, True
-        checkpoints = sorted((out_dir / CHECKPOINT_DIR).glob("rl_model_*_steps.zip"))
+        checkpoints = checkpoints_in(out_dir / CHECKPOINT_DIR)
         if exists and checkpoints:
             raise UsageError(f"{out_dir} already holds a run with checkpoints; pass --resume "
                              f"to continue it, --overwrite to start it over, or choose "
@@ -279,7 +227,7 @@ def _previous_run(args: argparse.Namespace) -> tuple[dict[str, Any] | None, bool
             raise UsageError(f"{out_dir} holds a run that stopped before its first "
                              f"checkpoint (nothing to resume); pass --overwrite to start it "
                              f"over, or choose another --out")
-        if checkpoints or (out_dir / "model.zip").exists():
+        if checkpoints or (out_dir / MODEL_FILE).exists():
             raise UsageError(f"{out_dir} holds a model or checkpoints but no config.yml; "
                              f"--overwrite clears only a directory whose config.yml marks it "
                              f"as a training run: remove them or choose another --out")
@@ -328,7 +276,7 @@ def run(plan: RunPlan) -> RunResult:
     (``training.runner.run_plan``). Configuration problems found while building raise
     UsageError before any file is written; a failure while training raises
     ComputationFailed."""
-    from training.runner import run_plan
+    from training.runner import run_plan  # imports torch and SB3
 
     return run_plan(plan)
 
@@ -357,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
+    return one_line(exc) or type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ planning policy's plan failed; the report is written in every case.
 
 A policy item ``{train: ppo, timesteps: N, seeds: [...]}`` trains an agent per seed (a
 ``python -m training.train`` subprocess) and evaluates it as ``sb3:<model.zip>``, the same
-way as every other policy; see ``baselines.evaluation.bench_training``.
+way as every other policy; see ``baselines.evaluation.training_items``.
 """
 
 from __future__ import annotations
@@ -46,15 +46,15 @@ from baselines.common.argtypes import int_at_least
 from baselines.common.errors import ComputationFailed, UsageError, one_line
 from baselines.common.jsonio import write_json
 from baselines.common.preflight import check_memory, check_output_dir
-from baselines.evaluation.bench_training import (
+from baselines.evaluation.evaluate import EPISODE_BYTES, WORKER_BYTES, evaluate
+from baselines.evaluation.records import git_revision
+from baselines.evaluation.suite import check_runs, load_suite, validate_suite
+from baselines.evaluation.training_items import (
     TrainingRun,
     expand_training_item,
     train_all,
     training_unavailable,
 )
-from baselines.evaluation.evaluate import EPISODE_BYTES, WORKER_BYTES, evaluate
-from baselines.evaluation.records import git_revision
-from baselines.evaluation.suite import check_runs, load_suite, validate_suite
 from baselines.policies import available_policies, env_available, resolve_env_id
 
 __all__ = ["BenchRun", "add_bench_arguments", "check_bench_dir", "load_suite", "plan_runs",

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.common.errors import UsageError, one_line
-from baselines.evaluation.bench_training import validate_training_item
+from baselines.evaluation.training_items import validate_training_item
 from baselines.policies import check_policy_name, resolve_env_id
 
 __all__ = ["ENTRY_KEYS", "POLICY_KEYS", "SUITE_KEYS", "check_runs", "load_suite",

@@ -24,13 +24,12 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from baselines.cli.main import main as cli_main
+from baselines.common.checkpoints import TRAINING_ALGORITHMS, Checkpoint, latest_checkpoint
 from baselines.evaluation.evaluate import evaluate
 from baselines.policies.sb3 import SB3Policy
 from training import train
-from training.callbacks import Checkpoint, latest_checkpoint
 from training.envs import load_checkpoint
 from training.hyperparameters import (
-    ALGORITHMS,
     HyperparamsError,
     default_hyperparams_path,
     load_entry,
@@ -425,7 +424,7 @@ def test_bad_entries_are_rejected(raw, match):
         resolve_hyperparams(raw, "ppo")
 
 
-@pytest.mark.parametrize("algo", ALGORITHMS)
+@pytest.mark.parametrize("algo", TRAINING_ALGORITHMS)
 def test_shipped_hyperparameter_files_cover_the_envs(algo):
     path = default_hyperparams_path(algo)
     text = path.read_text()

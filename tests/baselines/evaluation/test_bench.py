@@ -16,7 +16,7 @@ from baselines import policies
 from baselines.cli.main import main
 from baselines.common.errors import UsageError
 from baselines.evaluation.bench import load_suite, plan_runs
-from baselines.evaluation.bench_training import TrainingRun, training_state
+from baselines.evaluation.training_items import TrainingRun, training_state
 from baselines.policies import ENV_IDS
 
 TINY_SUITE = """

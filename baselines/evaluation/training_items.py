@@ -29,18 +29,22 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from baselines.common.checkpoints import (
+    CHECKPOINT_DIR,
+    MODEL_FILE,
+    TRAINING_ALGORITHMS,
+    latest_checkpoint,
+)
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import dumps
 
 __all__ = ["TRAINING_KEYS", "TrainingRun", "expand_training_item", "model_timesteps",
            "train_all", "training_state", "training_unavailable", "validate_training_item"]
 
-ALGORITHMS = ("ppo", "sac", "td3")
 TRAINING_KEYS = {"train", "label", "timesteps", "seeds", "hyperparams", "env_kwargs",
                  "eval_freq", "eval_episodes", "episodes", "quick"}
 _QUICK_KEYS = {"timesteps", "seeds", "eval_freq"}
 LOG_NAME = "bench_train.log"
-_CHECKPOINT = re.compile(r"^rl_model_(\d+)_steps\.zip$")
 
 
 @dataclass
@@ -94,8 +98,8 @@ def validate_training_item(item: dict, where: str, suite_dir: Path | None) -> di
         raise UsageError(f"{where} has unknown keys {unknown}; allowed: {sorted(TRAINING_KEYS)}")
     item = dict(item)
     algo = str(item["train"]).lower()
-    if algo not in ALGORITHMS:
-        raise UsageError(f"{where}: 'train' must be one of {', '.join(ALGORITHMS)}")
+    if algo not in TRAINING_ALGORITHMS:
+        raise UsageError(f"{where}: 'train' must be one of {', '.join(TRAINING_ALGORITHMS)}")
     item["train"] = algo
     if not _is_int(item.get("timesteps"), 1):
         raise UsageError(f"{where}: 'timesteps' must be a positive integer, "
@@ -190,12 +194,6 @@ def model_timesteps(path: Path) -> int | None:
         return None
 
 
-def _latest_checkpoint_steps(train_dir: Path) -> int | None:
-    steps = [int(m.group(1)) for p in (train_dir / "checkpoints").glob("rl_model_*_steps.zip")
-             if (m := _CHECKPOINT.match(p.name))]
-    return max(steps, default=None)
-
-
 def _hyperparams_entry(path: str, env_id: str) -> tuple[str, dict] | None:
     """(key, entry) the way ``training.train`` picks it: the env id, else ``default``."""
     import yaml
@@ -229,12 +227,15 @@ def training_state(run: TrainingRun, train_dir: Path) -> str:
             and (config.get("hyperparams_key"), config.get("hyperparams")) == entry)
     if not same:
         return "fresh"
-    steps = model_timesteps(train_dir / "model.zip")
+    steps = model_timesteps(train_dir / MODEL_FILE)
     if config.get("total_timesteps") == run.timesteps and steps is not None \
             and steps >= run.timesteps:
         return "done"
-    latest = _latest_checkpoint_steps(train_dir)
-    return "continue" if latest is not None and latest <= run.timesteps else "fresh"
+    # Any checkpoint model will do: training.train refuses an incomplete one (then: fresh).
+    latest = latest_checkpoint(train_dir / CHECKPOINT_DIR, needs_vecnormalize=False,
+                               needs_replay_buffer=False)
+    return "continue" if latest is not None and latest.num_timesteps <= run.timesteps \
+        else "fresh"
 
 
 # ----------------------------------------------------------------------------- running
@@ -285,7 +286,7 @@ def train_one(run: TrainingRun, out_dir: Path, resume: bool) -> None:
     state = training_state(run, train_dir) if resume else "fresh"
     if state == "done":
         run.status = "resumed"
-        run.num_timesteps = run.start_timesteps = model_timesteps(train_dir / "model.zip") or 0
+        run.num_timesteps = run.start_timesteps = model_timesteps(train_dir / MODEL_FILE) or 0
         return
     tic = time.perf_counter()
     code, last = -1, ""
@@ -297,7 +298,7 @@ def train_one(run: TrainingRun, out_dir: Path, resume: bool) -> None:
         shutil.rmtree(train_dir, ignore_errors=True)
         code, last = _launch(run, train_dir, resume=False)
     run.wall_s = time.perf_counter() - tic
-    steps = model_timesteps(train_dir / "model.zip")
+    steps = model_timesteps(train_dir / MODEL_FILE)
     if code != 0 or steps is None:
         run.status = "failed"
         run.message = f"training.train exited with status {code}: {last}"[:500]
