@@ -1,8 +1,9 @@
-"""Vectorised envs and models for the training script.
+"""Vectorised envs and models of a ``training.plan.RunPlan``.
 
 Single-agent ids: ``gymnasium.make(env_id, **env_kwargs)`` wrapped in SB3's ``Monitor``,
-vectorised with ``DummyVecEnv`` or ``SubprocVecEnv``. Multi-agent ids: the
-``ParallelEnvVecEnv`` adapter (one sub-environment per agent) under ``VecMonitor``. Either is
+vectorised with ``DummyVecEnv`` or ``SubprocVecEnv``. Multi-agent ids (the registry's
+PettingZoo envs, ``training.env_ids``): the ``ParallelEnvVecEnv`` adapter (one
+sub-environment per agent) under ``VecMonitor``. Either is
 optionally wrapped in ``VecNormalize``. Training envs are wrapped in
 ``training.resume_state.ResumableEnv`` (outermost), so that checkpoints can hold their state.
 """
@@ -58,8 +59,8 @@ def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any], wrappers: tuple
 
 
 def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], *,
-                 multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = (),
-                 resumable: bool = False) -> VecEnv:
+                           multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = (),
+                           resumable: bool = False) -> VecEnv:
     """``n_envs`` monitored copies of the env, seeded ``seed, seed + 1, ...`` at the first
     reset (for a multi-agent env, copy k gets ``seed + k * n_agents``), each wrapped in
     ``wrappers`` ((class, kwargs), innermost first; single-agent envs only) and, with
@@ -81,9 +82,10 @@ def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict
 def make_training_env(plan: RunPlan) -> VecEnv:
     """The training envs, with the entry's ``env_wrapper`` (VecNormalize added by
     ``new_model``/``load_checkpoint``)."""
-    return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed, plan.env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.vec_env,
-                        wrappers=plan.hyperparams.env_wrappers, resumable=True)
+    return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed,
+                                  plan.env_kwargs, multi_agent=plan.multi_agent,
+                                  vec_env=plan.vec_env, wrappers=plan.hyperparams.env_wrappers,
+                                  resumable=True)
 
 
 def make_eval_env(plan: RunPlan) -> VecEnv:
@@ -92,8 +94,8 @@ def make_eval_env(plan: RunPlan) -> VecEnv:
     with normalization, a frozen VecNormalize whose statistics EvalCallback copies from
     training."""
     venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
-                                  plan.eval_env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.vec_env)
+                                  plan.eval_env_kwargs, multi_agent=plan.multi_agent,
+                                  vec_env=plan.vec_env)
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:
         venv = VecNormalize(venv, training=False, norm_reward=False,
