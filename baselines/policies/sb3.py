@@ -39,6 +39,7 @@ from baselines.common.checkpoints import (
     SB3_CONTRIB_ALGORITHMS,
     VECNORMALIZE_FILE,
 )
+from baselines.common.errors import one_line
 
 __all__ = ["SB3Policy", "algorithm_classes", "detect_algorithm"]
 
@@ -129,7 +130,7 @@ def detect_algorithm(path: str | Path) -> str:
         data, _, _ = load_from_zip_file(path, load_data=True, device="cpu")
     except Exception as exc:  # a damaged or foreign file: the user's input, not a bug
         raise ValueError(f"sb3 policy: {str(path)!r} is not a stable-baselines3 model "
-                         f"({type(exc).__name__}: {' '.join(str(exc).split())})") from None
+                         f"({type(exc).__name__}: {one_line(exc)})") from None
     classes = algorithm_classes()
     name = _identify(data or {}, classes)
     if name is None:
@@ -170,7 +171,7 @@ class SB3Policy:
         except Exception as exc:  # a damaged or foreign file: the user's input, not a bug
             raise ValueError(f"sb3 policy: {str(self.path)!r} does not load as a "
                              f"{self.algorithm} model ({type(exc).__name__}: "
-                             f"{' '.join(str(exc).split())})") from None
+                             f"{one_line(exc)})") from None
         self.vec_normalize = None
         stats_path = self.path.parent / VECNORMALIZE_FILE
         if stats_path.is_file():
