@@ -1,8 +1,9 @@
-"""Vectorised envs and models for the training script.
+"""Vectorised envs and models of a ``training.plan.RunPlan``.
 
 Single-agent ids: ``gymnasium.make(env_id, **env_kwargs)`` wrapped in SB3's ``Monitor``,
-vectorised with ``DummyVecEnv`` or ``SubprocVecEnv``. Multi-agent ids: the
-``ParallelEnvVecEnv`` adapter (one sub-environment per agent) under ``VecMonitor``. Either is
+vectorised with ``DummyVecEnv`` or ``SubprocVecEnv``. Multi-agent ids (the registry's
+PettingZoo envs, ``training.env_ids``): the ``ParallelEnvVecEnv`` adapter (one
+sub-environment per agent) under ``VecMonitor``. Either is
 optionally wrapped in ``VecNormalize``. Training envs are wrapped in
 ``training.resume_state.ResumableEnv`` (outermost), so that checkpoints can hold their state.
 """
@@ -26,11 +27,11 @@ from stable_baselines3.common.vec_env import (
 from training.env_ids import make_parallel_env
 from training.hyperparameters import algorithm_class
 from training.multiagent import ParallelEnvVecEnv
+from training.plan import EVAL_SEED_OFFSET, RunPlan
 from training.resume_state import ResumableEnv
 
 if TYPE_CHECKING:
-    from training.callbacks import Checkpoint
-    from training.train import RunPlan
+    from baselines.common.checkpoints import Checkpoint
 
 __all__ = [
     "agents_per_copy",
@@ -58,8 +59,8 @@ def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any], wrappers: tuple
 
 
 def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], *,
-                 multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = (),
-                 resumable: bool = False) -> VecEnv:
+                           multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = (),
+                           resumable: bool = False) -> VecEnv:
     """``n_envs`` monitored copies of the env, seeded ``seed, seed + 1, ...`` at the first
     reset (for a multi-agent env, copy k gets ``seed + k * n_agents``), each wrapped in
     ``wrappers`` ((class, kwargs), innermost first; single-agent envs only) and, with
@@ -81,9 +82,10 @@ def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict
 def make_training_env(plan: RunPlan) -> VecEnv:
     """The training envs, with the entry's ``env_wrapper`` (VecNormalize added by
     ``new_model``/``load_checkpoint``)."""
-    return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed, plan.env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env,
-                        wrappers=plan.hyperparams.env_wrappers, resumable=True)
+    return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed,
+                                  plan.env_kwargs, multi_agent=plan.multi_agent,
+                                  vec_env=plan.vec_env, wrappers=plan.hyperparams.env_wrappers,
+                                  resumable=True)
 
 
 def make_eval_env(plan: RunPlan) -> VecEnv:
@@ -91,11 +93,9 @@ def make_eval_env(plan: RunPlan) -> VecEnv:
     ``eval_env_kwargs`` and without the training wrappers (its returns are the benchmark's);
     with normalization, a frozen VecNormalize whose statistics EvalCallback copies from
     training."""
-    from training.train import EVAL_SEED_OFFSET
-
     venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
-                                  plan.eval_env_kwargs,
-                        multi_agent=plan.multi_agent, vec_env=plan.args.vec_env)
+                                  plan.eval_env_kwargs, multi_agent=plan.multi_agent,
+                                  vec_env=plan.vec_env)
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:
         venv = VecNormalize(venv, training=False, norm_reward=False,
@@ -136,7 +136,7 @@ def new_model(plan: RunPlan, venv: VecEnv):
     if hp.noise_type is not None:
         kwargs["action_noise"] = hp.action_noise(int(np.prod(venv.action_space.shape)))
     return algorithm_class(plan.algo)(hp.policy, venv, seed=plan.seed, device=plan.device,
-                                      verbose=plan.args.verbose, **kwargs)
+                                      verbose=plan.verbose, **kwargs)
 
 
 def load_checkpoint(checkpoint: Checkpoint, plan: RunPlan, venv: VecEnv):
@@ -159,7 +159,7 @@ def load_checkpoint(checkpoint: Checkpoint, plan: RunPlan, venv: VecEnv):
                          f"steps, its name says {checkpoint.num_timesteps}")
     if hasattr(model, "replay_buffer"):
         model.load_replay_buffer(checkpoint.replay_buffer_path)
-    model.verbose = plan.args.verbose
+    model.verbose = plan.verbose
     if not exact:
         # Without a new seed the resumed part would replay the first episodes of the run.
         model.set_random_seed(resume_seed(plan.seed, checkpoint.num_timesteps))
