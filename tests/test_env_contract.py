@@ -11,9 +11,11 @@ cloudpickled spec. PettingZoo entries: ``parallel_api_test`` through the end of 
 and ``parallel_seed_test``. Every entry: NaN, inf or a wrong shape in an action raises a
 ``ValueError`` naming the problem and the env, before any state changes; the registry's
 main metric is in the final info and its trajectory channel in every step's info, as
-``baselines.evaluation`` reads them (``flatten_info``, ``merge_agent_infos``); the docstring
-examples of the entry point's module run. Episodes of a PettingZoo env are shortened by its
-``max_cycles`` (the episode length PettingZoo envs expose, which the evaluator reads too).
+``baselines.evaluation`` reads them (``flatten_info``, ``merge_agent_infos``); infos hold
+scalars, strings, None or arrays and pickle; an "rgb_array" render is an RGB image that
+changes as the env steps; the docstring examples of the entry point's module run. Episodes
+of a PettingZoo env are shortened by its ``max_cycles`` (the episode length PettingZoo envs
+expose, which the evaluator reads too).
 
 ``KNOWN_FAILURES`` are clauses the library does not keep yet (strict xfails: a fix shows up
 as a failure here, to delete the line).
@@ -28,6 +30,7 @@ import pickle
 import re
 import warnings
 from collections.abc import Callable
+from typing import NamedTuple
 
 import cloudpickle
 import gymnasium as gym
@@ -37,7 +40,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import sc_envs
 from baselines.evaluation.records import flatten_info, merge_agent_infos
-from sc_envs.registry import EnvEntry
+from sc_envs.registry import EnvEntry, load_entry_point
 
 KNOWN_FAILURES = {
     ("test_bad_action_errors_name_the_env", "sc_envs/OrbitRaise-v0"):
@@ -46,7 +49,7 @@ KNOWN_FAILURES = {
         "the examples of areostationary_phasing_v0 are `Example::` blocks, not doctests",
 }
 #: Steps of a PettingZoo episode here (its ``max_cycles`` is set to this).
-PETTINGZOO_EPISODE_STEPS = 6
+PETTINGZOO_EPISODE_STEPS = 20
 VECTOR_ENVS, VECTOR_EPISODE_STEPS, VECTOR_STEPS = 3, 4, 10
 
 #: test name -> which entries it applies to (``applicable_tests``).
@@ -67,6 +70,16 @@ def pettingzoo_entry(entry: EnvEntry) -> bool:
 
 def every_entry(entry: EnvEntry) -> bool:
     return True
+
+
+def rgb_entry(entry: EnvEntry) -> bool:
+    """An entry whose env lists the "rgb_array" render mode."""
+    metadata = getattr(load_entry_point(entry.entry_point), "metadata", None)
+    if metadata is None:  # a factory: read it off an env
+        env = sc_envs.make(entry.id)
+        metadata = env.metadata
+        env.close()
+    return "rgb_array" in metadata.get("render_modes", ())
 
 
 def over(select: Callable[[EnvEntry], bool]):
@@ -114,25 +127,31 @@ def parallel_rollout(env, seed: int):
     return out
 
 
+class Episode(NamedTuple):
+    flat: list[dict]  # the step infos as the evaluator flattens (merges) them
+    infos: list[dict]  # the raw step infos (one per agent and step for a PettingZoo env)
+    steps: list | None  # the conftest ``Step`` tuples of a Gymnasium env, the reset first
+
+
 @pytest.fixture(scope="module")
 def seed_0_episode(rollout):
-    """``seed_0_episode(env_id)``: one episode of ``env_id`` from seed 0 (made once per
-    module): (the per-step infos as the evaluator flattens them, the raw steps of a
-    Gymnasium env or None)."""
-    episodes: dict[str, tuple] = {}
+    """``seed_0_episode(env_id)``: the ``Episode`` of ``env_id`` from seed 0 (made once per
+    module)."""
+    episodes: dict[str, Episode] = {}
 
-    def episode(env_id: str) -> tuple:
+    def episode(env_id: str) -> Episode:
         if env_id not in episodes:
             entry = sc_envs.ENVS[env_id]
             env = make_short(entry)
             if entry.kind == "gymnasium":
                 steps = rollout(env, 0)
-                flat = [flatten_info(step.info) for step in steps[1:]]
+                infos = [step.info for step in steps[1:]]
+                episodes[env_id] = Episode([flatten_info(i) for i in infos], infos, steps)
             else:
-                steps = None
-                flat = [merge_agent_infos(out[4]) for out in parallel_rollout(env, 0)[1:]]
+                outs = parallel_rollout(env, 0)[1:]
+                episodes[env_id] = Episode([merge_agent_infos(out[4]) for out in outs],
+                                           [i for out in outs for i in out[4].values()], None)
             env.close()
-            episodes[env_id] = flat, steps
         return episodes[env_id]
 
     return episode
@@ -184,7 +203,7 @@ def test_api_checkers_pass_without_warnings(entry, check_api):
 @over(gymnasium_entry)
 def test_same_seed_same_episode_other_seed_other_rollout(entry, make_env, rollout,
                                                          seed_0_episode):
-    _, first = seed_0_episode(entry.id)
+    first = seed_0_episode(entry.id).steps
     again = rollout(make_env(entry.id), 0)
     assert first[-1].terminated or first[-1].truncated
     assert len(again) == len(first)
@@ -311,7 +330,7 @@ def test_bad_action_errors_name_the_env(entry):
 
 @over(every_entry)
 def test_main_metric_is_in_the_final_info(entry, seed_0_episode):
-    flat, _ = seed_0_episode(entry.id)
+    flat = seed_0_episode(entry.id).flat
     column = entry.main_metric.column
     assert column in flat[-1], f"{column!r} not in the final info {sorted(flat[-1])}"
     value = flat[-1][column]
@@ -320,12 +339,39 @@ def test_main_metric_is_in_the_final_info(entry, seed_0_episode):
 
 @over(every_entry)
 def test_trajectory_channel_is_in_every_step_info(entry, seed_0_episode):
-    flat, _ = seed_0_episode(entry.id)
+    flat = seed_0_episode(entry.id).flat
     channels = [entry.trajectory.y] + ([entry.trajectory.x] if entry.trajectory.x else [])
     for k, info in enumerate(flat, start=1):
         for channel in channels:
             assert channel in info, f"step {k}: {channel!r} not in {sorted(info)}"
             assert is_real(info[channel]) and math.isfinite(info[channel]), (k, channel)
+
+
+@over(every_entry)
+def test_infos_hold_scalars_or_arrays_and_pickle(entry, seed_0_episode):
+    for k, info in enumerate(seed_0_episode(entry.id).infos, start=1):
+        for key, value in info.items():
+            assert value is None or isinstance(value, bool | int | float | str | np.ndarray), (
+                k, key, type(value))
+        restored = pickle.loads(pickle.dumps(info))
+        assert pickle.dumps(restored) == pickle.dumps(info), k
+
+
+@over(rgb_entry)
+def test_rgb_array_render_is_an_image_that_follows_the_env(entry, make_env):
+    env = make_env(entry.id, render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(10):
+        if entry.kind == "gymnasium":
+            env.step(env.action_space.sample())
+        else:
+            env.step({a: env.action_space(a).sample() for a in env.agents})
+    second = env.render()
+    for frame in (first, second):
+        assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+        assert frame.std() > 0
+    assert first.shape == second.shape and np.any(first != second)
 
 
 @over(every_entry)

@@ -34,7 +34,6 @@ from sc_envs.scenarios.pointing_schedule import NodeTargets, build_schedule
 from sc_envs.spacecraft import AgileImager
 
 VEHICLE = AgileImager()
-RHO_MAX, TAU_MAX = VEHICLE.wheel_momentum_max_Nms, VEHICLE.wheel_torque_max_Nm
 SHORT = 61  # first minute of the default schedule: 20 observations 2 s apart
 
 
@@ -49,8 +48,9 @@ def short_solution():
 
 
 def _assert_within_bounds(x, u):
-    assert np.max(np.abs(x[:, 7:])) <= RHO_MAX * (1 + 1e-6)
-    assert np.max(np.abs(u)) <= TAU_MAX * (1 + 1e-6)
+    """Wheel momentum and torque bounds (3.19)-(3.20), with a 1e-6 relative margin."""
+    assert np.max(np.abs(x[:, 7:])) <= VEHICLE.wheel_momentum_max_Nms * (1 + 1e-6)
+    assert np.max(np.abs(u)) <= VEHICLE.wheel_torque_max_Nm * (1 + 1e-6)
 
 
 def test_short_window_meets_the_acceptance(short_solution):

@@ -26,25 +26,23 @@ def _sweep(axis, angles_deg):
 
 
 @pytest.mark.slow
-def test_x_axis_sweep_reproduces_table_3_4():
+@pytest.mark.parametrize("axis, grid, a_ref, a_rel, b_ref, b_abs", [
     # Every 11th magnitude of the thesis' 88-step grid (16.4 .. 180 deg).
-    theta, t_f, energy = _sweep((1.0, 0.0, 0.0), 180.0 * np.arange(11, 89, 11) / 88.0)
-    a, b = fit_power_law(theta, t_f)
-    assert a == pytest.approx(14.437, rel=3e-3)
-    assert b == pytest.approx(0.500, abs=2e-3)
-    c, _ = fit_line(theta, energy)
-    # Instantaneous bang-bang: E = tau^2 T^2 / J_r = 75.0 theta J (thesis: 78.03). The K = 30
-    # FOH plan reverses the torques over one interval, right where the momenta peak, and
-    # its energy in continuous time is that of the ideal node profile, 72.44 theta J.
-    assert c == pytest.approx(_foh_bang_bang_energy_per_rad(), rel=5e-3)
-    assert c < 75.0
-
-
-@pytest.mark.slow
-def test_z_axis_sweep_reproduces_table_3_4():
+    pytest.param((1.0, 0.0, 0.0), np.arange(11, 89, 11), 14.437, 3e-3, 0.500, 2e-3, id="x"),
     # Every 4th magnitude: the momentum-limited bend above ~106 deg needs the resolution
     # (with every 8th the fitted exponent drifts to 0.510, outside the thesis' 0.503 +/- 0.005).
-    theta, t_f, _ = _sweep((0.0, 0.0, 1.0), 180.0 * np.arange(4, 85, 4) / 88.0)
+    pytest.param((0.0, 0.0, 1.0), np.arange(4, 85, 4), 19.73, 5e-3, 0.503, 5e-3, id="z"),
+])
+def test_principal_axis_sweep_reproduces_table_3_4(axis, grid, a_ref, a_rel, b_ref, b_abs):
+    theta, t_f, energy = _sweep(axis, 180.0 * grid / 88.0)
     a, b = fit_power_law(theta, t_f)
-    assert a == pytest.approx(19.73, rel=5e-3)
-    assert b == pytest.approx(0.503, abs=5e-3)
+    assert a == pytest.approx(a_ref, rel=a_rel)
+    assert b == pytest.approx(b_ref, abs=b_abs)
+    if axis[0]:
+        c, _ = fit_line(theta, energy)
+        # Instantaneous bang-bang: E = tau^2 T^2 / J_r = 75.0 theta J (thesis: 78.03). The
+        # K = 30 FOH plan reverses the torques over one interval, right where the momenta
+        # peak, and its energy in continuous time is that of the ideal node profile,
+        # 72.44 theta J.
+        assert c == pytest.approx(_foh_bang_bang_energy_per_rad(), rel=5e-3)
+        assert c < 75.0

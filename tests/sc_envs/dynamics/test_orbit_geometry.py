@@ -72,6 +72,13 @@ def jacobian_rel_error(jac, jac_fd, scale):
     return diff / np.linalg.norm(jac_fd * scale[:, None, :], axis=-1)
 
 
+def with_mu(name: str):
+    """(value, Jacobian) of ``og.<name>(r, v, mu)`` and ``og.<name>_jacobian(r, v, mu)`` as
+    functions of (r, v) at the Earth's mu."""
+    value, jacobian = getattr(og, name), getattr(og, f"{name}_jacobian")
+    return (lambda r, v: value(r, v, MU)), (lambda r, v: jacobian(r, v, MU))
+
+
 JACOBIAN_CASES = {
     "radius": (lambda r, v: og.radius(r), og.radius_jacobian),
     "angular_momentum": (og.angular_momentum, og.angular_momentum_jacobian),
@@ -84,26 +91,9 @@ JACOBIAN_CASES = {
         lambda r, v: og.circular_speed(r, MU),
         lambda r, v: og.circular_speed_jacobian(r, v, MU),
     ),
-    "specific_energy": (
-        lambda r, v: og.specific_energy(r, v, MU),
-        lambda r, v: og.specific_energy_jacobian(r, v, MU),
-    ),
-    "semi_major_axis": (
-        lambda r, v: og.semi_major_axis(r, v, MU),
-        lambda r, v: og.semi_major_axis_jacobian(r, v, MU),
-    ),
-    "eccentricity_vector": (
-        lambda r, v: og.eccentricity_vector(r, v, MU),
-        lambda r, v: og.eccentricity_vector_jacobian(r, v, MU),
-    ),
-    "eccentricity": (
-        lambda r, v: og.eccentricity(r, v, MU),
-        lambda r, v: og.eccentricity_jacobian(r, v, MU),
-    ),
-    "semi_latus_rectum": (
-        lambda r, v: og.semi_latus_rectum(r, v, MU),
-        lambda r, v: og.semi_latus_rectum_jacobian(r, v, MU),
-    ),
+    **{name: with_mu(name) for name in ("specific_energy", "semi_major_axis",
+                                        "eccentricity_vector", "eccentricity",
+                                        "semi_latus_rectum")},
     "inclination": (og.inclination, og.inclination_jacobian),
 }
 

@@ -1,4 +1,7 @@
-"""Contract and physics tests of areostationary_phasing_v0 (thesis Ch. 6) and its core."""
+"""Tests of areostationary_phasing_v0 (thesis Ch. 6) and its core: the AEC face, spaces and
+links, episode ends and metrics, physics. The contract every registered env keeps
+(``parallel_api_test`` and ``parallel_seed_test`` on the default env, bad actions, metrics)
+is ``tests/test_env_contract.py``."""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ import warnings
 
 import numpy as np
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, state_test
+from pettingzoo.test import api_test, parallel_api_test, state_test
 
 from sc_envs import areostationary_phasing_v0
 from sc_envs.constants import (
@@ -44,16 +47,14 @@ def _zero_actions(env):
     return {a: np.zeros(2, dtype=np.float32) for a in env.agents}
 
 
-@pytest.mark.parametrize("n_satellites", [2, 10])
-def test_parallel_api_through_episode_end(n_satellites):
-    env = _short_env(n_satellites=n_satellites)
+def test_parallel_api_through_episode_end_of_the_shortest_chain():
+    env = _short_env(n_satellites=2)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         parallel_api_test(env, num_cycles=env.params.n_steps + 20)
 
 
-def test_parallel_seed_test_aec_api_and_state_test():
-    parallel_seed_test(lambda: _short_env(), num_cycles=20)
+def test_aec_api_and_state_test():
     api_test(areostationary_phasing_v0.env(episode_sols=0.05), num_cycles=20)
     state_test(areostationary_phasing_v0.env(episode_sols=0.05),
                areostationary_phasing_v0.parallel_env(episode_sols=0.05), num_cycles=10)

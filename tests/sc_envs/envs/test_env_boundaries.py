@@ -61,6 +61,7 @@ BAD_ACTIONS = {
     "scalar": lambda n: 0.5,
     "2-D": lambda n: np.zeros((1, n)),
     "too long": lambda n: np.zeros(n + 1),
+    "too short": lambda n: np.zeros(n - 1),
 }
 
 
@@ -69,6 +70,18 @@ BAD_ACTIONS = {
 def test_non_numeric_or_misshaped_actions_raise_naming_the_action(name, bad):
     with pytest.raises(ValueError, match=r"action must be a real array of shape"):
         first_step(name, BAD_ACTIONS[bad](ENVS[name][1]))
+
+
+@pytest.mark.parametrize("name, action, pattern", [
+    ("slew", [np.nan, 0.0, 0.0, 0.0], r"Slew-v0.*indices \[0\]"),
+    ("slew", [0.0, np.inf, 0.0, -np.inf], r"Slew-v0.*indices \[1, 3\]"),
+    ("pointing", [np.nan, 0.0, 0.0, 0.0], r"MultiTargetPointing-v0.*indices \[0\]"),
+    ("pointing", [0.0, np.inf, 0.0, -np.inf], r"MultiTargetPointing-v0.*indices \[1, 3\]"),
+    ("orbit", [np.nan, 0.1, np.inf], r"OrbitRaiseEnv.*0 \(R\), 2 \(N\)"),
+])
+def test_non_finite_actions_raise_naming_the_components(name, action, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        first_step(name, np.array(action, dtype=np.float32))
 
 
 @pytest.mark.skipif(np.finfo(np.longdouble).max <= np.finfo(np.float64).max,
@@ -85,13 +98,25 @@ def test_long_double_actions_beyond_the_float64_range_are_refused(name):
 
 
 @pytest.mark.parametrize("name", ["slew", "pointing"])
-@pytest.mark.parametrize("huge", [1e154, 1e308, -1.7e308])
-def test_huge_finite_wheel_actions_act_as_the_clipped_action(name, huge):
-    action = np.array([huge, -huge, 0.5, huge])
-    obs, reward, *_, info = first_step(name, action)
-    obs_ref, reward_ref, *_ = first_step(name, np.clip(action, -1.0, 1.0))
-    np.testing.assert_array_equal(obs, obs_ref)
-    assert reward == reward_ref and info["action_clipped"] == 3
+@pytest.mark.parametrize("raw, dtype, n_clipped", [
+    ([2.0, -3.0, 0.5, 1.0], np.float32, 2),
+    *[([huge, -huge, 0.5, huge], np.float64, 3) for huge in (1e154, 1e308, -1.7e308)],
+])
+def test_out_of_box_wheel_actions_act_as_the_clipped_action_and_are_counted(name, raw, dtype,
+                                                                           n_clipped):
+    make, _ = ENVS[name]
+    env, reference = make(), make()
+    env.reset(seed=3)
+    reference.reset(seed=3)
+    action = np.array(raw, dtype=dtype)
+    for step in (1, 2):
+        obs, reward, *_, info = env.step(action)
+        obs_ref, reward_ref, *_, info_ref = reference.step(np.clip(action, -1.0, 1.0))
+        assert info["action_clipped"] == n_clipped
+        assert info["action_clipped_total"] == n_clipped * step
+        assert info_ref["action_clipped"] == 0
+        np.testing.assert_array_equal(obs, obs_ref)
+        assert reward == reward_ref
 
 
 @pytest.mark.parametrize("action", [
@@ -150,10 +175,68 @@ def test_tiny_thrust_actions_do_not_underflow_to_a_different_thrust():
     (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(thrust_max_N=1e-300)}, "time_limit_factor"),
     (OrbitRaiseEnv, {"not_an_option": 1}, "not_an_option"),
     (OrbitRaiseEnv, {"altitude_max_km": 500.0}, "altitude_max_km"),
+    (OrbitRaiseEnv, {"initial_altitude_km": 150.0}, "initial_altitude_km"),
+    (OrbitRaiseEnv, {"target_altitude_km": 700.0}, "target_altitude_km"),
+    (OrbitRaiseEnv, {"initial_inclination_deg": -1.0}, "initial_inclination_deg"),
+    (OrbitRaiseEnv, {"target_inclination_deg": 181.0}, "target_inclination_deg"),
+    (OrbitRaiseEnv, {"target_inclination_deg": 100.0}, "target_inclination_deg"),  # propellant
+    (OrbitRaiseEnv, {"substeps": 0}, "substeps"),
+    (OrbitRaiseEnv, {"control_step_s": -300.0}, "control_step_s"),
+    (OrbitRaiseEnv, {"eccentricity_tol": 0.0}, "eccentricity_tol"),
+    (OrbitRaiseEnv, {"altitude_min_km": 600.0, "altitude_max_km": 500.0}, "altitude_min_km"),
+    (OrbitRaiseEnv, {"j2": "yes"}, "j2"),
+    (OrbitRaiseEnv, {"target_altitude_km": float("nan")}, "target_altitude_km"),
 ])
 def test_invalid_options_raise_a_value_error_naming_the_field(make, kwargs, name):
     with pytest.raises(ValueError, match=name):
         make(**kwargs)
+
+
+WHEEL_ENVS = {"slew": (SlewEnv, SlewVectorEnv),
+              "pointing": (MultiTargetPointingEnv, MultiTargetPointingVectorEnv)}
+REFUSED_WHEEL_OPTIONS = {
+    "slew": [
+        ("control_step_s", 0.0), ("control_step_s", -0.5), ("control_step_s", math.nan),
+        ("n_substeps", 0), ("n_substeps", 1.5), ("attitude_tol_deg", -0.1),
+        ("attitude_tol_deg", 0.0), ("rate_tol_rad_s", -1e-3), ("energy_weight_s_per_J", -1.0),
+        ("max_target_angle_deg", 200.0), ("target_axis", [0.0, 0.0, 0.0]),
+        ("target_axis", [1.0, 0.0]), ("target_angle_deg", 181.0), ("render_mode", "ansi"),
+        ("vehicle", "AgileImager"), ("not_an_option", 1),
+    ],
+    "pointing": [
+        ("task", "hard"), ("n_substeps", 0), ("n_substeps", 2.5),
+        ("initial_attitude_error_deg", -1.0), ("initial_attitude_error_deg", math.nan),
+        ("initial_attitude_error_deg", 181.0), ("inertia_mismatch", "large"),
+        ("inertia_mismatch", 0.8), ("inertia_mismatch", -0.1),
+        ("disturbance_torque_Nm", [1e-4, 0.0]), ("disturbance_torque_Nm", [math.inf, 0, 0]),
+        ("disturbance_torque_random_Nm", -1e-4), ("gamma", 0.0), ("rho", -1.0),
+        ("gamma_on", "both"), ("hit_tolerance", 0.0), ("vehicle", "AgileImager"),
+        ("render_mode", "ansi"), ("not_an_option", 1),
+    ],
+}
+
+
+@pytest.mark.parametrize("name, option, value", [
+    (name, option, value) for name, cases in REFUSED_WHEEL_OPTIONS.items()
+    for option, value in cases])
+def test_invalid_option_is_refused_by_the_env_and_its_vector_env_naming_it(name, option,
+                                                                            value):
+    single, vector = WHEEL_ENVS[name]
+    with pytest.raises(ValueError, match=option):
+        single(**{option: value})
+    if option != "render_mode":
+        with pytest.raises(ValueError, match=option):
+            vector(2, **{option: value})
+
+
+@pytest.mark.parametrize("name", sorted(WHEEL_ENVS))
+def test_wheel_env_infos_keep_the_reset_keys_and_hold_python_scalars_or_arrays(name):
+    env = WHEEL_ENVS[name][0]()
+    _, info0 = env.reset(seed=1)
+    info = env.step(env.action_space.sample())[-1]
+    assert info0.keys() == info.keys()
+    for value in info.values():
+        assert isinstance(value, (bool, int, float, np.ndarray))
 
 
 @pytest.mark.parametrize("axis", [[1e-200, 0, 0], [5e-324, -5e-324, 0], [1e200, 1e200, 0],
@@ -195,6 +278,20 @@ def test_numpy_integer_seeds_equal_python_ints(name):
     np.testing.assert_array_equal(obs_np, obs_int)
 
 
+@pytest.mark.parametrize("name, options, field", [
+    ("slew", {"axis": [0, 0, 0]}, "axis"), ("slew", {"angle_deg": "ninety"}, "angle_deg"),
+    ("slew", {"angle_deg": -200.0}, "angle_deg"), ("slew", {"target": 1}, "target"),
+    ("pointing", {"task": "easy"}, "task"), ("pointing", {"target": 1}, "target"),
+    ("pointing", {"initial_attitude_error_deg": "ten"}, "initial_attitude_error_deg"),
+    ("orbit", {"initial_altitude_km": 710.0}, "initial_altitude_km"),
+    ("orbit", {"arg_latitude_deg": float("inf")}, "arg_latitude_deg"),
+    ("orbit", {"thrust_N": 1.0}, "thrust_N"),
+])
+def test_invalid_reset_options_raise_naming_the_option(name, options, field):
+    with pytest.raises(ValueError, match=field):
+        ENVS[name][0]().reset(seed=0, options=options)
+
+
 @pytest.mark.parametrize("name", sorted(ENVS))
 @pytest.mark.parametrize("options", [[("axis", 1)], "axis", 5])
 def test_reset_options_must_be_a_dict(name, options):
@@ -227,6 +324,22 @@ def test_vector_reset_mask_must_be_bool_of_the_batch_shape(make, mask):
     env.reset(seed=0)
     with pytest.raises(ValueError, match="'reset_mask' must be a bool array"):
         env.reset(options={"reset_mask": mask})
+
+
+@pytest.mark.parametrize("make, clock, step_s", [(SlewVectorEnv, "final_time_s", 0.5),
+                                                  (MultiTargetPointingVectorEnv, "time_s", 1.0)])
+def test_vector_reset_mask_resets_only_the_masked_envs(make, clock, step_s):
+    vec = make(3, **({"max_target_angle_deg": 20.0} if make is SlewVectorEnv else {}))
+    vec.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = vec.step(np.full((3, 4), 0.5, dtype=np.float32))
+    options = {"angle_deg": 10.0} if make is SlewVectorEnv else {}
+    obs_reset, info = vec.reset(options={"reset_mask": np.array([False, True, False]),
+                                         **options})
+    np.testing.assert_array_equal(obs_reset[[0, 2]], obs[[0, 2]])
+    assert info[clock].tolist() == [3 * step_s, 0.0, 3 * step_s]
+    if make is SlewVectorEnv:  # the reset options apply to the masked env: at rest, 10 deg
+        assert info["target_angle_deg"][1] == 10.0 and np.all(obs_reset[1, 4:] == 0.0)
 
 
 @pytest.mark.parametrize("make", VECTORS)
@@ -312,14 +425,29 @@ def test_transition_refuses_thrust_beyond_t_max_or_non_finite(thrust):
         orbit_raise_core.transition(state, thrust, params)
 
 
-# ---- API checkers at the edges of the valid options ------------------------------------
+# ---- API checkers under valid options, their edges included ---------------------------
 
-EDGE_OPTIONS = [
+VALID_OPTIONS = [
+    ("sc_envs/Slew-v0", {"control_step_s": 0.25, "n_substeps": 1, "max_target_angle_deg": 30.0}),
+    ("sc_envs/Slew-v0", {"target_axis": [0.0, 0.0, 1.0], "target_angle_deg": 60.0,
+                         "energy_weight_s_per_J": 0.0}),
+    ("sc_envs/Slew-v0", {"render_mode": "rgb_array", "attitude_tol_deg": 1.0,
+                         "rate_tol_rad_s": 1e-2}),
     ("sc_envs/Slew-v0", {"control_step_s": 3.9, "n_substeps": 1}),  # h ω_max = 0.998 rad
     ("sc_envs/Slew-v0", {"control_step_s": 1e-3, "energy_weight_s_per_J": 1e6}),
+    ("sc_envs/MultiTargetPointing-v0", {"task": "random"}),
+    ("sc_envs/MultiTargetPointing-v0", {"inertia_mismatch": "thesis",
+                                        "disturbance_torque_Nm": [1e-4, -2e-4, 5e-5],
+                                        "disturbance_torque_random_Nm": 1e-4,
+                                        "initial_attitude_error_deg": 10.0}),
     ("sc_envs/MultiTargetPointing-v0", {"n_substeps": 1, "inertia_mismatch": 0.35,
                                         "disturbance_torque_random_Nm": 1e-3}),
     ("sc_envs/MultiTargetPointing-v0", {"gamma": 1e-12, "rho": 1e12, "gamma_on": "rate"}),
+    ("sc_envs/OrbitRaise-v0", {"j2": False, "drag": False, "target_altitude_km": 400.0,
+                               "arg_latitude_deg": 10.0}),
+    ("sc_envs/OrbitRaise-v0", {"initial_altitude_km": 300.0, "target_altitude_km": 350.0,
+                               "initial_inclination_deg": 51.6, "target_inclination_deg": 52.0,
+                               "substeps": 10, "render_mode": "rgb_array"}),
     ("sc_envs/OrbitRaise-v0", {"control_step_s": 400.0, "substeps": 1}),
     ("sc_envs/OrbitRaise-v0", {"altitude_min_km": 100.0, "altitude_max_km": 1000.0,
                                "initial_altitude_km": 999.0, "target_altitude_km": 101.0,
@@ -327,18 +455,8 @@ EDGE_OPTIONS = [
 ]
 
 
-@pytest.mark.parametrize("env_id, kwargs", EDGE_OPTIONS)
-def test_api_checkers_pass_without_warnings_at_the_edges_of_the_valid_options(env_id, kwargs):
-    import warnings
-
-    import gymnasium as gym
-    from gymnasium.utils.env_checker import check_env as gym_check_env
-
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    import sc_envs  # noqa: F401  (registers the ids)
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(gym.make(env_id, **kwargs).unwrapped)
-        sb3_checker.check_env(gym.make(env_id, **kwargs), warn=True)
-    assert [str(w.message) for w in caught] == []
+@pytest.mark.parametrize("env_id, kwargs", VALID_OPTIONS)
+def test_api_checkers_pass_without_warnings_under_valid_options(env_id, kwargs, check_api):
+    """Gymnasium's and SB3's checkers (``tests/conftest.py``); the registered defaults are
+    checked by ``tests/test_env_contract.py``."""
+    check_api(env_id, **kwargs)

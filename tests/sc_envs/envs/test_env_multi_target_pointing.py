@@ -1,19 +1,17 @@
-"""Tests of ``sc_envs/MultiTargetPointing-v0``: Gymnasium contract, objective (3.14) and
-metrics, physics of the step, and the batched env."""
+"""Tests of ``sc_envs/MultiTargetPointing-v0``: options and infos, objective (3.14) and
+metrics, physics of the step, and the batched env. The contract every registered env keeps
+is ``tests/test_env_contract.py``; option and action boundaries shared with the other envs
+are ``test_env_boundaries.py``."""
 
 from __future__ import annotations
 
-import doctest
 import math
 import pickle
 import re
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.envs.registration import register, registry
-from gymnasium.utils.env_checker import check_env
 from scipy.integrate import solve_ivp
 
 import sc_envs  # noqa: F401  (registers the ids)
@@ -26,11 +24,6 @@ from sc_envs.envs.slew.vector import SlewVectorEnv
 from sc_envs.spacecraft import AgileImager
 
 ENV_ID = "sc_envs/MultiTargetPointing-v0"
-if ENV_ID not in registry:  # until the package registers it (same values as agreed there)
-    register(id=ENV_ID, entry_point="sc_envs.envs.multi_target_pointing.env:MultiTargetPointingEnv",
-             vector_entry_point=("sc_envs.envs.multi_target_pointing.vector:"
-                                 "MultiTargetPointingVectorEnv"),
-             max_episode_steps=600)
 VEHICLE = AgileImager()
 TAU_MAX = VEHICLE.wheel_torque_max_Nm
 RHO_MAX = VEHICLE.wheel_momentum_max_Nms
@@ -67,99 +60,21 @@ def run_episode(env, policy, seed=0, options=None):
             return np.array(states), np.array(torques), np.array(rewards), info
 
 
-# ---- Gymnasium contract ---------------------------------------------------------------
-
-@pytest.mark.parametrize("options", [
-    {},
-    {"task": "random"},
-    {"inertia_mismatch": "thesis", "disturbance_torque_Nm": [1e-4, -2e-4, 5e-5],
-     "disturbance_torque_random_Nm": 1e-4, "initial_attitude_error_deg": 10.0},
-])
-def test_check_env_passes_without_warnings(options):
-    env = make(**options)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    env.close()
-    assert [str(w.message) for w in caught] == []
-
-
-def test_docstring_example_runs():
-    result = doctest.testmod(mtp, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
-
-
-def rollout(seed: int, n_steps: int, **options):
-    env = make(**options)
-    obs, info = env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    out = [(obs, 0.0, False, False, info)]
-    for _ in range(n_steps):
-        out.append(env.step(rng.uniform(-1, 1, 4).astype(np.float32)))
-    return out
-
+# ---- options and infos ----------------------------------------------------------------
 
 RANDOMISED = {"inertia_mismatch": 0.3, "disturbance_torque_random_Nm": 2e-4,
               "initial_attitude_error_deg": 30.0}
 
 
-def test_same_seed_same_rollout_bit_for_bit():
-    a, b = rollout(7, 150, **RANDOMISED), rollout(7, 150, **RANDOMISED)
-    for sa, sb in zip(a, b):
-        assert sa[0].tobytes() == sb[0].tobytes()
-        assert sa[1:4] == sb[1:4]
-        assert pickle.dumps(sa[4]) == pickle.dumps(sb[4])
-    other = rollout(8, 1, **RANDOMISED)
-    assert other[1][0].tobytes() != a[1][0].tobytes()
+def test_randomised_options_are_drawn_from_the_seed(make_env, rollout):
+    first, again = (rollout(make_env(ENV_ID, **RANDOMISED), 7, n_steps=150) for _ in range(2))
+    assert pickle.dumps(first) == pickle.dumps(again)
+    other = rollout(make_env(ENV_ID, **RANDOMISED), 8, n_steps=1)
+    assert other[0].obs.tobytes() != first[0].obs.tobytes()
+    assert other[1].obs.tobytes() != first[1].obs.tobytes()
 
 
-@pytest.mark.parametrize("bad, indices", [
-    ([np.nan, 0.0, 0.0, 0.0], [0]),
-    ([0.0, np.inf, 0.0, -np.inf], [1, 3]),
-])
-def test_non_finite_action_raises_naming_env_and_components(bad, indices):
-    env = make()
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"MultiTargetPointing-v0.*indices "
-                       + re.escape(str(indices))):
-        env.step(np.array(bad, dtype=np.float32))
-    with pytest.raises(ValueError, match="shape"):
-        env.unwrapped.step(np.zeros(3, dtype=np.float32))
-
-
-def test_out_of_bounds_actions_are_clipped_and_counted():
-    env, ref = make(), make()
-    env.reset(seed=3)
-    ref.reset(seed=3)
-    raw = np.array([2.0, -3.0, 0.5, 1.0], dtype=np.float32)
-    for step in (1, 2):
-        obs, reward, *_, info = env.step(raw)
-        obs_ref, reward_ref, *_, info_ref = ref.step(np.clip(raw, -1, 1))
-        assert info["action_clipped"] == 2 and info["action_clipped_total"] == 2 * step
-        assert info_ref["action_clipped"] == 0
-        np.testing.assert_array_equal(obs, obs_ref)
-        assert reward == reward_ref
-
-
-@pytest.mark.parametrize("option, value", [
-    ("task", "hard"), ("n_substeps", 0), ("n_substeps", 2.5),
-    ("initial_attitude_error_deg", -1.0), ("initial_attitude_error_deg", math.nan),
-    ("initial_attitude_error_deg", 181.0), ("inertia_mismatch", "large"),
-    ("inertia_mismatch", 0.8), ("inertia_mismatch", -0.1),
-    ("disturbance_torque_Nm", [1e-4, 0.0]), ("disturbance_torque_Nm", [math.inf, 0, 0]),
-    ("disturbance_torque_random_Nm", -1e-4), ("gamma", 0.0), ("rho", -1.0),
-    ("gamma_on", "both"), ("hit_tolerance", 0.0), ("vehicle", "AgileImager"),
-    ("render_mode", "ansi"), ("not_an_option", 1),
-])
-def test_invalid_constructor_option_raises_naming_it(option, value):
-    with pytest.raises(ValueError, match=option):
-        mtp.MultiTargetPointingEnv(**{option: value})
-    if option != "render_mode":
-        with pytest.raises(ValueError, match=option):
-            MultiTargetPointingVectorEnv(2, **{option: value})
-
-
-@pytest.mark.parametrize("env_name, make_env", [
+@pytest.mark.parametrize("env_name, factory", [
     ("Slew-v0", lambda **o: gym.make("sc_envs/Slew-v0", **o)),
     ("Slew-v0", lambda **o: SlewVectorEnv(2, **o)),
     ("MultiTargetPointing-v0", make),
@@ -168,32 +83,16 @@ def test_invalid_constructor_option_raises_naming_it(option, value):
 @pytest.mark.parametrize("option, value", [
     ("n_substeps", 0), ("n_substeps", True), ("vehicle", "AgileImager"),
 ])
-def test_shared_validators_name_the_env_they_validate(env_name, make_env, option, value):
+def test_shared_validators_name_the_env_they_validate(env_name, factory, option, value):
     """Both envs validate these options with the same ``gyrostat_core`` code; each message
     names its own env."""
     with pytest.raises(ValueError, match=rf"^{re.escape(env_name)}: option '{option}' must be"):
-        make_env(**{option: value})
+        factory(**{option: value})
 
 
-@pytest.mark.parametrize("options, name", [
-    ({"task": "easy"}, "task"), ({"initial_attitude_error_deg": "ten"},
-                                 "initial_attitude_error_deg"), ({"target": 1}, "target"),
-])
-def test_invalid_reset_option_raises_naming_it(options, name):
-    env = mtp.MultiTargetPointingEnv()
-    with pytest.raises(ValueError, match=name):
-        env.reset(seed=0, options=options)
-
-
-def test_info_is_small_and_picklable():
+def test_reference_problem_pickles():
     env = make()
-    _, info0 = env.reset(seed=1)
-    _, _, _, _, info = env.step(env.action_space.sample())
-    assert info0.keys() == info.keys()
-    for value in info.values():
-        assert isinstance(value, (bool, int, float, np.ndarray))
-    restored = pickle.loads(pickle.dumps(info))
-    assert restored.keys() == info.keys()
+    _, info = env.reset(seed=1)
     problem = pickle.loads(pickle.dumps(env.unwrapped.reference_problem()))
     assert problem.node_targets.q_mask.sum() == info["targets_total"]
 
@@ -271,19 +170,6 @@ def test_seeded_random_task_is_the_task_the_random_mode_draws(seed):
 def test_seeded_random_task_refuses_a_seed_that_is_not_a_non_negative_integer(seed):
     with pytest.raises(ValueError, match="seed"):
         core.seeded_random_task(seed)
-
-
-def test_render_rgb_array_shows_the_pass():
-    env = make(render_mode="rgb_array")
-    obs, _ = env.reset(seed=0)
-    first = env.render()
-    scale = env.unwrapped.params.rate_bound_rad_s
-    for _ in range(30):
-        obs, *_ = env.step(pd_action(obs, scale))
-    second = env.render()
-    env.close()
-    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
-    assert first.shape == second.shape and np.any(first != second)
 
 
 # ---- objective and metrics ------------------------------------------------------------
@@ -468,21 +354,3 @@ def test_vector_env_equals_single_envs_step_for_step(options, n_steps):
                 else:
                     np.testing.assert_array_equal(info_v[key][i], value, err_msg=key)
     assert resets == (n if n_steps > EPISODE_STEPS else 0)
-
-
-def test_vector_env_rejects_non_finite_actions_of_stepping_envs():
-    vec = MultiTargetPointingVectorEnv(2)
-    vec.reset(seed=0)
-    actions = np.zeros((2, 4), dtype=np.float32)
-    actions[1, 2] = np.nan
-    with pytest.raises(ValueError, match=r"MultiTargetPointing-v0.*\(1, 2\)"):
-        vec.step(actions)
-
-
-def test_vector_env_reset_mask_resets_only_the_masked_envs():
-    vec = MultiTargetPointingVectorEnv(2)
-    vec.reset(seed=0)
-    for _ in range(5):
-        vec.step(np.ones((2, 4), dtype=np.float32))
-    _, info = vec.reset(options={"reset_mask": np.array([True, False])})
-    np.testing.assert_array_equal(info["time_s"], [0.0, 5.0])

@@ -1,34 +1,28 @@
-"""Tests of ``sc_envs/OrbitRaise-v0``: Gymnasium contract, the scalar model against the batched
-kernels and solve_ivp, mass flow, goal/failure/truncation semantics and the reward identity."""
+"""Tests of ``sc_envs/OrbitRaise-v0``: options and infos, the scalar model against the batched
+kernels and solve_ivp, mass flow, goal/failure/truncation semantics and the reward identity.
+The contract every registered env keeps is ``tests/test_env_contract.py``; option and action
+boundaries shared with the other envs are ``test_env_boundaries.py``."""
 
 from __future__ import annotations
 
 import dataclasses
-import doctest
 import math
 import pickle
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.envs.registration import registry
-from gymnasium.utils.env_checker import check_env
 
-import sc_envs  # noqa: F401  (registers the ids)
+import sc_envs
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
 from sc_envs.dynamics.integrators import propagate, rk4_step
 from sc_envs.dynamics.orbit_geometry import eccentricity, semi_major_axis
 from sc_envs.envs.orbit_raise import core
-from sc_envs.envs.orbit_raise import env as env_module
 from sc_envs.envs.orbit_raise.env import OrbitRaiseEnv
 from sc_envs.spacecraft import LowThrustSmallsat
 
 ENV_ID = "sc_envs/OrbitRaise-v0"
 MAX_EPISODE_STEPS = 847
-if ENV_ID not in registry:  # until the package registers it
-    gym.register(ENV_ID, entry_point="sc_envs.envs.orbit_raise.env:OrbitRaiseEnv",
-                 max_episode_steps=MAX_EPISODE_STEPS)
 VEHICLE = LowThrustSmallsat()
 DT = 300.0
 
@@ -60,25 +54,11 @@ def run_episode(env, policy, seed=0, options=None):
             return info0, info, total, steps, terminated, truncated
 
 
-# ---- Gymnasium contract -------------------------------------------------------------
-
-@pytest.mark.parametrize("kwargs", [
-    {},
-    {"j2": False, "drag": False, "target_altitude_km": 400.0, "arg_latitude_deg": 10.0},
-    {"initial_altitude_km": 300.0, "target_altitude_km": 350.0, "initial_inclination_deg": 51.6,
-     "target_inclination_deg": 52.0, "substeps": 10, "render_mode": "rgb_array"},
-])
-def test_check_env_passes_without_warnings(kwargs):
-    env = gym.make(ENV_ID, **kwargs)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
-    env.close()
-
+# ---- options and infos -------------------------------------------------------------
 
 def test_registered_limit_matches_default_task():
     params = core.OrbitRaiseParams()
+    assert sc_envs.env_entry(ENV_ID).max_episode_steps == MAX_EPISODE_STEPS
     assert params.max_steps == MAX_EPISODE_STEPS == math.ceil(1.5 * params.time_lower_bound_s
                                                               / DT)
     assert params.time_lower_bound_s / 3600 == pytest.approx(47.0, abs=0.05)
@@ -93,23 +73,9 @@ def test_registered_limit_matches_default_task():
                                                                   rel=1e-6)
 
 
-def test_same_seed_same_rollout_bit_for_bit():
-    def rollout(seed):
-        env = gym.make(ENV_ID)
-        env.action_space.seed(123)
-        obs, _ = env.reset(seed=seed)
-        out = [obs.tobytes()]
-        for _ in range(40):
-            obs, reward, *_, info = env.step(env.action_space.sample())
-            out.append((obs.tobytes(), reward, info["altitude_km"]))
-        return out
-
-    assert rollout(7) == rollout(7)
-    assert rollout(7)[0] != rollout(8)[0]
-
-
-def test_fixed_angles_override_the_seed_and_options_last_one_episode():
+def test_the_seed_draws_the_angles_unless_fixed_and_options_last_one_episode():
     env = OrbitRaiseEnv()
+    assert env.reset(seed=7)[0].tobytes() != env.reset(seed=8)[0].tobytes()
     fixed = {"raan_deg": 40.0, "arg_latitude_deg": 100.0}
     a, _ = env.reset(seed=1, options=fixed)
     b, _ = env.reset(seed=2, options=fixed)
@@ -118,15 +84,6 @@ def test_fixed_angles_override_the_seed_and_options_last_one_episode():
     assert env.reference_problem().target_altitude_m == 600e3
     env.reset(seed=3)
     assert env.reference_problem().target_altitude_m == 550e3
-
-
-def test_non_finite_action_raises_naming_the_components():
-    env = OrbitRaiseEnv()
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"OrbitRaiseEnv.*0 \(R\), 2 \(N\)"):
-        env.step(np.array([np.nan, 0.1, np.inf], dtype=np.float32))
-    with pytest.raises(ValueError, match="shape"):
-        env.step(np.zeros(2, dtype=np.float32))
 
 
 def test_norm_above_one_is_scaled_and_out_of_bounds_counted():
@@ -149,35 +106,6 @@ def test_norm_above_one_is_scaled_and_out_of_bounds_counted():
     assert not info_unit["action_norm_scaled"]
 
 
-@pytest.mark.parametrize(("kwargs", "name"), [
-    ({"initial_altitude_km": 150.0}, "initial_altitude_km"),
-    ({"target_altitude_km": 700.0}, "target_altitude_km"),
-    ({"initial_inclination_deg": -1.0}, "initial_inclination_deg"),
-    ({"target_inclination_deg": 181.0}, "target_inclination_deg"),
-    ({"target_inclination_deg": 100.0}, "target_inclination_deg"),  # beyond the propellant
-    ({"substeps": 0}, "substeps"),
-    ({"control_step_s": -300.0}, "control_step_s"),
-    ({"eccentricity_tol": 0.0}, "eccentricity_tol"),
-    ({"altitude_min_km": 600.0, "altitude_max_km": 500.0}, "altitude_min_km"),
-    ({"j2": "yes"}, "j2"),
-    ({"target_altitude_km": float("nan")}, "target_altitude_km"),
-])
-def test_invalid_options_raise_naming_the_option(kwargs, name):
-    with pytest.raises(ValueError, match=name):
-        OrbitRaiseEnv(**kwargs)
-
-
-@pytest.mark.parametrize(("options", "name"), [
-    ({"initial_altitude_km": 710.0}, "initial_altitude_km"),
-    ({"arg_latitude_deg": float("inf")}, "arg_latitude_deg"),
-    ({"thrust_N": 1.0}, "thrust_N"),
-])
-def test_invalid_reset_options_raise_naming_the_option(options, name):
-    env = OrbitRaiseEnv()
-    with pytest.raises(ValueError, match=name):
-        env.reset(seed=0, options=options)
-
-
 def test_info_and_reference_problem_are_picklable_and_frozen():
     env = gym.make(ENV_ID, target_altitude_km=260.0)
     _info0, info, *_ = run_episode(env, tangential_then_circularise)
@@ -192,22 +120,6 @@ def test_info_and_reference_problem_are_picklable_and_frozen():
         problem.j2 = False
     with pytest.raises(ValueError):
         problem.initial_state[0] = 0.0
-
-
-def test_rgb_render_draws_the_trajectory():
-    env = OrbitRaiseEnv(render_mode="rgb_array")
-    env.reset(seed=0)
-    for _ in range(3):
-        env.step(np.array([0.0, 1.0, 0.0], dtype=np.float32))
-    frame = env.render()
-    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
-    assert frame.std() > 0
-    env.close()
-
-
-def test_docstring_example_runs():
-    results = doctest.testmod(env_module, verbose=False)
-    assert results.attempted >= 4 and results.failed == 0
 
 
 # ---- Model: scalar fast path vs the batched kernels and solve_ivp --------------------

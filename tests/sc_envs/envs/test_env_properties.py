@@ -122,6 +122,50 @@ def run_steps(env, step_actions, reference=None, equivalent=None) -> None:
                 reference.reset()
 
 
+def check_env_inputs(make, prefix, kwargs, reset, seed, step_actions, equivalent,
+                     reset_reward=lambda info: 0.0) -> None:
+    """The property for one single env: ``make(**kwargs)`` (an env and a reference) and its
+    ``reset`` either refuse the input with a ValueError naming the field (the constructor's
+    message starting with ``prefix``), or every output is finite and in the space and an
+    out-of-box finite action acts as its ``equivalent`` in-box action, bit for bit."""
+    try:
+        env, reference = make(**kwargs), make(**kwargs)
+    except ValueError as err:
+        assert err.args[0].startswith(prefix), err
+        assert names_one_of(err, kwargs), (kwargs, err)
+        return
+    try:
+        obs, info = env.reset(seed=seed, options=reset)
+    except ValueError as err:
+        assert names_one_of(err, reset), (reset, err)
+        return
+    reference.reset(seed=seed, options=reset)
+    check_step_output(env, obs, reset_reward(info))
+    finite = [a for a in step_actions if in_box_equivalent(a)]
+    run_steps(env, finite, reference, equivalent)
+    run_steps(env, step_actions)
+
+
+def check_vector_env_inputs(make, kwargs, seed, draw_batch) -> None:
+    """The property for a vector env: ``make(max_episode_steps=4, **kwargs)`` refuses the
+    options naming the field, or its outputs under six drawn action batches are finite and in
+    the space unless ``step`` refuses the batch with a ValueError naming the actions."""
+    try:
+        env = make(max_episode_steps=4, **kwargs)
+    except ValueError as err:
+        assert names_one_of(err, kwargs), (kwargs, err)
+        return
+    obs, _ = env.reset(seed=seed)
+    check_step_output(env, obs, 0.0)
+    for _ in range(6):
+        try:
+            obs, rewards, *_ = env.step(draw_batch())
+        except ValueError as err:
+            assert "action" in str(err), err
+            continue
+        check_step_output(env, obs, rewards)
+
+
 # ---- Slew-v0 ---------------------------------------------------------------------------
 
 TILTED = AgileImager(actuator_jacobian=np.array([[1.0, 0, 0, 0.577], [0, 1.0, 0, 0.577],
@@ -157,22 +201,7 @@ def in_box_equivalent(action) -> bool:
        step_actions=st.lists(actions(4), min_size=1, max_size=6))
 def test_slew_options_and_actions_give_finite_in_space_output_or_name_the_field(
         kwargs, reset, seed, step_actions):
-    try:
-        env, reference = SlewEnv(**kwargs), SlewEnv(**kwargs)
-    except ValueError as err:
-        assert err.args[0].startswith("Slew-v0"), err
-        assert names_one_of(err, kwargs), (kwargs, err)
-        return
-    try:
-        obs, _ = env.reset(seed=seed, options=reset)
-    except ValueError as err:
-        assert names_one_of(err, reset), (reset, err)
-        return
-    reference.reset(seed=seed, options=reset)
-    check_step_output(env, obs, 0.0)
-    finite = [a for a in step_actions if in_box_equivalent(a)]
-    run_steps(env, finite, reference, clip_box)  # out-of-box == clipped, bit for bit
-    run_steps(env, step_actions)
+    check_env_inputs(SlewEnv, "Slew-v0", kwargs, reset, seed, step_actions, clip_box)
 
 
 @SETTINGS
@@ -180,24 +209,12 @@ def test_slew_options_and_actions_give_finite_in_space_output_or_name_the_field(
        data=st.data())
 def test_slew_vector_env_gives_finite_in_space_output_or_names_the_field(kwargs, n, seed,
                                                                           data):
-    try:
-        env = SlewVectorEnv(n, max_episode_steps=4, **kwargs)
-    except ValueError as err:
-        assert names_one_of(err, kwargs), (kwargs, err)
-        return
-    obs, _ = env.reset(seed=seed)
-    check_step_output(env, obs, 0.0)
     element = st.floats(width=64, allow_nan=True, allow_infinity=True)
-    for _ in range(6):
-        batch = data.draw(st.one_of(hnp.arrays(np.float64, (n, 4), elements=element),
-                                    hnp.arrays(np.float32, (n, 4),
-                                               elements=st.floats(-2, 2, width=32)), junk))
-        try:
-            obs, rewards, *_ = env.step(batch)
-        except ValueError as err:
-            assert "action" in str(err), err
-            continue
-        check_step_output(env, obs, rewards)
+    batches = st.one_of(hnp.arrays(np.float64, (n, 4), elements=element),
+                        hnp.arrays(np.float32, (n, 4), elements=st.floats(-2, 2, width=32)),
+                        junk)
+    check_vector_env_inputs(lambda **kw: SlewVectorEnv(n, **kw), kwargs, seed,
+                            lambda: data.draw(batches))
 
 
 # ---- MultiTargetPointing-v0 ------------------------------------------------------------
@@ -225,23 +242,8 @@ POINTING_RESET = {"task": st.sampled_from(["default", "easy", 3]),
        seed=st.integers(0, 2**32), step_actions=st.lists(actions(4), min_size=1, max_size=6))
 def test_pointing_options_and_actions_give_finite_in_space_output_or_name_the_field(
         kwargs, reset, seed, step_actions):
-    try:
-        env = MultiTargetPointingEnv(**kwargs)
-        reference = MultiTargetPointingEnv(**kwargs)
-    except ValueError as err:
-        assert err.args[0].startswith("MultiTargetPointing-v0"), err
-        assert names_one_of(err, kwargs), (kwargs, err)
-        return
-    try:
-        obs, _ = env.reset(seed=seed, options=reset)
-    except ValueError as err:
-        assert names_one_of(err, reset), (reset, err)
-        return
-    reference.reset(seed=seed, options=reset)
-    check_step_output(env, obs, 0.0)
-    finite = [a for a in step_actions if in_box_equivalent(a)]
-    run_steps(env, finite, reference, clip_box)
-    run_steps(env, step_actions)
+    check_env_inputs(MultiTargetPointingEnv, "MultiTargetPointing-v0", kwargs, reset, seed,
+                     step_actions, clip_box)
 
 
 @SETTINGS
@@ -249,22 +251,10 @@ def test_pointing_options_and_actions_give_finite_in_space_output_or_name_the_fi
        seed=st.integers(0, 2**32), data=st.data())
 def test_pointing_vector_env_gives_finite_in_space_output_or_names_the_field(kwargs, seed,
                                                                              data):
-    try:
-        env = MultiTargetPointingVectorEnv(2, max_episode_steps=4, **kwargs)
-    except ValueError as err:
-        assert names_one_of(err, kwargs), (kwargs, err)
-        return
-    obs, _ = env.reset(seed=seed)
-    check_step_output(env, obs, 0.0)
     element = st.floats(width=64, allow_nan=True, allow_infinity=True)
-    for _ in range(6):
-        batch = data.draw(st.one_of(hnp.arrays(np.float64, (2, 4), elements=element), junk))
-        try:
-            obs, rewards, *_ = env.step(batch)
-        except ValueError as err:
-            assert "action" in str(err), err
-            continue
-        check_step_output(env, obs, rewards)
+    batches = st.one_of(hnp.arrays(np.float64, (2, 4), elements=element), junk)
+    check_vector_env_inputs(lambda **kw: MultiTargetPointingVectorEnv(2, **kw), kwargs, seed,
+                            lambda: data.draw(batches))
 
 
 def largest_accepted(direction, **kwargs) -> float:
@@ -366,19 +356,6 @@ def scale_into_box(action):
        step_actions=st.lists(actions(3), min_size=1, max_size=8))
 def test_orbit_raise_options_and_actions_give_finite_in_space_output_or_name_the_field(
         kwargs, reset, seed, step_actions):
-    try:
-        env, reference = OrbitRaiseEnv(**kwargs), OrbitRaiseEnv(**kwargs)
-    except ValueError as err:
-        assert err.args[0].startswith("OrbitRaiseEnv"), err
-        assert names_one_of(err, kwargs), (kwargs, err)
-        return
-    try:
-        obs, info = env.reset(seed=seed, options=reset)
-    except ValueError as err:
-        assert names_one_of(err, reset), (reset, err)
-        return
-    reference.reset(seed=seed, options=reset)
-    check_step_output(env, obs, info["potential_h"])
-    finite = [a for a in step_actions if in_box_equivalent(a)]
-    run_steps(env, finite, reference, scale_into_box)  # huge == norm-scaled, bit for bit
-    run_steps(env, step_actions)
+    # huge == norm-scaled, bit for bit; the reset "reward" checked is the potential
+    check_env_inputs(OrbitRaiseEnv, "OrbitRaiseEnv", kwargs, reset, seed, step_actions,
+                     scale_into_box, reset_reward=lambda info: info["potential_h"])

@@ -1,19 +1,18 @@
-"""Tests of ``sc_envs/Slew-v0``: Gymnasium contract, physics of the core, the batched env."""
+"""Tests of ``sc_envs/Slew-v0``: its options and infos, physics of the core, the batched env.
+The contract every registered env keeps (API checkers, seeding, pickling, bad actions, the
+vector env against SyncVectorEnv) is ``tests/test_env_contract.py``; option and action
+boundaries shared with the other envs are ``test_env_boundaries.py``."""
 
 from __future__ import annotations
 
 import dataclasses
-import doctest
 import itertools
 import math
 import pickle
-import re
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import sc_envs  # noqa: F401  (registers the ids)
 from sc_envs.dynamics import gyrostat as gyrostat_core
@@ -26,7 +25,6 @@ from sc_envs.dynamics.attitude import (
 from sc_envs.dynamics.integrators import propagate, rk4
 from sc_envs.dynamics.quaternion import axis_angle_to_quat, quat_canonical
 from sc_envs.envs.slew import core
-from sc_envs.envs.slew import env as slew_module
 from sc_envs.envs.slew.vector import SlewVectorEnv
 from sc_envs.spacecraft import AgileImager
 
@@ -50,112 +48,19 @@ def pd_action(obs: np.ndarray, rate_scale: np.ndarray, kp: float = 0.4, kd: floa
     return (action / max(1.0, np.abs(action).max())).astype(np.float32)
 
 
-# ---- Gymnasium contract -------------------------------------------------------------
+# ---- options and infos ------------------------------------------------------------
 
-@pytest.mark.parametrize("options", [
-    {},
-    {"control_step_s": 0.25, "n_substeps": 1, "max_target_angle_deg": 30.0},
-    {"target_axis": [0.0, 0.0, 1.0], "target_angle_deg": 60.0, "energy_weight_s_per_J": 0.0},
-    {"render_mode": "rgb_array", "attitude_tol_deg": 1.0, "rate_tol_rad_s": 1e-2},
-])
-def test_check_env_passes_without_warnings(options):
-    env = make(**options)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    env.close()
-    assert [str(w.message) for w in caught] == []
+def test_random_actions_run_the_whole_episode_and_the_seed_draws_the_target(make_env,
+                                                                            rollout):
+    steps = rollout(make_env(ENV_ID), 7)
+    assert len(steps) == 241 and steps[-1].truncated and not steps[-1].terminated
+    other = rollout(make_env(ENV_ID), 8, n_steps=0)
+    assert steps[0].info["target_angle_deg"] != other[0].info["target_angle_deg"]
 
 
-def test_docstring_example_runs():
-    result = doctest.testmod(slew_module, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
-
-
-def rollout(seed: int, n_steps: int = 240, env=None):
-    env = env or make()
-    obs, info = env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    out = [(obs, 0.0, False, False, info)]
-    for _ in range(n_steps):
-        step = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
-        out.append(step)
-        if step[2] or step[3]:
-            break
-    return out
-
-
-def test_same_seed_same_rollout_bit_for_bit():
-    a, b = rollout(7), rollout(7)
-    assert len(a) == len(b) == 241
-    for sa, sb in zip(a, b):
-        assert sa[0].tobytes() == sb[0].tobytes()
-        assert sa[1:4] == sb[1:4]
-        assert pickle.dumps(sa[4]) == pickle.dumps(sb[4])
-    assert a[0][4]["target_angle_deg"] != rollout(8, 0)[0][4]["target_angle_deg"]
-
-
-@pytest.mark.parametrize("bad, indices", [
-    ([np.nan, 0.0, 0.0, 0.0], [0]),
-    ([0.0, np.inf, 0.0, -np.inf], [1, 3]),
-])
-def test_non_finite_action_raises_naming_components(bad, indices):
+def test_reference_problem_pickles():
     env = make()
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"Slew-v0.*indices " + re.escape(str(indices))):
-        env.step(np.array(bad, dtype=np.float32))
-
-
-def test_out_of_bounds_actions_are_clipped_and_counted():
-    env, ref = make(), make()
-    env.reset(seed=3)
-    ref.reset(seed=3)
-    raw = np.array([2.0, -3.0, 0.5, 1.0], dtype=np.float32)
-    for step in (1, 2):
-        obs, reward, *_, info = env.step(raw)
-        obs_ref, reward_ref, *_, info_ref = ref.step(np.clip(raw, -1, 1))
-        assert info["action_clipped"] == 2 and info["action_clipped_total"] == 2 * step
-        assert info_ref["action_clipped"] == 0
-        np.testing.assert_array_equal(obs, obs_ref)
-        assert reward == reward_ref
-
-
-@pytest.mark.parametrize("option, value", [
-    ("control_step_s", 0.0), ("control_step_s", -0.5), ("control_step_s", math.nan),
-    ("n_substeps", 0), ("n_substeps", 1.5), ("attitude_tol_deg", -0.1),
-    ("attitude_tol_deg", 0.0), ("rate_tol_rad_s", -1e-3), ("energy_weight_s_per_J", -1.0),
-    ("max_target_angle_deg", 200.0), ("target_axis", [0.0, 0.0, 0.0]),
-    ("target_axis", [1.0, 0.0]), ("target_angle_deg", 181.0), ("render_mode", "ansi"),
-    ("vehicle", "AgileImager"), ("not_an_option", 1),
-])
-def test_invalid_constructor_option_raises_naming_it(option, value):
-    with pytest.raises(ValueError, match=option):
-        slew_module.SlewEnv(**{option: value})
-    if option != "render_mode":
-        with pytest.raises(ValueError, match=option):
-            SlewVectorEnv(2, **{option: value})
-
-
-@pytest.mark.parametrize("options, name", [
-    ({"axis": [0, 0, 0]}, "axis"), ({"angle_deg": "ninety"}, "angle_deg"),
-    ({"angle_deg": -200.0}, "angle_deg"), ({"target": 1}, "target"),
-])
-def test_invalid_reset_option_raises_naming_it(options, name):
-    env = slew_module.SlewEnv()
-    with pytest.raises(ValueError, match=name):
-        env.reset(seed=0, options=options)
-
-
-def test_info_is_small_and_picklable():
-    env = make()
-    _, info0 = env.reset(seed=1)
-    _, _, _, _, info = env.step(env.action_space.sample())
-    assert info0.keys() == info.keys()
-    for value in info.values():
-        assert isinstance(value, (bool, int, float, np.ndarray))
-    restored = pickle.loads(pickle.dumps(info))
-    assert restored.keys() == info.keys()
-    np.testing.assert_array_equal(restored["wheel_saturation"], info["wheel_saturation"])
+    env.reset(seed=1)
     problem = pickle.loads(pickle.dumps(env.unwrapped.reference_problem()))
     np.testing.assert_array_equal(problem.initial_state, np.r_[0, 0, 0, 1.0, np.zeros(7)])
 
@@ -174,18 +79,6 @@ def test_reset_options_fix_target_and_reference_problem():
         problem.control_step_s = 1.0
     with pytest.raises(ValueError):
         problem.target_quaternion[0] = 1.0
-
-
-def test_render_rgb_array_shows_attitude_change():
-    env = make(render_mode="rgb_array", target_axis=[0, 0, 1], target_angle_deg=90.0)
-    env.reset(seed=0)
-    first = env.render()
-    for _ in range(20):
-        env.step(np.array([1, 1, 1, 1], dtype=np.float32))
-    second = env.render()
-    env.close()
-    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
-    assert first.shape == second.shape and np.any(first != second)
 
 
 # ---- physics ------------------------------------------------------------------------
@@ -373,11 +266,11 @@ def test_step_energy_is_the_integral_of_adcs_power(rho0, torque):
     assert energy == pytest.approx(total, rel=1e-7, abs=1e-12)
 
 
-def test_observations_stay_within_bounds():
+def test_observations_stay_within_bounds(rollout):
     env = make()
     space = env.observation_space
     for seed in range(3):
-        for obs, *_ in rollout(seed, env=env):
+        for obs, *_ in rollout(env, seed):
             assert obs in space
     # Hold the maximum body torque about x: the wheels saturate at the rate bound.
     env.reset(seed=0)
@@ -389,17 +282,14 @@ def test_observations_stay_within_bounds():
 
 # ---- batched environment ------------------------------------------------------------
 
-def test_vector_env_equals_single_envs_step_for_step():
+def test_vector_env_equals_single_envs_step_for_step_through_successes():
+    """Small targets and loose tolerances: random actions reach the goal, so autoresets
+    after termination are exercised as well as after truncation (the contract test's)."""
     n, horizon = 4, 9
-    sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync",
-                        max_episode_steps=horizon, max_target_angle_deg=2.0,
-                        attitude_tol_deg=1.5, rate_tol_rad_s=5e-3)
-    if "sc_envs_test/SlewVec-v0" not in gym.registry:
-        gym.register("sc_envs_test/SlewVec-v0", entry_point="sc_envs.envs.slew.env:SlewEnv",
-                     vector_entry_point="sc_envs.envs.slew.vector:SlewVectorEnv",
-                     max_episode_steps=horizon)
-    vec = gym.make_vec("sc_envs_test/SlewVec-v0", num_envs=n, max_target_angle_deg=2.0,
-                       attitude_tol_deg=1.5, rate_tol_rad_s=5e-3)
+    sync, vec = (gym.make_vec(ENV_ID, num_envs=n, vectorization_mode=mode,
+                              max_episode_steps=horizon, max_target_angle_deg=2.0,
+                              attitude_tol_deg=1.5, rate_tol_rad_s=5e-3)
+                 for mode in ("sync", "vector_entry_point"))
     assert isinstance(vec, SlewVectorEnv) and vec.max_episode_steps == horizon
     obs_s, info_s = sync.reset(seed=42)
     obs_v, info_v = vec.reset(seed=42)
@@ -421,24 +311,3 @@ def test_vector_env_equals_single_envs_step_for_step():
         n_success += int(np.sum(out_s[2]))
     assert n_done > n and n_success > 0  # autoresets of both kinds were exercised
     assert vec.observation_space.contains(out_v[0])
-
-
-def test_vector_env_rejects_non_finite_actions_of_stepping_envs():
-    vec = SlewVectorEnv(3)
-    vec.reset(seed=0)
-    actions = np.zeros((3, 4), dtype=np.float32)
-    actions[2, 1] = np.nan
-    with pytest.raises(ValueError, match=r"Slew-v0.*\(2, 1\)"):
-        vec.step(actions)
-
-
-def test_vector_env_reset_mask_resets_only_the_masked_envs():
-    vec = SlewVectorEnv(3, max_target_angle_deg=20.0)
-    vec.reset(seed=0)
-    for _ in range(3):
-        obs, *_ = vec.step(np.full((3, 4), 0.5, dtype=np.float32))
-    obs_reset, info = vec.reset(options={"reset_mask": np.array([False, True, False]),
-                                         "angle_deg": 10.0})
-    np.testing.assert_array_equal(obs_reset[[0, 2]], obs[[0, 2]])
-    assert info["final_time_s"].tolist() == [1.5, 0.0, 1.5]
-    assert info["target_angle_deg"][1] == 10.0 and np.all(obs_reset[1, 4:] == 0.0)
