@@ -1,4 +1,4 @@
-"""The policy protocol shared by every controller, classical or learned (DESIGN.md Sec. 5).
+"""The policy protocol shared by every controller, classical or learned (docs/ARCHITECTURE.md).
 
 It matches stable-baselines3's ``predict`` signature, so a trained SB3 model already satisfies
 ``predict``; ``PredictOnlyPolicy`` gives such an object the no-op ``reset`` the protocol asks
@@ -38,6 +38,8 @@ class Policy(Protocol):
 class PredictOnlyPolicy:
     """Adapter for an object with an SB3-style ``predict`` (e.g. a trained model): no-op reset.
 
+    ``predict`` is the model's own (same signature as ``Policy.predict``).
+
     Args:
         model: any object with ``predict(observation, state, episode_start, deterministic)``.
     """
@@ -46,17 +48,7 @@ class PredictOnlyPolicy:
         if not callable(getattr(model, "predict", None)):
             raise TypeError(f"PredictOnlyPolicy: {type(model).__name__} has no predict method")
         self.model = model
+        self.predict = model.predict
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         return None
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        return self.model.predict(
-            observation, state=state, episode_start=episode_start, deterministic=deterministic
-        )

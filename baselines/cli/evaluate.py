@@ -22,11 +22,12 @@ from __future__ import annotations
 
 import argparse
 
+from baselines.cli.command import Command
 from baselines.common.argtypes import int_at_least
 from baselines.common.errors import ComputationFailed
 from baselines.evaluation.evaluate import evaluate, parse_json_object
 
-__all__ = ["add_evaluate_arguments", "run_evaluate_command", "summary_line"]
+__all__ = ["COMMANDS", "add_evaluate_arguments", "run_evaluate_command", "summary_line"]
 
 
 def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -88,3 +89,10 @@ def run_evaluate_command(args: argparse.Namespace) -> int:
     if summary["n_errors"] or (args.strict and summary["n_failed_plans"]):
         raise ComputationFailed(f"{summary['message']} -> {result.out_dir}")
     return 0
+
+
+COMMANDS = (
+    Command("evaluate", "run a policy on an environment over seeded episodes (seeds "
+            "S..S+N-1); writes episodes.csv, summary.json, config.json",
+            add_evaluate_arguments, run_evaluate_command),
+)

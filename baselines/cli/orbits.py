@@ -1,8 +1,9 @@
 """``sc-baselines solve orbit-raise`` and ``solve leo-phasing``: parsers and handlers.
 
-``baselines.cli.main`` wires ``add_*_arguments(parser)`` and ``run_*(args) -> int``. The exit
-codes follow ``baselines.cli.orbits_common``: 2 for a mistake the user can fix (a
-``UsageError``, raised before any work: flag values, the altitude band, output paths, a
+``COMMANDS`` registers ``add_*_arguments(parser)`` and ``run_*(args) -> int`` with
+``baselines.cli.main``; ``python -m baselines.cli.orbits {orbit-raise,leo-phasing} ...`` takes
+the same flags. The exit codes follow ``baselines.cli.outcome``: 2 for a mistake the user can
+fix (a ``UsageError``, raised before any work: flag values, the altitude band, output paths, a
 discretisation that cannot fit in memory), 1 for a computation that failed or did not
 converge (one stderr line; ``status`` and ``message`` in the record), 0 otherwise.
 ``--json`` prints one strict-JSON object (SI units in the key names); ``--out FILE`` also
@@ -20,22 +21,24 @@ writes it atomically; ``--plots DIR`` writes the figures.
 from __future__ import annotations
 
 import argparse
-import math
 import re
+import sys
 
-from baselines.cli.orbits_common import (
+from baselines.cli.command import Command, add_json_flag
+from baselines.cli.outcome import (
     ComputationError,
     check_outputs,
-    compute,
     finish,
+    number_text,
+    solve_and_record,
     write_figures,
 )
-from baselines.common.argtypes import finite_float
-from baselines.common.errors import UsageError
-from baselines.common.jsonio import finite_or_none
+from baselines.common.argtypes import finite_float, finite_numbers
+from baselines.common.errors import EXIT_USAGE, UsageError, one_line
 from sc_envs.constants import R_EARTH_M
 
 __all__ = [
+    "COMMANDS",
     "add_solve_leo_phasing_arguments",
     "add_solve_orbit_raise_arguments",
     "band_km",
@@ -51,24 +54,8 @@ _PROG = "sc-baselines solve"
 #: the thrust facets (3 per facet), per satellite (see ``baselines.scp.ptr_memory``).
 _ORBIT_ENTRIES_PER_NODE = 3 + 3 * 7
 
-
-def band_km(text: str) -> tuple[float, float]:
-    """argparse type of ``--band-km LOW,HIGH``: two numbers [km] (checked in the handler)."""
-    parts = text.split(",")
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LOW,HIGH altitudes [km], got {text!r}") \
-            from None
-    if len(values) != 2 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected two finite altitudes LOW,HIGH [km], "
-                                         f"got {text!r}")
-    return values
-
-
-def _fmt(value, spec: str, unit: str = "") -> str:
-    value = finite_or_none(value)
-    return "n/a" if value is None else f"{value:{spec}}{unit}"
+#: argparse type of ``--band-km LOW,HIGH``: two numbers [km] (checked in the handler).
+band_km = finite_numbers("LOW,HIGH", "altitudes", " [km]")
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -78,7 +65,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
                         help="N_max >= 1 of each PTR solve (default 40)")
     parser.add_argument("--plots", default=None, metavar="DIR", help="write the figures to DIR")
     parser.add_argument("--out", default=None, metavar="FILE", help="also write the JSON to FILE")
-    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json_flag(parser)
 
 
 def _settings(args):
@@ -192,14 +179,11 @@ def run_solve_orbit_raise(args: argparse.Namespace) -> int:
     fields = {"direction": transfer.direction, "h0_km": transfer.h0_km,
               "h1_km": transfer.h1_km, "inc_deg": transfer.inc_deg,
               "band_km": list(transfer.band_km), "perturbed": transfer.perturbed}
-    try:
-        from baselines.ocp.orbit.orbit_raise import solve_orbit_transfer
+    from baselines.ocp.orbit.orbit_raise import solve_orbit_transfer
 
-        captured: list[str] = []
-        result = compute("orbit-raise", lambda: solve_orbit_transfer(
-            transfer, nodes=args.nodes, settings=settings), captured, **fields)
-        record = {**compute("orbit-raise", lambda: orbit_raise_record(result), captured,
-                            **fields), **fields, "warnings": captured}
+    try:
+        result, record = solve_and_record("orbit-raise", lambda: solve_orbit_transfer(
+            transfer, nodes=args.nodes, settings=settings), orbit_raise_record, fields)
     except ComputationError as exc:
         return finish(args, f"{_PROG} orbit-raise", exc.record, [])
     error = None
@@ -214,14 +198,14 @@ def run_solve_orbit_raise(args: argparse.Namespace) -> int:
         f"at {transfer.inc_deg:g} deg ({case}, band {transfer.band_km[0]:g}-"
         f"{transfer.band_km[1]:g} km, K={result.problem.nodes})",
         f"  status        {result.scp.status}: {result.scp.message}",
-        f"  final time    {_fmt(record['final_time_h'], '.3f', ' h')} (t_lb "
-        f"{_fmt(result.lower_bound_s / 3600, '.3f', ' h')}, ratio "
-        f"{_fmt(record['time_ratio'], '.4f')})",
-        f"  propellant    {_fmt(result.propellant_kg, '.3f', ' kg')}",
-        f"  terminal      |a - a_des| {_fmt(result.a_err_m, '.1f', ' m')}, e "
-        f"{_fmt(result.e_final, '.2e')} (open loop)",
-        f"  altitude      {_fmt(record['min_altitude_km'], '.2f')} .. "
-        f"{_fmt(record['max_altitude_km'], '.2f', ' km')}",
+        f"  final time    {number_text(record['final_time_h'], '.3f', ' h')} (t_lb "
+        f"{number_text(result.lower_bound_s / 3600, '.3f', ' h')}, ratio "
+        f"{number_text(record['time_ratio'], '.4f')})",
+        f"  propellant    {number_text(result.propellant_kg, '.3f', ' kg')}",
+        f"  terminal      |a - a_des| {number_text(result.a_err_m, '.1f', ' m')}, e "
+        f"{number_text(result.e_final, '.2e')} (open loop)",
+        f"  altitude      {number_text(record['min_altitude_km'], '.2f')} .. "
+        f"{number_text(record['max_altitude_km'], '.2f', ' km')}",
         f"  time          solve {result.solve_time_s:.1f} s, {result.total_iterations} iterations",
     ], error)
 
@@ -304,12 +288,9 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
     fields = {"n": args.n, "method": args.method, "altitude_km": args.altitude_km,
               "band_km": list(band)}
     try:
-        captured: list[str] = []
-        result = compute("leo-phasing", lambda: solve_leo_phasing(
+        result, record = solve_and_record("leo-phasing", lambda: solve_leo_phasing(
             args.n, altitude_km=args.altitude_km, nodes=args.nodes, settings=settings,
-            band_km=band, method=args.method), captured, **fields)
-        record = {**compute("leo-phasing", lambda: leo_phasing_record(result), captured,
-                            **fields), **fields, "warnings": captured}
+            band_km=band, method=args.method), leo_phasing_record, fields)
     except ComputationError as exc:
         return finish(args, f"{_PROG} leo-phasing", exc.record, [])
     error = None
@@ -317,35 +298,45 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
         from baselines.plots.orbits import leo_phasing_figures
 
         error = write_figures(lambda: leo_phasing_figures(result, args.plots), record)
-    props = ", ".join(_fmt(p, ".3f") for p in result.propellant_kg)
+    props = ", ".join(number_text(p, ".3f") for p in result.propellant_kg)
     return finish(args, f"{_PROG} leo-phasing", record, [
         f"Minimum-time phasing of {args.n} satellites at {args.altitude_km:g} km "
         f"(K={result.problem.nodes})",
         f"  status        {result.scp.status}: {result.scp.message}",
-        f"  final time    {_fmt(record['final_time_h'], '.3f', ' h')}",
-        f"  spacing       max error {_fmt(result.spacing_err_deg_max, '.3f', ' deg')} over 10 "
-        f"coasting orbits; max e {_fmt(result.e_max_coast, '.2e')}",
+        f"  final time    {number_text(record['final_time_h'], '.3f', ' h')}",
+        f"  spacing       max error {number_text(result.spacing_err_deg_max, '.3f', ' deg')} "
+        f"over 10 coasting orbits; max e {number_text(result.e_max_coast, '.2e')}",
         f"  propellant    [{props}] kg",
         f"  time          solve {result.solve_time_s:.1f} s, {result.total_iterations} iterations",
     ], error)
 
 
+COMMANDS = (
+    Command("orbit-raise", "minimum-time low-thrust orbit raise or lowering and "
+            "circularization (thesis Sec. 4.2), with or without J2 and drag, in a "
+            "configurable altitude band", add_solve_orbit_raise_arguments,
+            run_solve_orbit_raise, group="solve"),
+    Command("leo-phasing", "minimum-time phasing of N satellites to equal spacing on a 600 km "
+            "circular orbit (thesis Sec. 5.2)", add_solve_leo_phasing_arguments,
+            run_solve_leo_phasing, group="solve"),
+)
+
+
 def main(argv=None) -> int:
     """Standalone entry: ``python -m baselines.cli.orbits {orbit-raise,leo-phasing} ...``
     (the same flags as ``sc-baselines solve ...``)."""
-    import sys
-
     parser = argparse.ArgumentParser(prog="python -m baselines.cli.orbits")
     problems = parser.add_subparsers(dest="problem", required=True)
-    add_solve_orbit_raise_arguments(problems.add_parser("orbit-raise"))
-    add_solve_leo_phasing_arguments(problems.add_parser("leo-phasing"))
+    for command in COMMANDS:
+        sub = problems.add_parser(command.name)
+        command.add_arguments(sub)
+        sub.set_defaults(run=command.run)
     args = parser.parse_args(argv)
-    run = run_solve_orbit_raise if args.problem == "orbit-raise" else run_solve_leo_phasing
     try:
-        return run(args)
+        return args.run(args)
     except UsageError as exc:
-        print(f"{parser.prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
+        print(f"{parser.prog}: error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

@@ -12,12 +12,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from baselines.cli.command import Command, add_json_flag
 from baselines.common.argtypes import int_at_least, positive_float
 from baselines.common.errors import EXIT_FAILED, EXIT_OK, UsageError
 from baselines.common.jsonio import dumps
 from baselines.common.preflight import check_memory, check_output_dir
 
-__all__ = ["add_simulate_areostationary_arguments", "run_simulate_areostationary"]
+__all__ = ["COMMANDS", "add_simulate_areostationary_arguments", "run_simulate_areostationary"]
 
 _COMMAND = "sc-baselines simulate areostationary"
 #: AreostationaryParams fields set from flags, for naming the flag in a usage error.
@@ -45,7 +46,7 @@ def add_simulate_areostationary_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-moons", action="store_true", help="omit Phobos and Deimos")
     p.add_argument("--plots", type=str, default=None, metavar="DIR",
                    help="write figures like thesis Figs. 6.4-6.6 into DIR")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json_flag(p)
 
 
 def _preflight(args: argparse.Namespace):
@@ -139,3 +140,12 @@ def _print_summary(record: dict, args: argparse.Namespace) -> None:
     print(f"  delta-v                  {min(dv):.0f}-{max(dv):.0f} m/s per satellite")
     for path in record["plots"]:
         print(f"  wrote {path}")
+
+
+COMMANDS = (
+    Command("areostationary", "distributed passivity-based phasing of an areostationary "
+            "constellation (thesis Ch. 6): the controller (6.10), (6.14), (6.34)-(6.36) with "
+            "Phobos and Deimos perturbations, from the Sec. 6.5 initial conditions",
+            add_simulate_areostationary_arguments, run_simulate_areostationary,
+            group="simulate"),
+)

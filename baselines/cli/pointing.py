@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.cli.command import Command, add_json_flag, add_solver_flag
 from baselines.common.argtypes import int_at_least, int_in, nonnegative_float, positive_float
 from baselines.common.errors import ComputationFailed, UsageError
 from baselines.common.jsonio import atomic_path, dumps, finite_or_none
@@ -33,6 +34,7 @@ from baselines.common.preflight import check_output_dir, check_output_file
 from baselines.control.lqr import TVLQRWeights
 
 __all__ = [
+    "COMMANDS",
     "POINTING_TVLQR_WEIGHTS",
     "THESIS_TABLE_3_5",
     "THESIS_TABLE_3_6",
@@ -87,7 +89,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    "(the thesis' guess, 3-6 iterations)")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR",
                    help="write the figures (PNG) into DIR")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json_flag(p)
 
 
 def add_solve_pointing_arguments(p: argparse.ArgumentParser) -> None:
@@ -109,8 +111,7 @@ def add_solve_pointing_arguments(p: argparse.ArgumentParser) -> None:
                    help="ADCS energy bound (3.28) [J]")
     p.add_argument("--omega-max", type=positive_float, default=None, metavar="RAD_S",
                    help="slew-rate bound (3.18) at the nodes [rad/s]")
-    p.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"), default="qoco",
-                   help="convex solver (default qoco)")
+    add_solver_flag(p, "qoco")
     p.add_argument("--max-iterations", type=int_in(1, 1000), default=20, metavar="N",
                    help="N_max of the PTR algorithm (default 20)")
     p.add_argument("--save-reference", type=Path, default=None, metavar="FILE.npz",
@@ -377,3 +378,13 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
                 print(f"  {key:14s} {record[key]:.4g} (thesis {thesis})")
         print(f"  ADCS energy    {sim['energy_J']:.1f} J")
     return 0
+
+
+COMMANDS = (
+    Command("pointing", "Minimum-Effort Multi-Target Pointing OCP (thesis Sec. 3.3) on the "
+            "default Earth-observation pass, K = 601", add_solve_pointing_arguments,
+            run_solve_pointing, group="solve"),
+    Command("pointing", "track the planned pointing trajectory with TVLQR or open loop, "
+            "optionally with the thesis' inertia mismatch (3.33)",
+            add_simulate_pointing_arguments, run_simulate_pointing, group="simulate"),
+)

@@ -5,9 +5,9 @@
                             [--plots DIR] [--out FILE.json] [--json]
 
 ``add_solve_sail_arguments`` adds the options to a subcommand parser and ``run_solve_sail``
-runs it. Exit codes (``baselines.cli.orbits_common``): 2 for a mistake the user can fix (a
-``UsageError`` raised before any work: flag values, output paths, a K that cannot fit in
-memory), 1 for a solve that failed or did not converge (one stderr line, ``status`` and
+runs it (``COMMANDS``). Exit codes (``baselines.cli.outcome``): 2 for a mistake the user can
+fix (a ``UsageError`` raised before any work: flag values, output paths, a K that cannot fit
+in memory), 1 for a solve that failed or did not converge (one stderr line, ``status`` and
 ``message`` in the record), 0 otherwise.
 """
 
@@ -16,18 +16,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from baselines.cli.orbits_common import (
+from baselines.cli.command import Command, add_json_flag, add_solver_flag
+from baselines.cli.outcome import (
     ComputationError,
     check_outputs,
-    compute,
     finish,
+    number_text,
+    solve_and_record,
     write_figures,
 )
 from baselines.common.argtypes import finite_float
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import finite_or_none
 
-__all__ = ["add_solve_sail_arguments", "run_solve_sail", "sail_record"]
+__all__ = ["COMMANDS", "add_solve_sail_arguments", "run_solve_sail", "sail_record"]
 
 #: The sail problem's own parameters per node besides the engine's: ū_ref of the hard
 #: trust region (2) (see ``baselines.scp.ptr_memory``).
@@ -51,15 +53,14 @@ def add_solve_sail_arguments(parser: argparse.ArgumentParser) -> argparse.Argume
                         "initial guess reaches the target radius)")
     parser.add_argument("--optimise-phase", action="store_true",
                         help="make the target phase a decision variable (optimal departure)")
-    parser.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"),
-                        default="qoco", help="convex solver (default qoco)")
+    add_solver_flag(parser, "qoco")
     parser.add_argument("--max-iterations", type=int, default=100, metavar="N",
                         help="N_max >= 1 of the first PTR stage (default 100)")
     parser.add_argument("--plots", type=Path, default=None, metavar="DIR",
                         help="write Figs. 4.10-4.18 analogues (PNG) into DIR")
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
                         help="also write the JSON record to FILE.json (atomically)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json_flag(parser)
     return parser
 
 
@@ -103,11 +104,6 @@ def sail_record(result, nodes: int, solver: str) -> dict:
         "defect_check_time_s": scp.defect_s,
         "total_time_s": scp.total_s,
     }
-
-
-def _fmt(value, spec: str, unit: str = "") -> str:
-    value = finite_or_none(value)
-    return "n/a" if value is None else f"{value:{spec}}{unit}"
 
 
 def _check_args(args: argparse.Namespace) -> None:
@@ -171,16 +167,14 @@ def run_solve_sail(args: argparse.Namespace) -> int:
               "target_inclination_deg": args.target_inclination_deg}
     prog = "sc-baselines solve sail"
     try:
-        captured: list[str] = []
-        result = compute("sail", lambda: solve_sail_rendezvous(
+        result, record = solve_and_record("sail", lambda: solve_sail_rendezvous(
             char_accel_m_s2=args.char_accel_mm_s2 * 1e-3,
             target_radius_au=args.target_radius_au,
             target_inclination_deg=args.target_inclination_deg,
             target_phase_deg=args.target_phase_deg, optimise_phase=args.optimise_phase,
-            nodes=args.nodes, settings=settings), captured, **fields)
-        record = compute("sail", lambda: sail_record(result, args.nodes, args.solver),
-                         captured, **fields)
-        record["warnings"] = captured
+            nodes=args.nodes, settings=settings),
+            lambda solved: sail_record(solved, args.nodes, args.solver), fields,
+            merge_fields=False)
     except ComputationError as exc:
         return finish(args, prog, exc.record, [])
     error = None
@@ -192,17 +186,25 @@ def run_solve_sail(args: argparse.Namespace) -> int:
         f"Minimum-time sail rendezvous, a_c = {args.char_accel_mm_s2:g} mm/s^2, "
         f"K = {args.nodes} ({args.solver})",
         f"  status          {record['status']}: {record['message']}",
-        f"  final time      {_fmt(result.final_time_days, '.2f', ' d')} "
-        f"(guess {_fmt(record['guess_time_days'], '.1f', ' d')}, lower bound "
-        f"{_fmt(record['time_lower_bound_days'], '.1f', ' d')})",
-        f"  target phase    {_fmt(result.target_phase_deg, '.2f', ' deg')}",
-        f"  open-loop error {_fmt(result.pos_err_m / 1e3, '.1f', ' km')}, "
-        f"{_fmt(result.vel_err_m_s, '.4f', ' m/s')} (tolerances "
+        f"  final time      {number_text(result.final_time_days, '.2f', ' d')} "
+        f"(guess {number_text(record['guess_time_days'], '.1f', ' d')}, lower bound "
+        f"{number_text(record['time_lower_bound_days'], '.1f', ' d')})",
+        f"  target phase    {number_text(result.target_phase_deg, '.2f', ' deg')}",
+        f"  open-loop error {number_text(result.pos_err_m / 1e3, '.1f', ' km')}, "
+        f"{number_text(result.vel_err_m_s, '.4f', ' m/s')} (tolerances "
         f"{result.position_tol_m / 1e3:g} km, {result.velocity_tol_m_s:g} m/s)",
-        f"  cone angle      median |alpha| {_fmt(result.cone_mid_median_deg, '.2f', ' deg')} "
-        f"mid-transfer (IQR {_fmt(result.cone_mid_iqr_deg, '.2f')}; a-optimal "
+        f"  cone angle      median |alpha| "
+        f"{number_text(result.cone_mid_median_deg, '.2f', ' deg')} mid-transfer (IQR "
+        f"{number_text(result.cone_mid_iqr_deg, '.2f')}; a-optimal "
         f"{record['cone_a_optimal_deg']:.2f})",
         f"  time            solve {record['solve_time_s']:.2f} s, compile "
         f"{record['compile_time_s']:.2f} s, defect check "
         f"{record['defect_check_time_s']:.2f} s",
     ], error)
+
+
+COMMANDS = (
+    Command("sail", "minimum-time solar-sail rendezvous (thesis Sec. 4.3): 1 AU circular "
+            "ecliptic orbit to a 2 AU circular orbit inclined 5 deg", add_solve_sail_arguments,
+            run_solve_sail, group="solve"),
+)

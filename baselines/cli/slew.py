@@ -1,52 +1,35 @@
 """``sc-baselines solve slew``: the Minimum-Time Slew OCP of thesis Sec. 3.2 from the shell.
 
 Exit codes (``baselines.common.errors``): 0 converged (in the sense of
-``baselines.ocp.slew.solve``: PTR's test, the open-loop defect and every bound in continuous time);
-1 not converged or a solver failure, with one line on stderr and ``status``/``message`` in
-the JSON; 2 a usage error, one line on stderr before any work starts.
+``baselines.ocp.slew.solve``: PTR's test, the open-loop defect and every bound in continuous
+time); 1 not converged or a solver failure, with one line on stderr and ``status``/``message``
+in the JSON; 2 a usage error, one line on stderr before any work starts.
 
-Negative numbers as values: ``--axis -1,0,0`` and ``--angle -1e-5`` work (argparse would
-take "-1,0,0" for an option, since only plain numbers like "-1" or "-.5" are recognised as
-negative numbers; this parser recognises anything starting with "-" and a digit, as it has
-no option of that shape). ``--axis=-1,0,0`` works everywhere.
+Negative numbers as values: ``--axis -1,0,0`` and ``--angle -1e-5`` work (the dispatcher's
+parser, ``baselines.cli.main.Parser``, reads a negative number after a flag as its value);
+``--axis=-1,0,0`` works everywhere.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import re
 import sys
 
+from baselines.cli.command import Command, add_json_flag, add_solver_flag
 from baselines.common.argtypes import finite_float, int_at_least, positive_float, vector3
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import dumps, finite_or_none
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "NEGATIVE_NUMBER", "accept_negative_values",
-           "add_solve_slew_arguments", "run_solve_slew"]
+__all__ = ["COMMANDS", "DEFAULT_MAX_ITERATIONS", "add_solve_slew_arguments", "run_solve_slew"]
 
 #: Default --max-iterations: ``baselines.ocp.slew.solve.SLEW_SETTINGS.max_iterations`` (not
 #: imported here, so that parsing the command line does not load the solver).
 DEFAULT_MAX_ITERATIONS = 100
 
-#: Argument strings taken as (negative) values, not options: "-" then a digit or ".digit".
-NEGATIVE_NUMBER = re.compile(r"^-\.?\d")
-
-
-def accept_negative_values(parser: argparse.ArgumentParser) -> None:
-    """Let ``parser`` take "-1,0,0" or "-1e-5" as option values (see the module docstring).
-
-    argparse keeps its negative-number pattern in the parser attribute
-    ``_negative_number_matcher`` (Python 3.8-3.14); where it is absent this does nothing
-    and ``--axis=-1,0,0`` remains the way to pass such values.
-    """
-    if hasattr(parser, "_negative_number_matcher"):
-        parser._negative_number_matcher = NEGATIVE_NUMBER
-
 
 def add_solve_slew_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of ``solve slew``."""
-    accept_negative_values(p)
     p.add_argument("--axis", type=vector3, required=True, metavar="X,Y,Z",
                    help="Euler axis in the body frame (any nonzero length; --axis -1,0,0 "
                    "works)")
@@ -65,13 +48,12 @@ def add_solve_slew_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bounds", choices=("continuous", "nodes"), default="continuous",
                    help="impose the bounds for all time (default) or, as the thesis, at the "
                    "nodes only; either way they are checked in continuous time")
-    p.add_argument("--solver", type=str.lower, choices=("qoco", "clarabel"), default=None,
-                   help="convex solver (default: qoco, or clarabel with a power or energy "
-                   "bound; the other one is the fallback)")
+    add_solver_flag(p, None, "convex solver (default: qoco, or clarabel with a power or "
+                    "energy bound; the other one is the fallback)")
     p.add_argument("--max-iterations", type=int_at_least(1), default=DEFAULT_MAX_ITERATIONS,
                    metavar="N", help=f"N_max of the PTR algorithm (default "
                    f"{DEFAULT_MAX_ITERATIONS}, baselines.ocp.slew.solve.SLEW_SETTINGS)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json_flag(p)
 
 
 def _preflight(args: argparse.Namespace):
@@ -183,3 +165,10 @@ def run_solve_slew(args: argparse.Namespace) -> int:
               f"{' '.join(result.scp.message.split())}", file=sys.stderr)
         return 1
     return 0
+
+
+COMMANDS = (
+    Command("slew", "Minimum-Time Slew OCP (thesis Sec. 3.2): rest-to-rest from the identity "
+            "attitude to an Euler axis-angle target, Table 3.1 vehicle",
+            add_solve_slew_arguments, run_solve_slew, group="solve"),
+)

@@ -11,8 +11,10 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["finite_float", "float_in", "int_at_least", "int_in", "nonnegative_float",
-           "positive_float", "vector3"]
+__all__ = ["finite_float", "finite_numbers", "float_in", "int_at_least", "int_in",
+           "nonnegative_float", "positive_float", "vector3"]
+
+_COUNTS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 
 
 def finite_float(text: str) -> float:
@@ -93,13 +95,26 @@ def int_in(low: int, high: int) -> Callable[[str], int]:
     return parse
 
 
-def vector3(text: str) -> tuple[float, float, float]:
-    """Three finite numbers X,Y,Z (a leading minus is fine: ``--axis -1,0,0``)."""
-    parts = text.split(",")
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z numbers, got {text!r}") from None
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected three finite numbers X,Y,Z, got {text!r}")
-    return values
+def finite_numbers(names: str, noun: str = "numbers",
+                   unit: str = "") -> Callable[[str], tuple[float, ...]]:
+    """Comma-separated finite numbers, one per comma-separated name of ``names`` ("X,Y,Z");
+    ``noun`` and ``unit`` say what they are in the messages ("altitudes", " [km]")."""
+    count = len(names.split(","))
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(p) for p in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {names} {noun}{unit}, got {text!r}") \
+                from None
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"expected {_COUNTS.get(count, count)} finite "
+                                             f"{noun} {names}{unit}, got {text!r}")
+        return values
+
+    parse.__name__ = f"{names} {noun}"
+    return parse
+
+
+#: Three finite numbers X,Y,Z (a leading minus is fine: ``--axis -1,0,0``).
+vector3 = finite_numbers("X,Y,Z")

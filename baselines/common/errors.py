@@ -35,6 +35,10 @@ class ComputationFailed(RuntimeError):
     """The job ran and failed (solver error, divergence, ...): exit code 1, one line."""
 
 
-def one_line(text: object) -> str:
-    """``str(text)`` with every run of whitespace (newlines included) made one space."""
-    return " ".join(str(text).split())
+def one_line(text: object, limit: int | None = None) -> str:
+    """``str(text)`` with every run of whitespace (newlines included) made one space; cut to
+    at most ``limit`` characters (ending "...") if given."""
+    line = " ".join(str(text).split())
+    if limit is None or len(line) <= limit:
+        return line
+    return line[:limit - 3] + "..."

@@ -2,9 +2,10 @@
 
 ``json_safe`` maps every non-finite float (Python or numpy) to ``None`` and numpy scalars and
 arrays to Python numbers and lists, recursively, so ``dumps`` (``allow_nan=False``) never
-writes a token that strict JSON parsers reject. ``atomic_write`` writes through a temporary
-file in the target's directory and renames it over the target (``os.replace`` is atomic on
-POSIX), so a reader sees the old file or the new one, never a partial one.
+writes a token that strict JSON parsers reject; ``loads`` refuses those tokens on reading.
+``atomic_write`` writes through a temporary file in the target's directory and renames it
+over the target (``os.replace`` is atomic on POSIX), so a reader sees the old file or the
+new one, never a partial one.
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_path", "atomic_write", "dumps", "finite_or_none", "json_safe",
-           "write_json"]
+__all__ = ["atomic_path", "atomic_write", "dumps", "finite_or_none", "json_safe", "loads",
+           "python_number", "write_json"]
 
 
 def finite_or_none(value: Any) -> float | None:
@@ -30,6 +31,18 @@ def finite_or_none(value: Any) -> float | None:
         return None
     value = float(value)
     return value if math.isfinite(value) else None
+
+
+def python_number(value: Any) -> bool | int | float | None:
+    """A Python or numpy bool, integer or float as the Python one (NaN kept); None for
+    anything else."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return None
 
 
 def json_safe(obj: Any) -> Any:
@@ -41,12 +54,9 @@ def json_safe(obj: Any) -> Any:
         return [json_safe(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return [json_safe(v) for v in obj.tolist()]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return finite_or_none(obj)
+    number = python_number(obj)
+    if number is not None:
+        return finite_or_none(number) if isinstance(number, float) else number
     if isinstance(obj, Path):
         return str(obj)
     return obj
@@ -55,6 +65,16 @@ def json_safe(obj: Any) -> Any:
 def dumps(obj: Any, **kwargs: Any) -> str:
     """``json.dumps`` of ``json_safe(obj)`` with ``allow_nan=False``."""
     return json.dumps(json_safe(obj), allow_nan=False, **kwargs)
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def loads(text: str) -> Any:
+    """``json.loads`` of strict JSON: a NaN, Infinity or -Infinity token is a ``ValueError``
+    ("NaN is not a JSON number"), as is invalid JSON (``json.JSONDecodeError``)."""
+    return json.loads(text, parse_constant=_reject_constant)
 
 
 @contextlib.contextmanager

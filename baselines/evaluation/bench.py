@@ -1,30 +1,25 @@
-"""``sc-baselines bench``: the benchmark suite, evaluated and reported.
+"""The benchmark: a suite of environments and policies, evaluated and reported
+(``sc-baselines bench``, whose flags and summary line are ``baselines.cli.bench``).
 
-    sc-baselines bench [--suite FILE.yaml] [--quick] [--out DIR] [--resume|--force]
-                       [--jobs J] [--strict]
+The suite (default: ``baselines/evaluation/bench_suite.yml``, shipped with the package; its
+header documents the format) lists environments, each with policies, episodes and the
+metrics to report; an entry's main metric and trajectory plot default to the env registry's
+(``sc_envs.registry``). Every (env, policy) pair is one ``baselines.evaluation.evaluate.evaluate``
+run into ``DIR/<env>/<policy>/``; then ``baselines.evaluation.bench_report`` writes
+``DIR/REPORT.md`` and the PNG plots, and ``DIR/bench.json`` records the resolved runs, their
+wall times and the machine load.
 
-The suite (default: ``baselines/evaluation/bench_suite.yml``, shipped with the package; its header
-documents the format) lists environments, each with policies, episodes and the metrics to
-report. Every (env, policy) pair is one ``baselines.evaluation.evaluate.evaluate`` run into
-``DIR/<env>/<policy>/``; then ``baselines.evaluation.bench_report`` writes ``DIR/REPORT.md`` and
-the PNG
-plots, and ``DIR/bench.json`` records the resolved runs, their wall times and the machine
-load. DIR defaults to ``results/bench/<UTC timestamp>``.
-
-``--resume`` skips a run whose directory holds a complete evaluation (``summary.json``,
-written last) made with the same env, policy, seeds and keyword arguments; without
-``--out`` it resumes the most recent directory under ``results/bench``. A DIR that is not
-empty is refused unless ``--resume`` or ``--force`` (run everything again over it) is given.
-``--quick`` applies each entry's ``quick`` overrides and drops policies marked
-``quick: false``. A policy whose planner or env module is not installed yet is listed as
-unavailable, not run.
+``resume`` skips a run whose directory holds a complete evaluation (``summary.json``,
+written last) made with the same env, policy, seeds and keyword arguments. A DIR that is not
+empty is refused unless resumed or ``force``d (run everything again over it). ``quick``
+applies each entry's ``quick`` overrides and drops policies marked ``quick: false``. A
+policy whose planner or env module is not installed yet is listed as unavailable, not run.
 
 Before any training or evaluation the suite is checked (``baselines.evaluation.suite``):
 an unknown env, an unknown policy or one that does not apply to its env, an unknown key, a
-value of the wrong type, a bad env or policy keyword argument, an unusable ``--out``: exit
-2 with one line naming the entry. Then every run is made; exit 1 (one line naming the runs)
-if a training or an evaluation failed or had errored episodes, or, with ``--strict``, if a
-planning policy's plan failed; the report is written in every case.
+value of the wrong type, a bad env or policy keyword argument, an unusable DIR: a
+``UsageError`` naming the entry. Then every run is made, failed ones recorded as such; the
+report is written in every case.
 
 A policy item ``{train: ppo, timesteps: N, seeds: [...]}`` trains an agent per seed (a
 ``python -m training.train`` subprocess) and evaluates it as ``sb3:<model.zip>``, the same
@@ -42,10 +37,10 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from baselines.common.argtypes import int_at_least
-from baselines.common.errors import ComputationFailed, UsageError, one_line
+from baselines.common.errors import UsageError, one_line
 from baselines.common.jsonio import write_json
 from baselines.common.preflight import check_memory, check_output_dir
+from baselines.common.provenance import git_revision
 from baselines.evaluation.bench_training import (
     TrainingRun,
     expand_training_item,
@@ -53,15 +48,11 @@ from baselines.evaluation.bench_training import (
     training_unavailable,
 )
 from baselines.evaluation.evaluate import EPISODE_BYTES, WORKER_BYTES, evaluate
-from baselines.evaluation.records import git_revision
 from baselines.evaluation.suite import check_runs, load_suite, validate_suite
 from baselines.policies import available_policies, env_available, resolve_env_id
+from sc_envs.registry import ENVS
 
-__all__ = ["BenchRun", "add_bench_arguments", "check_bench_dir", "load_suite", "plan_runs",
-           "run_bench", "run_bench_command"]
-
-DEFAULT_RESULTS_DIR = Path("results") / "bench"
-
+__all__ = ["BenchEntry", "BenchRun", "check_bench_dir", "load_suite", "plan_runs", "run_bench"]
 
 @dataclass
 class BenchRun:
@@ -90,7 +81,9 @@ class BenchRun:
 @dataclass
 class BenchEntry:
     """An environment of the suite (``label`` names its directory and report section; default
-    the env name) with its report settings and runs."""
+    the env name) with its report settings and runs: ``main_metric`` (a final-info column)
+    and ``trajectory`` (a ``TrajectoryPlot.as_dict()``-shaped plot spec) are the suite
+    entry's, else the env registry's."""
 
     env: str
     label: str
@@ -123,9 +116,12 @@ def plan_runs(suite: dict, quick: bool = False) -> list[BenchEntry]:
         env_kwargs.update(overrides.get("env_kwargs") or {})
         episodes = int(overrides.get("episodes", raw.get("episodes", 3)))
         label = _slug(str(raw.get("label", env_id.split("/")[-1])))
+        registered = ENVS[env_id]
         entry = BenchEntry(env_id, label, env_kwargs, list(raw.get("metrics") or []),
-                           str(raw.get("main_metric", "return")),
-                           dict(raw.get("trajectory") or {}), int(raw.get("seed", base_seed)))
+                           str(raw.get("main_metric", registered.main_metric.column)),
+                           dict(raw["trajectory"] if "trajectory" in raw
+                                else registered.trajectory.as_dict()),
+                           int(raw.get("seed", base_seed)))
         applicable = set(available_policies(env_id))
         reason = ("planner or policy module missing" if env_available(env_id)
                   else "env not registered yet")
@@ -197,13 +193,6 @@ def _complete_summary(run_dir: Path, run: BenchRun) -> dict | None:
     return summary if same else None
 
 
-def _latest_bench_dir() -> Path | None:
-    if not DEFAULT_RESULTS_DIR.is_dir():
-        return None
-    dirs = sorted(p for p in DEFAULT_RESULTS_DIR.iterdir() if p.is_dir())
-    return dirs[-1] if dirs else None
-
-
 def _load_average() -> list[float] | None:
     try:
         return [round(v, 2) for v in os.getloadavg()]
@@ -239,19 +228,6 @@ def _check_memory(entries: list[BenchEntry], jobs: int) -> None:
     check_memory(biggest.episodes * EPISODE_BYTES + workers * WORKER_BYTES,
                  f"the suite's largest evaluation ({biggest.subdir}, {biggest.episodes} "
                  f"episodes) with --jobs {jobs}")
-
-
-def _failures(runs: list[dict], strict: bool) -> list[str]:
-    """One short reason per run (a ``bench.json`` run record) that makes the bench fail."""
-    out = []
-    for run in runs:
-        if run["status"] == "failed":
-            out.append(f"{run['subdir']} failed ({run['message'][:200]})")
-        elif run["n_errors"]:
-            out.append(f"{run['subdir']} had {run['n_errors']} errored episode(s)")
-        elif strict and run["n_failed_plans"]:
-            out.append(f"{run['subdir']} had {run['n_failed_plans']} failed plan(s)")
-    return out
 
 
 def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: bool = False,
@@ -335,68 +311,3 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
     write_json(out_dir / "bench.json", record)
     write_report(out_dir, record)
     return record
-
-
-# ----------------------------------------------------------------------------- CLI
-def add_bench_arguments(parser) -> None:
-    """Flags of ``sc-baselines bench``."""
-    parser.add_argument("--suite", default=None, metavar="FILE.yaml",
-                        help="suite file (default: the packaged bench_suite.yml)")
-    parser.add_argument("--quick", action="store_true",
-                        help="fewer episodes and cheaper policies (the suite's quick settings)")
-    parser.add_argument("--out", default=None, metavar="DIR",
-                        help="output directory (default results/bench/<UTC timestamp>)")
-    parser.add_argument("--resume", action="store_true",
-                        help="skip runs whose complete output exists (default DIR: the latest)")
-    parser.add_argument("--force", action="store_true",
-                        help="run every run again over an existing DIR")
-    parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
-                        help="worker processes per evaluation, and trainings run at once "
-                             "(default 1)")
-    parser.add_argument("--strict", action="store_true",
-                        help="exit 1 if a planning policy's plan failed in any episode")
-
-
-def run_bench_command(args) -> int:
-    """Run ``bench`` from parsed flags and print its summary line.
-
-    Returns:
-        0 if every available run ran without errored episodes (and, with ``--strict``,
-        without failed plans).
-
-    Raises:
-        UsageError: a bad suite or flag, before any work.
-        ComputationFailed: a failed training or evaluation, naming the runs.
-    """
-    suite = load_suite(args.suite)
-    out = Path(args.out) if args.out else None
-    if out is None and args.resume:
-        out = _latest_bench_dir()
-    if out is None:
-        out = DEFAULT_RESULTS_DIR / time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-    record = run_bench(suite, out, quick=args.quick, resume=args.resume, jobs=args.jobs,
-                       suite_path=args.suite, force=args.force)
-    runs = [r for e in record["entries"] for r in e["runs"]]
-    counts = {s: sum(r["status"] == s for r in runs) for s in ("ran", "resumed", "unavailable",
-                                                               "failed")}
-    trainings = [r["training"] for r in runs if r["training"] is not None]
-    trained = ""
-    if trainings:
-        done = {s: sum(t["status"] == s for t in trainings) for s in ("ran", "continued",
-                                                                      "resumed", "failed")}
-        trained = (f" ({len(trainings)} training(s): {done['ran']} ran, {done['continued']} "
-                   f"continued, {done['resumed']} kept, {done['failed']} failed, "
-                   f"{record['training_wall_s']:.1f} s)")
-    errors = sum(r["n_errors"] for r in runs)
-    failed_plans = sum(r["n_failed_plans"] for r in runs)
-    print(f"bench: {counts['ran']} ran, {counts['resumed']} resumed, "
-          f"{counts['unavailable']} unavailable, {counts['failed']} failed in "
-          f"{record['wall_s']:.1f} s{trained}; {errors} errored episode(s), {failed_plans} "
-          f"failed plan(s) -> {out / 'REPORT.md'}", flush=True)
-    failures = _failures(runs, args.strict)
-    if failures:
-        raise ComputationFailed(f"{len(failures)} of {len(runs)} runs failed: "
-                                + "; ".join(failures[:5])
-                                + ("; ..." if len(failures) > 5 else "")
-                                + f" (see {out / 'REPORT.md'})")
-    return 0

@@ -1,4 +1,6 @@
-"""Comparison report of a benchmark directory: ``REPORT.md`` tables and PNG plots.
+"""The bench's report: ``REPORT.md`` tables and PNG plots of an ``sc-baselines bench``
+directory (the per-env reports of ``sc-baselines report`` are ``baselines.evaluation.report``,
+which draws with the figure helpers here).
 
 ``write_report(bench_dir, record)`` reads each run's ``summary.json`` and ``trajectory.csv``
 (written by ``baselines.evaluation.evaluate``) under ``bench_dir`` and writes
@@ -8,12 +10,13 @@
   episodes of the run, failures included), policy compute time per step (reset, i.e.
   planning, included), the number of failed plans (episodes in which a planning policy
   flew its fallback because its plan failed: ``plan_failed`` of ``episodes.csv``) and of
-  errored episodes. A trained agent has one row
-  per training seed and, with two seeds or more, a row "<name> (N seeds)" whose cells are
-  the mean ± std (ddof=1) across seeds of the per-seed means; a list of the trainings
-  (steps, wall time, step rate) follows the table;
-- ``<env>_<main metric>.png``: bars of the main metric per policy (± one std);
-- ``<env>_trajectory.png``: the first episode (same seed for every policy) of each policy.
+  errored episodes. A trained agent has one row per training seed and, with two seeds or
+  more, a row "<name> (N seeds)" whose cells are the mean ± std (ddof=1) across seeds of
+  the per-seed means; a list of the trainings (steps, wall time, step rate) follows the
+  table;
+- ``<env>_<main metric>.png``: bars of the entry's main metric per policy (± one std);
+- ``<env>_trajectory.png``: the first episode (same seed for every policy) of each policy,
+  the entry's trajectory channel.
 
 Plots use matplotlib's Agg canvas directly (no pyplot, no display needed). Every file is
 written to a temporary name and renamed (``baselines.common.jsonio.atomic_path``).
@@ -21,16 +24,15 @@ written to a temporary name and renamed (``baselines.common.jsonio.atomic_path``
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
 
 from baselines.common.jsonio import atomic_path, atomic_write, dumps
+from baselines.evaluation.records import read_rows, to_float
 from baselines.policies import PLAN_OK_STATUSES
 
-__all__ = ["format_mean_std", "new_figure", "read_rows", "save_figure", "trajectory_plot",
-           "write_report"]
+__all__ = ["format_mean_std", "new_figure", "save_figure", "trajectory_plot", "write_report"]
 
 
 def format_mean_std(stats: dict | None) -> str:
@@ -49,14 +51,6 @@ def _read_json(path: Path) -> dict | None:
         return json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-
-
-def read_rows(path: Path) -> list[dict]:
-    try:
-        with path.open(newline="") as stream:
-            return list(csv.DictReader(stream))
-    except OSError:
-        return []
 
 
 def _planning_failures(run_dir: Path) -> int:
@@ -96,13 +90,6 @@ def _bar_plot(path: Path, env: str, metric: str, bars: list[tuple[str, dict]]) -
     save_figure(fig, path)
 
 
-def _float(text: str) -> float:
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return math.nan
-
-
 def trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, list]]) -> bool:
     y_key, x_key = spec.get("y"), spec.get("x")
     fig = new_figure()
@@ -111,8 +98,8 @@ def trajectory_plot(path: Path, env: str, spec: dict, curves: list[tuple[str, li
     for name, rows in curves:
         if not rows or y_key not in rows[0]:
             continue
-        xs = [_float(r.get(x_key)) if x_key else _float(r["step"]) for r in rows]
-        ys = [_float(r[y_key]) for r in rows]
+        xs = [to_float(r.get(x_key)) if x_key else to_float(r["step"]) for r in rows]
+        ys = [to_float(r[y_key]) for r in rows]
         if spec.get("log_y"):
             ys = [y if y > 0 else math.nan for y in ys]
         ax.plot(xs, ys, label=name, lw=1.2)

@@ -2,9 +2,10 @@
 # the heuristics, on the same seeds. Per entry:
 #   env, label (directory and report section; default the env name, must be unique),
 #   episodes, seed (default: the suite's), env_kwargs,
-#   metrics (final-info keys shown in the report), main_metric (bar plot),
-#   trajectory: {x, y, log_y} (info keys of the first episode's history plotted per policy;
-#               x omitted: the step index),
+#   metrics (final-info keys shown in the report),
+#   main_metric (bar plot; default: the env registry's, sc_envs.registry),
+#   trajectory: {x, y, x_label, log_y} (info keys of the first episode's history plotted per
+#               policy; x omitted: the step index; default: the env registry's),
 #   quick: overrides used by `--quick` (episodes, env_kwargs),
 #   policies: names, or {name, kwargs, episodes, quick: false (not run by --quick)},
 #     or training items {train: ppo|sac|td3, timesteps (budget per seed), seeds (default
@@ -22,8 +23,6 @@ entries:
   - env: sc_envs/Slew-v0
     episodes: 10
     metrics: [final_time_s, energy_J, attitude_error_deg, rate_norm_rad_s, plan_final_time_s]
-    main_metric: final_time_s
-    trajectory: {x: final_time_s, y: attitude_error_deg, log_y: true}
     quick: {episodes: 2}
     policies:
       - scp-lqr
@@ -37,8 +36,6 @@ entries:
   - env: sc_envs/OrbitRaise-v0
     episodes: 5
     metrics: [final_time_h, propellant_kg, a_error_km, eccentricity, plan_final_time_h]
-    main_metric: final_time_h
-    trajectory: {x: time_h, y: a_error_km}
     quick: {episodes: 1}
     # One plan of the default 250 -> 550 km task takes 1-3 min (K ~ 730): one seed each.
     policies:
@@ -53,8 +50,6 @@ entries:
   - env: sc_envs/MultiTargetPointing-v0
     episodes: 1
     metrics: [targets_hit, q_e_max, q_e_avg, omega_e_max_rad_s, energy_J]
-    main_metric: q_e_avg
-    trajectory: {x: time_s, y: pointing_error_deg, log_y: true}
     quick: {episodes: 1}
     policies:
       - {name: scp-lqr, quick: false}
@@ -69,8 +64,6 @@ entries:
     env_kwargs: {inertia_mismatch: thesis}
     episodes: 1
     metrics: [targets_hit, q_e_max, q_e_avg, omega_e_max_rad_s, energy_J]
-    main_metric: q_e_avg
-    trajectory: {x: time_s, y: pointing_error_deg, log_y: true}
     quick: {episodes: 1}
     policies:
       - {name: scp-lqr, quick: false}
@@ -82,8 +75,9 @@ entries:
     episodes: 1
     metrics: [final_spacing_err_deg_max, time_to_tolerance_sols, delta_v_m_s, delta_v_m_s_max,
               max_thrust_N_absmax]
+    # Ranked by the final spacing error rather than the registry's time to tolerance, which a
+    # --quick run (20 sols) never reaches.
     main_metric: final_spacing_err_deg_max
-    trajectory: {y: spacing_error_rad_absmax, log_y: true}
     quick: {episodes: 1, env_kwargs: {episode_sols: 20.0}}
     policies:
       - passivity

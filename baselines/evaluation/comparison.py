@@ -20,8 +20,9 @@ bootstrap (``baselines.evaluation.stats``):
   seed: each episode is its own unit. ``zero`` and ``random`` are "baseline" policies, the
   others "reference" policies (the best of which the agents are compared to).
 
-The main metric of each environment (``MAIN_METRICS``) says which column, which direction is
-better, and whether only successful episodes count.
+The main metric of each environment (``main_metric``: which column, which direction is
+better, whether only successful episodes count) and the channel its first-episode plot shows
+(``trajectory_spec``) are the env registry's (``sc_envs.registry``).
 
 A learning curve is in the same units as ``evaluate``'s return: for a multi-agent run
 (``multi_agent: true`` in its ``config.yml``), where SB3's eval callback records one return
@@ -44,12 +45,11 @@ import numpy as np
 from baselines.common.errors import UsageError, one_line
 from baselines.common.jsonio import dumps
 from baselines.evaluation.evaluate import FIXED_COLUMNS, TIMING_COLUMNS, make_env
+from baselines.evaluation.records import to_float
+from sc_envs.registry import ENVS, MainMetric
 
 __all__ = [
-    "MAIN_METRICS",
-    "TRAJECTORY_SPECS",
     "EvalRun",
-    "MainMetric",
     "PolicyGroup",
     "TrainingRun",
     "group_policies",
@@ -60,63 +60,28 @@ __all__ = [
     "steps_to_threshold",
     "task_slugs",
     "threshold_90",
+    "trajectory_spec",
 ]
 
 BASELINE_POLICIES = ("zero", "random")
 _REQUIRED_COLUMNS = ("env", "policy", "seed", "return", "success")
 SB3_PREFIX = "sb3:"
-
-
-@dataclass(frozen=True)
-class MainMetric:
-    """The column that ranks policies on an env, its direction and episode filter."""
-
-    column: str
-    lower_is_better: bool
-    successful_only: bool
-
-    def best(self, values: dict) -> str | None:
-        """The key of the best finite value of ``values`` (name -> value), or None."""
-        finite = {k: v for k, v in values.items() if math.isfinite(v)}
-        if not finite:
-            return None
-        return (min if self.lower_is_better else max)(finite, key=finite.get)
-
-
-MAIN_METRICS = {
-    "sc_envs/Slew-v0": MainMetric("final_time_s", True, True),
-    "sc_envs/MultiTargetPointing-v0": MainMetric("q_e_avg", True, False),
-    "sc_envs/OrbitRaise-v0": MainMetric("final_time_h", True, True),
-    # Empty (never within tolerance) rows have no value and drop out.
-    "areostationary_phasing_v0": MainMetric("time_to_tolerance_sols", True, False),
-}
-_DEFAULT_MAIN = MainMetric("return", False, False)
-
-#: First-episode plots (``trajectory.csv`` columns; x None: the step index).
-TRAJECTORY_SPECS = {
-    # Slew-v0's info calls the elapsed time final_time_s (its value at the last step).
-    "sc_envs/Slew-v0": {"x": "final_time_s", "x_label": "elapsed time [s]",
-                        "y": "attitude_error_deg", "log_y": True},
-    "sc_envs/MultiTargetPointing-v0": {"x": "time_s", "y": "pointing_error_deg",
-                                       "log_y": True},
-    "sc_envs/OrbitRaise-v0": {"x": "time_h", "y": "a_error_km"},
-    "areostationary_phasing_v0": {"y": "spacing_error_rad_absmax", "log_y": True},
-}
+#: The main metric of an env the registry does not know: the return, higher better.
+_DEFAULT_MAIN = MainMetric("return", lower_is_better=False, successful_only=False)
 
 
 def main_metric(env_id: str) -> MainMetric:
-    """The env's main metric (the return, higher better, for an env not listed)."""
-    return MAIN_METRICS.get(env_id, _DEFAULT_MAIN)
+    """The env's main metric (the registry's; the return, higher better, for an env it does
+    not know)."""
+    entry = ENVS.get(env_id)
+    return _DEFAULT_MAIN if entry is None else entry.main_metric
 
 
-def to_float(text) -> float:
-    """A CSV cell as float: "True"/"False" as 1/0, empty or non-numeric as NaN."""
-    if text in ("True", "False"):
-        return float(text == "True")
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return math.nan
+def trajectory_spec(env_id: str) -> dict:
+    """The first-episode plot of the env (``trajectory.csv`` columns; the registry's
+    ``TrajectoryPlot.as_dict()``; the reward against the step for an env it does not know)."""
+    entry = ENVS.get(env_id)
+    return {"y": "reward"} if entry is None else entry.trajectory.as_dict()
 
 
 @dataclass

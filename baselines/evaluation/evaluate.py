@@ -53,9 +53,11 @@ from typing import Any
 
 import numpy as np
 
+import sc_envs
 from baselines.common.errors import UsageError, one_line
-from baselines.common.jsonio import atomic_write, write_json
+from baselines.common.jsonio import atomic_write, loads, write_json
 from baselines.common.preflight import check_memory, check_output_dir
+from baselines.common.provenance import git_revision, versions
 from baselines.evaluation.records import (
     FIXED_COLUMNS,
     SKIP,
@@ -63,20 +65,18 @@ from baselines.evaluation.records import (
     TRAJECTORY_MAX_ROWS,
     csv_text,
     flatten_info,
-    git_revision,
     merge_agent_infos,
     scalar,
     subsample,
     summarize,
-    versions,
 )
 from baselines.policies import (
-    MULTI_AGENT_ENV_IDS,
     make_policy,
     planning_failure,
     policy_episode_info,
     resolve_env_id,
 )
+from sc_envs.registry import unknown_env_message
 
 __all__ = [
     "EVALUATION_FILES",
@@ -88,7 +88,7 @@ __all__ = [
     "check_evaluation_dir",
     "check_request",
     "evaluate",
-    "git_revision",
+    "is_multi_agent",
     "make_env",
     "parse_json_object",
     "run_episode",
@@ -106,10 +106,6 @@ EPISODE_BYTES = 8e3
 WORKER_BYTES = 4e8
 
 
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not a JSON number")
-
-
 def parse_json_object(text: str | None, flag: str) -> dict:
     """A JSON object from a flag value ('' or None: {}), strict (no NaN or Infinity).
 
@@ -119,7 +115,7 @@ def parse_json_object(text: str | None, flag: str) -> dict:
     if not text:
         return {}
     try:
-        value = json.loads(text, parse_constant=_reject_constant)
+        value = loads(text)
     except json.JSONDecodeError as exc:
         raise UsageError(f"{flag}: invalid JSON ({exc.msg} at column {exc.colno})") from None
     except ValueError as exc:
@@ -129,32 +125,27 @@ def parse_json_object(text: str | None, flag: str) -> dict:
     return value
 
 
+def is_multi_agent(env_id: str) -> bool:
+    """Whether the registered ``env_id`` is a PettingZoo (multi-agent) env."""
+    return sc_envs.ENVS[env_id].multi_agent
+
+
 def make_env(env_id: str, env_kwargs: dict | None = None):
-    """The env for a canonical id: ``gym.make`` (Gymnasium) or ``parallel_env`` (PettingZoo).
+    """The env of a registered id, made by ``sc_envs.make`` (``gym.make`` for a Gymnasium
+    id, the ``parallel_env`` factory for a PettingZoo one).
 
     Raises:
-        UsageError: an id not registered (yet) or bad env keyword arguments (one line).
+        UsageError: an id not registered or bad env keyword arguments (one line).
     """
     env_kwargs = {} if env_kwargs is None else env_kwargs
     if not isinstance(env_kwargs, dict):
         raise UsageError(f"--env-kwargs for {env_id}: expected a mapping, got "
                          f"{type(env_kwargs).__name__}")
-    if env_id in MULTI_AGENT_ENV_IDS:
-        from sc_envs import areostationary_phasing_v0
-
-        make = areostationary_phasing_v0.parallel_env
-    else:
-        import gymnasium as gym
-
-        import sc_envs  # noqa: F401  (registers the ids)
-
-        if env_id not in gym.registry:
-            raise UsageError(f"env {env_id} is not registered by this sc_envs version")
-
-        def make(**kwargs):
-            return gym.make(env_id, **kwargs)
+    unknown = unknown_env_message(env_id)
+    if unknown is not None:
+        raise UsageError(unknown)
     try:
-        return make(**env_kwargs)
+        return sc_envs.make(env_id, **env_kwargs)
     except (TypeError, ValueError) as exc:
         raise UsageError(f"--env-kwargs for {env_id}: {one_line(exc)}") from None
 
@@ -193,7 +184,7 @@ def run_episode(env_id: str, policy_name: str, seed: int, env_kwargs: dict | Non
     """One episode; returns (row dict, trajectory rows or None). Never raises for a
     failure inside the episode: it becomes termination "error"."""
     env = make_env(env_id, env_kwargs)
-    multi = env_id in MULTI_AGENT_ENV_IDS
+    multi = is_multi_agent(env_id)
     row = {"env": env_id, "policy": policy_name, "seed": seed, "return": 0.0, "length": 0,
            "success": False, "termination": "error", "error": ""}
     trajectory = [] if record_trajectory else None
@@ -324,7 +315,7 @@ def check_request(env_id: str, policy_name: str, episodes: int, seed: int, out_d
         env.reset(seed=int(seed))
         check_spaces = getattr(policy, "check_spaces", None)
         if check_spaces is not None:  # e.g. a trained model of another env
-            agent = env.possible_agents[0] if env_id in MULTI_AGENT_ENV_IDS else None
+            agent = env.possible_agents[0] if is_multi_agent(env_id) else None
             spaces = (env.observation_space(agent), env.action_space(agent)) if agent \
                 else (env.observation_space, env.action_space)
             try:

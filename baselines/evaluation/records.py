@@ -1,6 +1,6 @@
-"""What ``baselines.evaluation.evaluate`` records: episode rows from env infos, CSV text, the
-summary,
-and the provenance of a run (package versions, git revision).
+"""What ``baselines.evaluation.evaluate`` records: episode rows from env infos, their CSV text
+(written and read back) and the summary. The provenance of a run (package versions, git
+revision) is ``baselines.common.provenance``.
 
 The summary (``summarize``) holds mean, std (ddof=1; 0 for one episode), min, max and count
 of every numeric column over the episodes with finite values, the success rate, the number
@@ -16,19 +16,17 @@ from __future__ import annotations
 import csv
 import io
 import math
-import platform
-import subprocess
 from collections import Counter
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from baselines.common.errors import one_line
+from baselines.common.jsonio import python_number
 
-__all__ = ["FIXED_COLUMNS", "TIMING_COLUMNS", "csv_text", "flatten_info", "git_revision",
-           "merge_agent_infos", "scalar", "subsample", "summarize", "versions"]
+__all__ = ["FIXED_COLUMNS", "TIMING_COLUMNS", "csv_text", "flatten_info", "merge_agent_infos",
+           "read_rows", "scalar", "subsample", "summarize", "to_float"]
 
 FIXED_COLUMNS = ("env", "policy", "seed", "return", "length", "success", "termination",
                  "error", "policy_reset_s", "policy_predict_s_per_step",
@@ -37,19 +35,14 @@ FIXED_COLUMNS = ("env", "policy", "seed", "return", "length", "success", "termin
 TIMING_COLUMNS = ("policy_reset_s", "policy_predict_s_per_step", "policy_compute_s_per_step",
                   "episode_wall_s", "planning_s")
 TRAJECTORY_MAX_ROWS = 2000
-_VERSIONED = ("sc-envs", "numpy", "scipy", "gymnasium", "pettingzoo", "cvxpy", "qoco",
-              "clarabel", "stable-baselines3", "torch")
 SKIP = object()
 
 
 def scalar(value: Any):
     """A CSV-able Python scalar for ``value`` (size-1 arrays unwrapped), else ``SKIP``."""
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value)
+    number = python_number(value)
+    if number is not None:
+        return number
     if isinstance(value, str) or value is None:
         return value
     if isinstance(value, np.ndarray) and value.size == 1:
@@ -106,6 +99,25 @@ def csv_text(rows: list[dict], leading: tuple[str, ...] = FIXED_COLUMNS) -> str:
     for row in rows:
         writer.writerow({k: ("" if row.get(k) is None else row.get(k, "")) for k in columns})
     return buffer.getvalue()
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The rows of a CSV file written by ``csv_text`` (text cells); [] if it cannot be read."""
+    try:
+        with path.open(newline="") as stream:
+            return list(csv.DictReader(stream))
+    except OSError:
+        return []
+
+
+def to_float(text) -> float:
+    """A CSV cell as float: "True"/"False" as 1/0, empty or non-numeric as NaN."""
+    if text in ("True", "False"):
+        return float(text == "True")
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def subsample(rows: list[dict]) -> list[dict]:
@@ -170,24 +182,3 @@ def summarize(rows: list[dict]) -> dict:
             "success_rate": float(np.mean([bool(r["success"]) for r in rows])) if n else 0.0,
             "n_errors": sum(r["termination"] == "error" for r in rows), **planning,
             "status": status, "message": message, "metrics": metrics}
-
-
-def versions() -> dict:
-    """Versions of Python and of the packages a result depends on (None: not installed)."""
-    out = {"python": platform.python_version()}
-    for name in _VERSIONED:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def git_revision() -> str | None:
-    """``git rev-parse HEAD`` of the source tree, or None (no git, not a checkout)."""
-    try:
-        done = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent,
-                              capture_output=True, text=True, timeout=10, check=False)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return done.stdout.strip() or None if done.returncode == 0 else None

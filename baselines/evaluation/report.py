@@ -1,29 +1,28 @@
-"""``sc-baselines report``: per-environment comparison reports of evaluated policies.
+"""Per-environment comparison reports of evaluated policies (``sc-baselines report``, whose
+flags are ``baselines.cli.report``).
 
-    sc-baselines report --runs DIR... --out DIR [--training-runs DIR...]
-                        [--resamples B] [--bootstrap-seed S]
-
-Inputs are read and grouped by ``baselines.evaluation.comparison`` (see there: agents' units are
-training seeds, a reference policy's units are its episode seeds). For each env, ``DIR``
-receives ``<env-slug>.md`` (``Slew-v0.md``, ``areostationary_phasing_v0.md``) with
+``write_reports(run_dirs, out_dir, training_dirs)`` reads and groups its inputs with
+``baselines.evaluation.comparison`` (see there: agents' units are training seeds, a reference
+policy's units are its episode seeds). For each env, ``out_dir`` receives ``<env-slug>.md``
+(``Slew-v0.md``, ``areostationary_phasing_v0.md``) with
 
 - a policy table: episodes, success rate, return mean ± std (ddof=1), return IQM and main
-  metric IQM with 95 % stratified-bootstrap percentile intervals (``baselines.evaluation.stats``, B
-  resamples, seeded), the ratio of the main metric's IQM to the best reference policy's,
+  metric IQM with 95 % stratified-bootstrap percentile intervals (``baselines.evaluation.stats``,
+  B resamples, seeded), the ratio of the main metric's IQM to the best reference policy's,
   and the policy's compute time per step (planning included);
 - every numeric episode metric of the CSVs (mean ± std over episodes with a value);
-- with ``--training-runs``: environment steps for the agent's mean eval return to reach
+- with training runs: environment steps for the agent's mean eval return to reach
   ``ref - 0.1 |ref|`` (``comparison.threshold_90``), ref the best reference mean return;
 - PNGs (Agg canvas, each written to a temporary file and renamed): main metric bars with
   the intervals, learning curves (mean ± one std across seeds, references as lines) and the
-  first episode of each policy (``trajectory.csv``), when there is something to draw;
+  first episode of each policy (``trajectory.csv``, the channel of
+  ``comparison.trajectory_spec``), when there is something to draw;
 - the commands behind it: each training run's ``command.txt``, an ``sc-baselines evaluate``
   line per evaluation rebuilt from its ``config.json``, and the report command itself.
 
 Every input is read and checked before anything is written: a missing, unreadable or empty
-``--runs``/``--training-runs`` directory, an ``--out`` that is a file or lies under one, and
-a ``--resamples`` count whose bootstrap would not fit in memory are ``UsageError``s (exit 2,
-one line).
+run or training directory, an ``out_dir`` that is a file or lies under one, and a resample
+count whose bootstrap would not fit in memory are ``UsageError``s (exit 2, one line).
 """
 
 from __future__ import annotations
@@ -35,19 +34,16 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.common.argtypes import int_at_least
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import atomic_write, dumps
 from baselines.common.preflight import check_memory, check_output_dir
 from baselines.evaluation.bench_report import (
     format_mean_std,
     new_figure,
-    read_rows,
     save_figure,
     trajectory_plot,
 )
 from baselines.evaluation.comparison import (
-    TRAJECTORY_SPECS,
     PolicyGroup,
     TrainingRun,
     group_policies,
@@ -58,15 +54,16 @@ from baselines.evaluation.comparison import (
     steps_to_threshold,
     task_slugs,
     threshold_90,
-    to_float,
+    trajectory_spec,
 )
+from baselines.evaluation.records import read_rows, to_float
 from baselines.evaluation.stats import (
     DEFAULT_RESAMPLES,
     bootstrap_memory_bytes,
     stratified_bootstrap_ci,
 )
 
-__all__ = ["add_report_arguments", "run_report_command", "write_reports"]
+__all__ = ["write_reports"]
 
 _COLORS = {"agent": "tab:orange", "reference": "tab:blue", "baseline": "tab:gray"}
 # Reference policies share a colour; their lines differ by dash pattern.
@@ -93,13 +90,7 @@ def _column(group: PolicyGroup, column: str) -> np.ndarray:
     return np.array([to_float(r.get(column)) for r in group.rows], dtype=float)
 
 
-def _save_png(path: Path, draw) -> bool:
-    """``draw(path) -> bool`` saves a figure atomically (``report.save_figure``) if it has
-    something to draw; returns whether it did."""
-    return bool(draw(path))
-
-
-def _bars(path: Path, title: str, label: str, bars: list) -> bool:
+def _bars(path: Path, title: str, label: str, bars: list) -> None:
     fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     points = [b[2].point for b in bars]
@@ -112,7 +103,6 @@ def _bars(path: Path, title: str, label: str, bars: list) -> bool:
     ax.set_title(f"{title}: {label}, IQM with 95 % bootstrap CI", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
-    return True
 
 
 def _common_curve(curves: list[TrainingRun]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -128,7 +118,7 @@ def _common_curve(curves: list[TrainingRun]) -> tuple[np.ndarray, np.ndarray, np
 
 
 def _learning_plot(path: Path, title: str, agents: dict, lines: list,
-                   threshold: float | None) -> bool:
+                   threshold: float | None) -> None:
     fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     for i, (name, curves) in enumerate(agents.items()):
@@ -149,7 +139,6 @@ def _learning_plot(path: Path, title: str, agents: dict, lines: list,
     ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path)
-    return True
 
 
 def _fmt(value: float | None, digits: int = 4) -> str:
@@ -253,13 +242,13 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
             if math.isfinite(main[g.name])]
     if bars:
         name = f"{slug}_{metric.column}.png"
-        _save_png(out_dir / name, lambda p: _bars(p, slug, metric.column, bars))
+        _bars(out_dir / name, slug, metric.column, bars)
         lines += [f"![{metric.column} per policy]({name})", ""]
     lines += _learning_section(slug, groups, trainings, out_dir)
-    spec = TRAJECTORY_SPECS.get(env, {"y": "reward"})
+    spec = trajectory_spec(env)
     curves = [(g.name, read_rows(g.runs[0].path / "trajectory.csv")) for g in groups]
     name = f"{slug}_trajectory.png"
-    if _save_png(out_dir / name, lambda p: trajectory_plot(p, slug, spec, curves)):
+    if trajectory_plot(out_dir / name, slug, spec, curves):
         lines += ["## First episode", "", f"![first episode per policy]({name})", ""]
     else:
         lines += [f"No trajectory plot: no `trajectory.csv` with `{spec['y']}` recorded.", ""]
@@ -303,7 +292,7 @@ def _learning_section(slug: str, groups: list[PolicyGroup], trainings: list[Trai
     kinds = {g.name: g.kind for g in groups}
     name = f"{slug}_learning_curves.png"
     ref_lines = [(n, kinds[n], v) for n, v in returns.items() if math.isfinite(v)]
-    _save_png(out_dir / name, lambda p: _learning_plot(p, slug, agents, ref_lines, threshold))
+    _learning_plot(out_dir / name, slug, agents, ref_lines, threshold)
     return [*lines, f"![learning curves]({name})", ""]
 
 
@@ -349,34 +338,3 @@ def write_reports(run_dirs, out_dir, training_dirs=(), n_resamples: int = DEFAUL
         atomic_write(path, "\n".join(lines).rstrip() + "\n")
         paths.append(path)
     return paths
-
-
-def add_report_arguments(parser) -> None:
-    """Flags of ``sc-baselines report``."""
-    parser.add_argument("--runs", nargs="+", required=True, metavar="DIR",
-                        help="evaluate output directories (or directories holding them)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="report directory")
-    parser.add_argument("--training-runs", nargs="+", default=[], metavar="DIR",
-                        help="training directories with evaluations.npz (learning curves)")
-    parser.add_argument("--resamples", type=int_at_least(1), default=DEFAULT_RESAMPLES,
-                        metavar="B", help=f"bootstrap resamples (default {DEFAULT_RESAMPLES})")
-    parser.add_argument("--bootstrap-seed", type=int_at_least(0), default=0, metavar="S",
-                        help="seed of the bootstrap resampling, >= 0 (default 0)")
-
-
-def run_report_command(args) -> int:
-    """Write the reports from parsed flags and list them; user errors raise ``UsageError``
-    before anything is written."""
-    words = ["sc-baselines", "report", "--runs", *args.runs]
-    if args.training_runs:
-        words += ["--training-runs", *args.training_runs]
-    words += ["--out", args.out]
-    if args.resamples != DEFAULT_RESAMPLES:
-        words += ["--resamples", str(args.resamples)]
-    if args.bootstrap_seed:
-        words += ["--bootstrap-seed", str(args.bootstrap_seed)]
-    paths = write_reports(args.runs, args.out, args.training_runs, args.resamples,
-                          args.bootstrap_seed, shlex.join(map(str, words)))
-    for path in paths:
-        print(path)
-    return 0

@@ -23,10 +23,14 @@ def _run(argv, capsys):
 @pytest.fixture
 def fake_handler(monkeypatch):
     """``evaluate`` runs ``box["raise_it"]()`` instead of its job."""
+    import dataclasses
+
     import baselines.cli.evaluate as module
 
     box = {}
-    monkeypatch.setattr(module, "run_evaluate_command", lambda args: box["raise_it"]())
+    (command,) = module.COMMANDS
+    monkeypatch.setattr(module, "COMMANDS", (dataclasses.replace(
+        command, run=lambda args: box["raise_it"]()),))
     monkeypatch.delenv(cli.DEBUG_ENV, raising=False)
     return box
 
@@ -105,11 +109,11 @@ def test_help_exits_0(capsys):
     (["--out", "-dir"], ["--out", "-dir"]),  # not a number: left to argparse
 ])
 def test_a_negative_value_after_a_flag_is_its_value(argv, joined):
-    assert cli._attach_negative_values(argv) == joined
+    assert cli.attach_negative_values(argv) == joined
 
 
 def test_negative_axis_reaches_the_parser():
-    parser = cli._Parser(prog="p")
+    parser = cli.Parser(prog="p")
     parser.add_argument("--axis")
     parser.add_argument("--angle", type=float)
     args = parser.parse_args(["--axis", "-1,0,0", "--angle", "-30"])

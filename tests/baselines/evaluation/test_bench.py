@@ -12,12 +12,12 @@ from dataclasses import replace
 
 import pytest
 
-from baselines import policies
+import sc_envs
 from baselines.cli.main import main
 from baselines.common.errors import UsageError
 from baselines.evaluation.bench import load_suite, plan_runs
 from baselines.evaluation.bench_training import TrainingRun, training_state
-from baselines.policies import ENV_IDS
+from baselines.policies import registry
 
 TINY_SUITE = """
 name: tiny
@@ -44,8 +44,8 @@ def _scp_lqr_unavailable_on_slew(monkeypatch):
     """Make ``scp-lqr`` on Slew-v0 need a module that is not installed, as a planner still
     being written does, so that the tiny suite has an unavailable policy."""
     key = ("scp-lqr", "sc_envs/Slew-v0")
-    monkeypatch.setitem(policies._FACTORIES, key,
-                        replace(policies._FACTORIES[key], requires=("no_such_planner_module",)))
+    monkeypatch.setitem(registry._FACTORIES, key,
+                        replace(registry._FACTORIES[key], requires=("no_such_planner_module",)))
 
 
 def bench(tmp_path, *flags):
@@ -111,8 +111,8 @@ ENTRY = "entries:\n  - {env: sc_envs/Slew-v0, %s}\n"
     ("colour: red\nentries:\n  - {env: Slew-v0, policies: [zero]}\n", "unknown keys ['colour']"),
     ("seed: -1\nentries:\n  - {env: Slew-v0, policies: [zero]}\n", "'seed' must be"),
     (ENTRY % "policies: [zero], colour: red", "entry 0 (sc_envs/Slew-v0) has unknown keys"),
-    ("entries:\n  - {env: Nope-v0, policies: [zero]}\n", "entry 0: unknown env 'Nope-v0'"),
-    ("entries:\n  - {env: [1], policies: [zero]}\n", "unknown env [1]"),
+    ("entries:\n  - {env: Nope-v0, policies: [zero]}\n", "entry 0: unknown env id 'Nope-v0'"),
+    ("entries:\n  - {env: [1], policies: [zero]}\n", "unknown env id [1]"),
     ("entries:\n  - {env: Slew-v0, policies: [zero]}\n  - {env: Slew-v0, policies: [zero]}\n",
      "label"),
     (ENTRY % "policies: [nope]", "unknown policy 'nope'; valid for sc_envs/Slew-v0:"),
@@ -219,7 +219,7 @@ def test_failing_evaluations_exit_1_naming_the_runs(tmp_path, capsys, monkeypatc
 def test_default_suite_covers_every_env_and_quick_is_smaller():
     suite = load_suite()
     full, quick = plan_runs(suite), plan_runs(suite, quick=True)
-    assert {e.env for e in full} == set(ENV_IDS)
+    assert {e.env for e in full} == set(sc_envs.env_ids())
     assert len({e.label for e in full}) == len(full)
     n_full = sum(r.episodes for e in full for r in e.runs if r.status != "unavailable")
     n_quick = sum(r.episodes for e in quick for r in e.runs if r.status != "unavailable")

@@ -68,7 +68,7 @@ def test_outputs_are_complete_and_consistent(tmp_path):
 
 
 @pytest.mark.parametrize("kwargs, fragment", [
-    ({"env_id": "Nope-v0"}, "unknown env 'Nope-v0'; known: sc_envs/Slew-v0"),
+    ({"env_id": "Nope-v0"}, "unknown env id 'Nope-v0'; known: sc_envs/Slew-v0"),
     ({"policy_name": "nope"}, "unknown policy 'nope'; valid for sc_envs/Slew-v0: eigenaxis-pd"),
     ({"policy_name": "tangential-thrust"}, "does not apply"),
     ({"policy_name": "sb3:"}, "needs a model path"),

@@ -21,6 +21,7 @@ import yaml
 from scipy.stats import trim_mean
 
 from baselines.cli.main import main as cli_main
+from baselines.cli.report import add_report_arguments, run_report_command
 from baselines.common.errors import UsageError
 from baselines.evaluation.comparison import (
     group_policies,
@@ -30,7 +31,7 @@ from baselines.evaluation.comparison import (
     threshold_90,
 )
 from baselines.evaluation.evaluate import evaluate
-from baselines.evaluation.report import add_report_arguments, run_report_command, write_reports
+from baselines.evaluation.report import write_reports
 
 ENV = "sc_envs/Slew-v0"
 STEPS = np.array([1000.0, 2000.0, 3000.0, 4000.0, 5000.0])

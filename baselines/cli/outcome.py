@@ -1,11 +1,13 @@
-"""The exit-code contract of ``solve orbit-raise``, ``solve leo-phasing`` and ``solve sail``.
+"""How a command that computes one record ends: ``solve orbit-raise``, ``solve leo-phasing``
+and ``solve sail``.
 
 Every handler (``run_solve_*``) does, in this order:
 
 1. validate the flags (``UsageError``: exit 2, one stderr line, from the dispatcher) and
    check the output paths (``check_outputs``) and the memory estimate, before any work;
-2. run the computation through ``compute``: any exception it raises (solver, integrator,
-   a ``ValueError`` from inside cvxpy) is a failed computation, not a usage error;
+2. run the computation and build its record through ``solve_and_record`` (``compute``): any
+   exception it raises (solver, integrator, a ``ValueError`` from inside cvxpy) is a failed
+   computation, not a usage error;
 3. ``finish``: write ``--out`` atomically and print the record (strict JSON with ``--json``,
    text otherwise); exit 0 if converged, else 1 with one stderr line naming the status and
    the reason. The record always carries ``status`` and ``message``.
@@ -19,15 +21,21 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
-from baselines.common.errors import EXIT_FAILED, EXIT_OK
-from baselines.common.jsonio import dumps, write_json
+from baselines.common.errors import EXIT_FAILED, EXIT_OK, one_line
+from baselines.common.jsonio import dumps, finite_or_none, write_json
 from baselines.common.preflight import check_output_dir, check_output_file
 
-__all__ = ["ComputationError", "check_outputs", "compute", "failure_record", "finish",
-           "one_line", "write_figures"]
+__all__ = ["MAX_LINE", "ComputationError", "check_outputs", "compute", "failure_record",
+           "finish", "number_text", "solve_and_record", "write_figures"]
 
 #: Longest stderr line [characters] (a message joining N satellites' reasons can be long).
-_MAX_LINE = 600
+MAX_LINE = 600
+
+
+def number_text(value: Any, spec: str, unit: str = "") -> str:
+    """``value`` formatted with ``spec`` and ``unit``, "n/a" when None or not finite."""
+    value = finite_or_none(value)
+    return "n/a" if value is None else f"{value:{spec}}{unit}"
 
 
 class ComputationError(Exception):
@@ -36,12 +44,6 @@ class ComputationError(Exception):
     def __init__(self, record: dict) -> None:
         super().__init__(record["message"])
         self.record = record
-
-
-def one_line(text: Any) -> str:
-    """``text`` on one line (whitespace collapsed), at most ``_MAX_LINE`` characters."""
-    line = " ".join(str(text).split())
-    return line if len(line) <= _MAX_LINE else line[:_MAX_LINE - 3] + "..."
 
 
 def check_outputs(args: argparse.Namespace) -> None:
@@ -55,7 +57,7 @@ def check_outputs(args: argparse.Namespace) -> None:
 def failure_record(problem: str, status: str, message: str, **fields: Any) -> dict:
     """The record of a computation that produced no result."""
     return {"problem": problem, "converged": False, "status": status,
-            "message": one_line(message), **fields}
+            "message": one_line(message, MAX_LINE), **fields}
 
 
 def compute(problem: str, fn: Callable[[], Any], captured: list | None = None,
@@ -71,13 +73,29 @@ def compute(problem: str, fn: Callable[[], Any], captured: list | None = None,
                 return fn()
             finally:
                 for w in caught:
-                    line = one_line(f"{w.category.__name__}: {w.message}")
+                    line = one_line(f"{w.category.__name__}: {w.message}", MAX_LINE)
                     if line not in captured:
                         captured.append(line)
     except Exception as exc:  # every failure inside the computation is exit 1, not 2
         raise ComputationError(failure_record(
             problem, "error", f"{type(exc).__name__}: {exc}", **fields,
             **({"warnings": captured} if captured else {}))) from exc
+
+
+def solve_and_record(problem: str, solve: Callable[[], Any], make_record: Callable[[Any], dict],
+                     fields: dict, *, merge_fields: bool = True) -> tuple[Any, dict]:
+    """``(result, record)``: ``result = solve()`` and ``record = make_record(result)``, both
+    through ``compute`` (one list of captured warnings, kept as ``record["warnings"]``);
+    ``fields`` (the request: flags as the problem read them) go into a failure record and,
+    with ``merge_fields``, over the record.
+
+    Raises:
+        ComputationError: ``solve`` or ``make_record`` raised; its record is for ``finish``.
+    """
+    captured: list[str] = []
+    result = compute(problem, solve, captured, **fields)
+    record = compute(problem, lambda: make_record(result), captured, **fields)
+    return result, {**record, **(fields if merge_fields else {}), "warnings": captured}
 
 
 def write_figures(make: Callable[[], list], record: dict, key: str = "plots") -> str | None:
@@ -106,7 +124,7 @@ def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
         try:
             write_json(args.out, record)
         except OSError as exc:  # checked before the work; the disk can still fail
-            record = {**record, "out_error": one_line(exc)}
+            record = {**record, "out_error": one_line(exc, MAX_LINE)}
             reasons.append(f"--out: cannot write {str(args.out)!r}: {exc}")
     if getattr(args, "json", False):
         print(dumps(record))
@@ -114,5 +132,5 @@ def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
         print("\n".join(lines))
     if not reasons:
         return EXIT_OK
-    print(one_line(f"{prog}: {'; '.join(reasons)}"), file=sys.stderr)
+    print(one_line(f"{prog}: {'; '.join(reasons)}", MAX_LINE), file=sys.stderr)
     return EXIT_FAILED
