@@ -1,1 +1,3 @@
-"""The ``sc-baselines`` command: ``main`` dispatches to one module per command group."""
+"""The ``sc-baselines`` command: ``main`` is the dispatcher (the exit-code contract), each
+other module one command group declaring its ``COMMANDS`` (``command.Command``); ``outcome``
+is how a command that computes one record ends."""

@@ -21,13 +21,35 @@ Exit codes (the ``sc-baselines`` contract of ``baselines.common.errors``):
 from __future__ import annotations
 
 import argparse
+import json
 
 from baselines.cli.command import Command
 from baselines.common.argtypes import int_at_least
-from baselines.common.errors import ComputationFailed
-from baselines.evaluation.evaluate import evaluate, parse_json_object
+from baselines.common.errors import ComputationFailed, UsageError
+from baselines.common.jsonio import loads
+from baselines.evaluation.evaluate import evaluate
 
-__all__ = ["COMMANDS", "add_evaluate_arguments", "run_evaluate_command", "summary_line"]
+__all__ = ["COMMANDS", "add_evaluate_arguments", "parse_json_object", "run_evaluate_command",
+           "summary_line"]
+
+
+def parse_json_object(text: str | None, flag: str) -> dict:
+    """A JSON object from a flag value ('' or None: {}), strict (no NaN or Infinity).
+
+    Raises:
+        UsageError: invalid JSON or not an object, naming the flag (one line).
+    """
+    if not text:
+        return {}
+    try:
+        value = loads(text)
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"{flag}: invalid JSON ({exc.msg} at column {exc.colno})") from None
+    except ValueError as exc:
+        raise UsageError(f"{flag}: invalid JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise UsageError(f"{flag}: expected a JSON object, got {type(value).__name__}")
+    return value
 
 
 def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:

@@ -25,14 +25,7 @@ import re
 import sys
 
 from baselines.cli.command import Command, add_json_flag
-from baselines.cli.outcome import (
-    ComputationError,
-    check_outputs,
-    finish,
-    number_text,
-    solve_and_record,
-    write_figures,
-)
+from baselines.cli.outcome import check_outputs, number_text, solve_and_finish
 from baselines.common.argtypes import finite_float, finite_numbers
 from baselines.common.errors import EXIT_USAGE, UsageError, one_line
 from sc_envs.constants import R_EARTH_M
@@ -134,6 +127,13 @@ def _orbit_raise_nodes(transfer, nodes: int | None) -> int:
                      24, MIN_NODES)
 
 
+def _solve_effort(result) -> dict:
+    """The tail of an orbit record: the plan's defect, the PTR iterations and the times."""
+    return {"max_defect_m": result.max_defect_m, "iterations": result.scp.iterations,
+            "iterations_total": result.total_iterations, "time_updates": result.time_updates,
+            "solve_time_s": result.solve_time_s, "wall_time_s": result.wall_time_s}
+
+
 def orbit_raise_record(result) -> dict:
     """The JSON record of an ``OrbitRaiseResult``."""
     scp, check = result.scp, result.check
@@ -158,12 +158,7 @@ def orbit_raise_record(result) -> dict:
         "min_altitude_km": check.altitude_min_m / 1e3 if check else None,
         "max_altitude_km": check.altitude_max_m / 1e3 if check else None,
         "thrust_excess": check.thrust_excess if check else None,
-        "max_defect_m": result.max_defect_m,
-        "iterations": scp.iterations,
-        "iterations_total": result.total_iterations,
-        "time_updates": result.time_updates,
-        "solve_time_s": result.solve_time_s,
-        "wall_time_s": result.wall_time_s,
+        **_solve_effort(result),
     }
 
 
@@ -181,19 +176,25 @@ def run_solve_orbit_raise(args: argparse.Namespace) -> int:
               "band_km": list(transfer.band_km), "perturbed": transfer.perturbed}
     from baselines.ocp.orbit.orbit_raise import solve_orbit_transfer
 
-    try:
-        result, record = solve_and_record("orbit-raise", lambda: solve_orbit_transfer(
-            transfer, nodes=args.nodes, settings=settings), orbit_raise_record, fields)
-    except ComputationError as exc:
-        return finish(args, f"{_PROG} orbit-raise", exc.record, [])
-    error = None
-    if args.plots and result.check is not None:
-        from baselines.plots.orbits import orbit_raise_figures
+    return solve_and_finish(
+        args, f"{_PROG} orbit-raise", "orbit-raise",
+        lambda: solve_orbit_transfer(transfer, nodes=args.nodes, settings=settings),
+        orbit_raise_record, fields, lambda result, record: _orbit_raise_text(
+            transfer, result, record),
+        figures=lambda result, directory: _orbit_raise_figures(result, directory,
+                                                               args.perturbed),
+        can_draw=lambda result: result.check is not None)
 
-        label = "perturbed" if args.perturbed else "unperturbed"
-        error = write_figures(lambda: orbit_raise_figures({label: result}, args.plots), record)
-    case = "J2 + drag" if args.perturbed else "two-body"
-    return finish(args, f"{_PROG} orbit-raise", record, [
+
+def _orbit_raise_figures(result, directory, perturbed: bool) -> list:
+    from baselines.plots.orbits import orbit_raise_figures
+
+    return orbit_raise_figures({"perturbed" if perturbed else "unperturbed": result}, directory)
+
+
+def _orbit_raise_text(transfer, result, record: dict) -> list[str]:
+    case = "J2 + drag" if transfer.perturbed else "two-body"
+    return [
         f"Minimum-time orbit {transfer.direction} {transfer.h0_km:g} -> {transfer.h1_km:g} km "
         f"at {transfer.inc_deg:g} deg ({case}, band {transfer.band_km[0]:g}-"
         f"{transfer.band_km[1]:g} km, K={result.problem.nodes})",
@@ -207,7 +208,7 @@ def run_solve_orbit_raise(args: argparse.Namespace) -> int:
         f"  altitude      {number_text(record['min_altitude_km'], '.2f')} .. "
         f"{number_text(record['max_altitude_km'], '.2f', ' km')}",
         f"  time          solve {result.solve_time_s:.1f} s, {result.total_iterations} iterations",
-    ], error)
+    ]
 
 
 # ----------------------------------------------------------------------------- phasing
@@ -244,12 +245,7 @@ def leo_phasing_record(result) -> dict:
         "e_max_coast": result.e_max_coast,
         "propellant_kg": list(result.propellant_kg),
         "thrust_excess": result.check.thrust_excess if result.check else None,
-        "max_defect_m": result.max_defect_m,
-        "iterations": scp.iterations,
-        "iterations_total": result.total_iterations,
-        "time_updates": result.time_updates,
-        "solve_time_s": result.solve_time_s,
-        "wall_time_s": result.wall_time_s,
+        **_solve_effort(result),
     }
 
 
@@ -287,19 +283,24 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
     _check_phasing_memory(args.n, nodes, args.method)
     fields = {"n": args.n, "method": args.method, "altitude_km": args.altitude_km,
               "band_km": list(band)}
-    try:
-        result, record = solve_and_record("leo-phasing", lambda: solve_leo_phasing(
-            args.n, altitude_km=args.altitude_km, nodes=args.nodes, settings=settings,
-            band_km=band, method=args.method), leo_phasing_record, fields)
-    except ComputationError as exc:
-        return finish(args, f"{_PROG} leo-phasing", exc.record, [])
-    error = None
-    if args.plots and result.check is not None:
-        from baselines.plots.orbits import leo_phasing_figures
+    return solve_and_finish(
+        args, f"{_PROG} leo-phasing", "leo-phasing",
+        lambda: solve_leo_phasing(args.n, altitude_km=args.altitude_km, nodes=args.nodes,
+                                  settings=settings, band_km=band, method=args.method),
+        leo_phasing_record, fields, lambda result, record: _leo_phasing_text(
+            args, result, record),
+        figures=_leo_phasing_figures, can_draw=lambda result: result.check is not None)
 
-        error = write_figures(lambda: leo_phasing_figures(result, args.plots), record)
+
+def _leo_phasing_figures(result, directory) -> list:
+    from baselines.plots.orbits import leo_phasing_figures
+
+    return leo_phasing_figures(result, directory)
+
+
+def _leo_phasing_text(args: argparse.Namespace, result, record: dict) -> list[str]:
     props = ", ".join(number_text(p, ".3f") for p in result.propellant_kg)
-    return finish(args, f"{_PROG} leo-phasing", record, [
+    return [
         f"Minimum-time phasing of {args.n} satellites at {args.altitude_km:g} km "
         f"(K={result.problem.nodes})",
         f"  status        {result.scp.status}: {result.scp.message}",
@@ -308,7 +309,7 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
         f"over 10 coasting orbits; max e {number_text(result.e_max_coast, '.2e')}",
         f"  propellant    [{props}] kg",
         f"  time          solve {result.solve_time_s:.1f} s, {result.total_iterations} iterations",
-    ], error)
+    ]
 
 
 COMMANDS = (

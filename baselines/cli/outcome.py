@@ -5,12 +5,14 @@ Every handler (``run_solve_*``) does, in this order:
 
 1. validate the flags (``UsageError``: exit 2, one stderr line, from the dispatcher) and
    check the output paths (``check_outputs``) and the memory estimate, before any work;
-2. run the computation and build its record through ``solve_and_record`` (``compute``): any
-   exception it raises (solver, integrator, a ``ValueError`` from inside cvxpy) is a failed
-   computation, not a usage error;
+2. run the computation and build its record (``solve_and_record``, through ``compute``):
+   any exception it raises (solver, integrator, a ``ValueError`` from inside cvxpy) is a
+   failed computation, not a usage error; then write the ``--plots`` figures;
 3. ``finish``: write ``--out`` atomically and print the record (strict JSON with ``--json``,
    text otherwise); exit 0 if converged, else 1 with one stderr line naming the status and
    the reason. The record always carries ``status`` and ``message``.
+
+``solve_and_finish`` does steps 2 and 3.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from baselines.common.jsonio import dumps, finite_or_none, write_json
 from baselines.common.preflight import check_output_dir, check_output_file
 
 __all__ = ["MAX_LINE", "ComputationError", "check_outputs", "compute", "failure_record",
-           "finish", "number_text", "solve_and_record", "write_figures"]
+           "finish", "number_text", "solve_and_finish", "solve_and_record", "write_figures"]
 
 #: Longest stderr line [characters] (a message joining N satellites' reasons can be long).
 MAX_LINE = 600
@@ -134,3 +136,27 @@ def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
         return EXIT_OK
     print(one_line(f"{prog}: {'; '.join(reasons)}", MAX_LINE), file=sys.stderr)
     return EXIT_FAILED
+
+
+def solve_and_finish(args: argparse.Namespace, prog: str, problem: str,
+                     solve: Callable[[], Any], make_record: Callable[[Any], dict],
+                     fields: dict, describe: Callable[[Any, dict], list[str]], *,
+                     figures: Callable[[Any, Any], list] | None = None,
+                     can_draw: Callable[[Any], bool] = lambda result: True,
+                     figures_key: str = "plots", merge_fields: bool = True) -> int:
+    """Steps 2 and 3 of the module docstring; returns the exit code.
+
+    ``solve_and_record(problem, solve, make_record, fields)``; a failure goes to ``finish``
+    with its record. Then, with ``--plots DIR`` and ``can_draw(result)``, ``figures(result,
+    DIR)`` (the paths written, into ``record[figures_key]``; see ``write_figures``), and
+    ``finish`` with ``describe(result, record)`` as the text output.
+    """
+    try:
+        result, record = solve_and_record(problem, solve, make_record, fields,
+                                          merge_fields=merge_fields)
+    except ComputationError as exc:
+        return finish(args, prog, exc.record, [])
+    error = None
+    if figures is not None and getattr(args, "plots", None) and can_draw(result):
+        error = write_figures(lambda: figures(result, args.plots), record, figures_key)
+    return finish(args, prog, record, describe(result, record), error)

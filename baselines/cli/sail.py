@@ -17,14 +17,7 @@ import argparse
 from pathlib import Path
 
 from baselines.cli.command import Command, add_json_flag, add_solver_flag
-from baselines.cli.outcome import (
-    ComputationError,
-    check_outputs,
-    finish,
-    number_text,
-    solve_and_record,
-    write_figures,
-)
+from baselines.cli.outcome import check_outputs, number_text, solve_and_finish
 from baselines.common.argtypes import finite_float
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import finite_or_none
@@ -165,24 +158,27 @@ def run_solve_sail(args: argparse.Namespace) -> int:
     fields = {"char_accel_m_s2": args.char_accel_mm_s2 * 1e-3, "nodes": args.nodes,
               "solver": args.solver, "target_radius_au": args.target_radius_au,
               "target_inclination_deg": args.target_inclination_deg}
-    prog = "sc-baselines solve sail"
-    try:
-        result, record = solve_and_record("sail", lambda: solve_sail_rendezvous(
+    return solve_and_finish(
+        args, "sc-baselines solve sail", "sail", lambda: solve_sail_rendezvous(
             char_accel_m_s2=args.char_accel_mm_s2 * 1e-3,
             target_radius_au=args.target_radius_au,
             target_inclination_deg=args.target_inclination_deg,
             target_phase_deg=args.target_phase_deg, optimise_phase=args.optimise_phase,
             nodes=args.nodes, settings=settings),
-            lambda solved: sail_record(solved, args.nodes, args.solver), fields,
-            merge_fields=False)
-    except ComputationError as exc:
-        return finish(args, prog, exc.record, [])
-    error = None
-    if args.plots is not None and result.scp.x is not None:
-        from baselines.plots.sail import write_sail_figures
+        lambda result: sail_record(result, args.nodes, args.solver), fields,
+        lambda result, record: _text(args, result, record), figures=_figures,
+        can_draw=lambda result: result.scp.x is not None, figures_key="figures",
+        merge_fields=False)
 
-        error = write_figures(lambda: write_sail_figures(result, args.plots), record, "figures")
-    return finish(args, prog, record, [
+
+def _figures(result, directory) -> list:
+    from baselines.plots.sail import write_sail_figures
+
+    return write_sail_figures(result, directory)
+
+
+def _text(args: argparse.Namespace, result, record: dict) -> list[str]:
+    return [
         f"Minimum-time sail rendezvous, a_c = {args.char_accel_mm_s2:g} mm/s^2, "
         f"K = {args.nodes} ({args.solver})",
         f"  status          {record['status']}: {record['message']}",
@@ -200,7 +196,7 @@ def run_solve_sail(args: argparse.Namespace) -> int:
         f"  time            solve {record['solve_time_s']:.2f} s, compile "
         f"{record['compile_time_s']:.2f} s, defect check "
         f"{record['defect_check_time_s']:.2f} s",
-    ], error)
+    ]
 
 
 COMMANDS = (

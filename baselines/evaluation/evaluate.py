@@ -37,7 +37,6 @@ The command line (exit codes, ``--strict``) is in ``baselines.cli.evaluate``.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import numbers
 import os
@@ -55,7 +54,7 @@ import numpy as np
 
 import sc_envs
 from baselines.common.errors import UsageError, one_line
-from baselines.common.jsonio import atomic_write, loads, write_json
+from baselines.common.jsonio import atomic_write, write_json
 from baselines.common.preflight import check_memory, check_output_dir
 from baselines.common.provenance import git_revision, versions
 from baselines.evaluation.records import (
@@ -90,7 +89,6 @@ __all__ = [
     "evaluate",
     "is_multi_agent",
     "make_env",
-    "parse_json_object",
     "run_episode",
 ]
 
@@ -104,25 +102,6 @@ EPISODE_BYTES = 8e3
 #: Memory of one worker process (spawned: it imports numpy, cvxpy, the envs; ~110 MB
 #: measured, ~290 MB with torch for an sb3 policy), with margin for a planner's solve [bytes].
 WORKER_BYTES = 4e8
-
-
-def parse_json_object(text: str | None, flag: str) -> dict:
-    """A JSON object from a flag value ('' or None: {}), strict (no NaN or Infinity).
-
-    Raises:
-        UsageError: invalid JSON or not an object, naming the flag (one line).
-    """
-    if not text:
-        return {}
-    try:
-        value = loads(text)
-    except json.JSONDecodeError as exc:
-        raise UsageError(f"{flag}: invalid JSON ({exc.msg} at column {exc.colno})") from None
-    except ValueError as exc:
-        raise UsageError(f"{flag}: invalid JSON ({exc})") from None
-    if not isinstance(value, dict):
-        raise UsageError(f"{flag}: expected a JSON object, got {type(value).__name__}")
-    return value
 
 
 def is_multi_agent(env_id: str) -> bool:

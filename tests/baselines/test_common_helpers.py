@@ -1,5 +1,5 @@
-"""The shared CLI helpers of ``baselines.common``: strict JSON, atomic files, preflight checks
-(paths, memory) and argparse number types."""
+"""The shared helpers of ``baselines.common``: strict JSON, atomic files, preflight checks
+(paths, memory), argparse number types and the provenance of a result."""
 
 from __future__ import annotations
 
@@ -14,7 +14,16 @@ import pytest
 
 from baselines.common import argtypes, preflight
 from baselines.common.errors import ComputationFailed, UsageError, one_line
-from baselines.common.jsonio import atomic_path, atomic_write, dumps, json_safe, write_json
+from baselines.common.jsonio import (
+    atomic_path,
+    atomic_write,
+    dumps,
+    json_safe,
+    loads,
+    python_number,
+    write_json,
+)
+from baselines.common.provenance import git_revision, versions
 
 
 def _strict(text):
@@ -28,6 +37,8 @@ def test_error_kinds():
     assert issubclass(UsageError, ValueError)  # library callers may catch ValueError
     assert not issubclass(ComputationFailed, ValueError)
     assert one_line("a\n  b\tc ") == "a b c"
+    assert one_line("abc  defgh", limit=7) == "abc ..."
+    assert one_line("abc def", limit=7) == "abc def"
 
 
 # ----------------------------------------------------------------------------- jsonio
@@ -40,6 +51,33 @@ def test_non_finite_numbers_become_null_everywhere():
                        "d": [[1.5, None], [None, 2.0]], "e": {"f": None}, "g": 3, "h": True,
                        "4": "key made a string"}
     assert json_safe(True) is True and json_safe(np.int32(2)) == 2
+
+
+@pytest.mark.parametrize("value, number", [
+    (np.bool_(False), False), (True, True), (np.int16(-3), -3), (np.float32(0.5), 0.5),
+    ("1", None), (None, None), (np.array([1.0]), None)])
+def test_python_number_is_the_python_scalar_or_none(value, number):
+    got = python_number(value)
+    assert got == number and type(got) is type(number)
+    assert math.isnan(python_number(np.float64("nan")))  # kept: CSV cells may be NaN
+
+
+def test_strict_loads_refuses_non_finite_tokens():
+    assert loads('{"a": [1, 2.5, null]}') == {"a": [1, 2.5, None]}
+    for token in ("NaN", "Infinity", "-Infinity"):
+        with pytest.raises(ValueError, match=f"{token} is not a JSON number"):
+            loads(f'{{"a": {token}}}')
+    with pytest.raises(json.JSONDecodeError):
+        loads("{")
+
+
+def test_versions_record_a_missing_distribution_as_none():
+    found = versions(("numpy", "no-such-distribution-of-sc-envs"))
+    assert found == {"python": found["python"], "numpy": np.__version__,
+                     "no-such-distribution-of-sc-envs": None}
+    assert set(versions()) >= {"python", "sc-envs", "numpy", "gymnasium", "pettingzoo"}
+    revision = git_revision()
+    assert revision is None or len(revision) == 40
 
 
 def test_atomic_write_replaces_or_leaves_the_old_file(tmp_path):
@@ -117,6 +155,7 @@ def test_cgroup_limit_lowers_the_available_memory(tmp_path, monkeypatch, limit, 
     (argtypes.int_at_least(3), "3", 3),
     (argtypes.int_in(-2, 2), "-2", -2),
     (argtypes.vector3, "-1,0,0.5", (-1.0, 0.0, 0.5)),
+    (argtypes.finite_numbers("LOW,HIGH", "altitudes", " [km]"), "200,700", (200.0, 700.0)),
 ])
 def test_number_types_accept(parse, text, value):
     assert parse(text) == value
@@ -135,7 +174,12 @@ def test_number_types_accept(parse, text, value):
     (argtypes.int_in(0, 5), "6", "in [0, 5], got 6"),
     (argtypes.vector3, "1,1", "three"),
     (argtypes.vector3, "1,nan,0", "finite"),
-    (argtypes.vector3, "a,b,c", "X,Y,Z"),
+    (argtypes.vector3, "a,b,c", "expected X,Y,Z numbers, got 'a,b,c'"),
+    (argtypes.vector3, "1,2,3,4", "expected three finite numbers X,Y,Z, got '1,2,3,4'"),
+    (argtypes.finite_numbers("LOW,HIGH", "altitudes", " [km]"), "1,x",
+     "expected LOW,HIGH altitudes [km], got '1,x'"),
+    (argtypes.finite_numbers("LOW,HIGH", "altitudes", " [km]"), "1,inf",
+     "expected two finite altitudes LOW,HIGH [km], got '1,inf'"),
 ])
 def test_number_types_refuse_with_one_line(parse, text, fragment):
     with pytest.raises(argparse.ArgumentTypeError) as err:

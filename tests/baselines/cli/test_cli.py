@@ -153,3 +153,60 @@ def test_simulate_areostationary_json(capsys):
     # Thrust is saturated at the 100 mN per-axis bound when applied, so the delta-v over
     # 2 sols cannot exceed the bound's (both axes at 0.1 N on a 100 kg satellite).
     assert max(record["delta_v_m_s"]) <= 2 * 0.1 / 100.0 * 2 * 88_775.244
+
+
+# ----------------------------------------------------------------------------- registration
+def test_every_command_module_declares_its_commands():
+    import importlib
+
+    from baselines.cli.command import Command
+
+    seen = set()
+    for name in cli.COMMAND_MODULES:
+        commands = importlib.import_module(name).COMMANDS
+        assert commands and all(isinstance(c, Command) for c in commands), name
+        for command in commands:
+            assert command.group is None or command.group in cli.GROUPS
+            assert (command.group, command.name) not in seen
+            seen.add((command.group, command.name))
+
+
+NEW_COMMAND_MODULE = '''
+from baselines.cli.command import Command
+from baselines.common.errors import UsageError
+
+
+def add(parser):
+    parser.add_argument("--name", required=True)
+
+
+def run(args):
+    if args.name == "nobody":
+        raise UsageError("--name: nobody is not a name")
+    print(f"hello {args.name}")
+    return 0
+
+
+COMMANDS = (Command("hello", "say hello (95 % sure)", add, run),
+            Command("hello", "solve the hello problem", add, run, group="solve"))
+'''
+
+
+def test_a_new_command_is_one_module_and_one_line(tmp_path, monkeypatch, capsys):
+    (tmp_path / "hello_cli.py").write_text(NEW_COMMAND_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(cli, "COMMAND_MODULES", (*cli.COMMAND_MODULES, "hello_cli"))
+    assert _run(["hello", "--name", "you"], capsys) == (0, "hello you\n", "")
+    assert _run(["solve", "hello", "--name", "me"], capsys) == (0, "hello me\n", "")
+    assert _run(["hello", "--name", "nobody"], capsys) == (
+        2, "", "sc-baselines: error: hello: --name: nobody is not a name\n")
+    code, out, _ = _run(["--help"], capsys)
+    assert code == 0 and "say hello (95 % sure)" in out
+
+
+def test_orbits_module_runs_standalone():
+    proc = subprocess.run([sys.executable, "-m", "baselines.cli.orbits", "leo-phasing", "--n",
+                           "1"], capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == ("python -m baselines.cli.orbits: error: --n must be an integer >= 2, "
+                           "got 1\n")

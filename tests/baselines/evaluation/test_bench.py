@@ -230,6 +230,34 @@ def test_default_suite_covers_every_env_and_quick_is_smaller():
     assert all(r.env_kwargs.get("episode_sols") == 20.0 for r in phasing.runs)
 
 
+def test_report_settings_default_to_the_registry_and_a_suite_may_override_them():
+    slew, phasing = plan_runs({"entries": [
+        {"env": "Slew-v0", "policies": ["zero"]},
+        {"env": "areostationary_phasing_v0", "main_metric": "final_spacing_err_deg_max",
+         "trajectory": {"y": "reward"}, "policies": ["zero"]}]})
+    registered = sc_envs.ENVS["sc_envs/Slew-v0"]
+    assert slew.main_metric == registered.main_metric.column == "final_time_s"
+    assert slew.trajectory == registered.trajectory.as_dict()
+    assert (phasing.main_metric, phasing.trajectory) == ("final_spacing_err_deg_max",
+                                                         {"y": "reward"})
+
+
+def test_the_shipped_suite_resolves_the_report_settings_of_every_entry():
+    # What bench.json records per entry (the registry's unless the suite overrides it).
+    settings = {e.label: (e.main_metric, e.trajectory) for e in plan_runs(load_suite(),
+                                                                          quick=True)}
+    pointing = ("q_e_avg", {"y": "pointing_error_deg", "x": "time_s", "log_y": True})
+    assert settings == {
+        "Slew-v0": ("final_time_s", {"y": "attitude_error_deg", "x": "final_time_s",
+                                     "x_label": "elapsed time [s]", "log_y": True}),
+        "OrbitRaise-v0": ("final_time_h", {"y": "a_error_km", "x": "time_h"}),
+        "MultiTargetPointing-v0": pointing,
+        "MultiTargetPointing-v0-mismatch": pointing,
+        "areostationary_phasing_v0": ("final_spacing_err_deg_max",
+                                      {"y": "spacing_error_rad_absmax", "log_y": True}),
+    }
+
+
 # ----------------------------------------------------------------------------- training items
 TINY_HYPERPARAMS = """
 sc_envs/Slew-v0:

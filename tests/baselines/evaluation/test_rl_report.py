@@ -20,6 +20,7 @@ import pytest
 import yaml
 from scipy.stats import trim_mean
 
+import sc_envs
 from baselines.cli.main import main as cli_main
 from baselines.cli.report import add_report_arguments, run_report_command
 from baselines.common.errors import UsageError
@@ -27,8 +28,10 @@ from baselines.evaluation.comparison import (
     group_policies,
     load_eval_runs,
     load_training_runs,
+    main_metric,
     steps_to_threshold,
     threshold_90,
+    trajectory_spec,
 )
 from baselines.evaluation.evaluate import evaluate
 from baselines.evaluation.report import write_reports
@@ -148,6 +151,24 @@ def test_steps_to_90_percent(report):
                                                      (0.0, 0.0)])
 def test_threshold_definition(reference, expected):
     assert threshold_90(reference) == pytest.approx(expected)
+
+
+def test_main_metric_and_trajectory_plot_are_the_registry_s():
+    for env_id, entry in sc_envs.ENVS.items():
+        assert main_metric(env_id) is entry.main_metric
+        assert trajectory_spec(env_id) == entry.trajectory.as_dict()
+    slew = main_metric("sc_envs/Slew-v0")
+    assert (slew.column, slew.lower_is_better, slew.successful_only) == ("final_time_s", True,
+                                                                         True)
+    assert slew.best({"a": 3.0, "b": float("nan"), "c": 2.0}) == "c"
+    assert trajectory_spec("sc_envs/Slew-v0") == {"y": "attitude_error_deg",
+                                                  "x": "final_time_s",
+                                                  "x_label": "elapsed time [s]", "log_y": True}
+    # An env the registry does not know (a run of another sc_envs version): the return.
+    other = main_metric("sc_envs/Other-v9")
+    assert (other.column, other.lower_is_better, other.successful_only) == ("return", False,
+                                                                            False)
+    assert trajectory_spec("sc_envs/Other-v9") == {"y": "reward"}
 
 
 def test_steps_to_threshold_first_crossing():

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import sc_envs  # noqa: F401  (registers the env ids)
+import sc_envs
 from baselines.policies import available_policies, make_policy, resolve_env_id
 from baselines.policies.heuristics import (
     EigenaxisPD,
@@ -57,6 +57,35 @@ def test_pointing_and_phasing_policies_follow_their_envs():
                                                                     "zero", "sb3:PATH"}
     with pytest.raises(ValueError, match="no model file"):  # shared policy: a model path
         make_policy("sb3:no-such-model.zip", "areostationary_phasing_v0")
+
+
+def test_env_ids_are_the_registry_s():
+    from baselines.policies import env_available
+
+    for env_id in sc_envs.env_ids():
+        assert resolve_env_id(env_id) == env_id
+        assert resolve_env_id(env_id.split("/")[-1]) == env_id
+        assert env_available(env_id)
+        assert len(available_policies(env_id)) > 1  # a reference policy besides sb3:PATH
+    with pytest.raises(ValueError) as err:
+        resolve_env_id("sc_envs/Slwe-v0")
+    assert str(err.value) == sc_envs.registry.unknown_env_message("sc_envs/Slwe-v0")
+    assert "did you mean sc_envs/Slew-v0" in str(err.value)
+
+
+def test_predict_only_policy_gives_a_model_the_policy_protocol():
+    from baselines.policy import Policy, PredictOnlyPolicy
+
+    class Model:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            return np.asarray(observation) * 2, (state, episode_start, deterministic)
+
+    policy = PredictOnlyPolicy(Model())
+    assert isinstance(policy, Policy) and policy.reset(None, seed=3) is None
+    action, state = policy.predict([1.0], state="s", deterministic=False)
+    assert action.tolist() == [2.0] and state == ("s", None, False)
+    with pytest.raises(TypeError, match="no predict method"):
+        PredictOnlyPolicy(object())
 
 
 @pytest.mark.parametrize("name, env_id, fragment", [
