@@ -5,9 +5,9 @@ Every handler (``run_solve_*``) does, in this order:
 
 1. validate the flags (``UsageError``: exit 2, one stderr line, from the dispatcher) and
    check the output paths (``check_outputs``) and the memory estimate, before any work;
-2. run the computation and build its record (``solve_and_record``, through ``compute``):
-   any exception it raises (solver, integrator, a ``ValueError`` from inside cvxpy) is a
-   failed computation, not a usage error; then write the ``--plots`` figures;
+2. run the computation and build its record (through ``compute``): any exception it
+   raises (solver, integrator, a ``ValueError`` from inside cvxpy) is a failed
+   computation, not a usage error; then write the ``--plots`` figures;
 3. ``finish``: write ``--out`` atomically and print the record (strict JSON with ``--json``,
    text otherwise); exit 0 if converged, else 1 with one stderr line naming the status and
    the reason. The record always carries ``status`` and ``message``.
@@ -28,7 +28,7 @@ from baselines.common.jsonio import dumps, finite_or_none, write_json
 from baselines.common.preflight import check_output_dir, check_output_file
 
 __all__ = ["MAX_LINE", "ComputationError", "check_outputs", "compute", "failure_record",
-           "finish", "number_text", "solve_and_finish", "solve_and_record", "write_figures"]
+           "finish", "number_text", "solve_and_finish", "write_figures"]
 
 #: Longest stderr line [characters] (a message joining N satellites' reasons can be long).
 MAX_LINE = 600
@@ -84,22 +84,6 @@ def compute(problem: str, fn: Callable[[], Any], captured: list | None = None,
             **({"warnings": captured} if captured else {}))) from exc
 
 
-def solve_and_record(problem: str, solve: Callable[[], Any], make_record: Callable[[Any], dict],
-                     fields: dict, *, merge_fields: bool = True) -> tuple[Any, dict]:
-    """``(result, record)``: ``result = solve()`` and ``record = make_record(result)``, both
-    through ``compute`` (one list of captured warnings, kept as ``record["warnings"]``);
-    ``fields`` (the request: flags as the problem read them) go into a failure record and,
-    with ``merge_fields``, over the record.
-
-    Raises:
-        ComputationError: ``solve`` or ``make_record`` raised; its record is for ``finish``.
-    """
-    captured: list[str] = []
-    result = compute(problem, solve, captured, **fields)
-    record = compute(problem, lambda: make_record(result), captured, **fields)
-    return result, {**record, **(fields if merge_fields else {}), "warnings": captured}
-
-
 def write_figures(make: Callable[[], list], record: dict, key: str = "plots") -> str | None:
     """Write the figures (``make()`` returns their paths) into ``record[key]``; on failure
     return the reason and keep it as ``record["plots_error"]`` (the solve stays in the
@@ -146,16 +130,21 @@ def solve_and_finish(args: argparse.Namespace, prog: str, problem: str,
                      figures_key: str = "plots", merge_fields: bool = True) -> int:
     """Steps 2 and 3 of the module docstring; returns the exit code.
 
-    ``solve_and_record(problem, solve, make_record, fields)``; a failure goes to ``finish``
-    with its record. Then, with ``--plots DIR`` and ``can_draw(result)``, ``figures(result,
-    DIR)`` (the paths written, into ``record[figures_key]``; see ``write_figures``), and
-    ``finish`` with ``describe(result, record)`` as the text output.
+    ``result = solve()`` and ``record = make_record(result)``, both through ``compute`` (one
+    list of captured warnings, kept as ``record["warnings"]``); ``fields`` (the request: the
+    flags as the problem read them) go into a failure record, which goes to ``finish``, and,
+    with ``merge_fields``, over the record. Then, with ``--plots DIR`` and
+    ``can_draw(result)``, ``figures(result, DIR)`` (the paths written, into
+    ``record[figures_key]``; see ``write_figures``), and ``finish`` with
+    ``describe(result, record)`` as the text output.
     """
+    captured: list[str] = []
     try:
-        result, record = solve_and_record(problem, solve, make_record, fields,
-                                          merge_fields=merge_fields)
+        result = compute(problem, solve, captured, **fields)
+        record = compute(problem, lambda: make_record(result), captured, **fields)
     except ComputationError as exc:
         return finish(args, prog, exc.record, [])
+    record = {**record, **(fields if merge_fields else {}), "warnings": captured}
     error = None
     if figures is not None and getattr(args, "plots", None) and can_draw(result):
         error = write_figures(lambda: figures(result, args.plots), record, figures_key)

@@ -54,6 +54,7 @@ from sc_envs.registry import ENVS
 
 __all__ = ["BenchEntry", "BenchRun", "check_bench_dir", "load_suite", "plan_runs", "run_bench"]
 
+
 @dataclass
 class BenchRun:
     """One (env, policy) evaluation of the suite and what became of it. A trained agent's
