@@ -1,9 +1,9 @@
-"""Float-level attitude simulation shared by the reaction-wheel environments (``Slew-v0``,
-``MultiTargetPointing-v0``): one zero-order-hold control step of the gyrostat (3.3) with
+"""The scalar form of the gyrostat (3.3): float-level attitude simulation shared by the
+reaction-wheel environments (``Slew-v0``, ``MultiTargetPointing-v0``) and the single-state
+defect propagation of the slew OCP. One zero-order-hold control step of the gyrostat with
 an optional external torque (2.71), wheel momentum saturation and the exact ADCS energy
-(B.38)-(B.39); plus the option validators of those environments (the generic ones live in
-``sc_envs.envs._options``) and the bound on the body rate that the RK4 sub-step must
-resolve.
+(B.38)-(B.39); the bounds on the body rate and the step energy that the environments'
+option checks use. The batched form is ``sc_envs.dynamics.attitude.gyrostat_rhs``.
 
 The functions act on *component sequences*: a state is 11 components, a wheel torque
 command 4 and an external torque 3, each component either a Python float (one environment)
@@ -11,8 +11,9 @@ or a float64 array of shape (n,) (a batched environment). The same arithmetic ru
 in the same order, so a batched rollout equals the single-environment rollouts bit for bit.
 On one state, ``rk4_step`` of ``sc_envs.dynamics.attitude.gyrostat_rhs`` costs about 0.9 ms
 (numpy call overhead at size 11); a whole 2-sub-step control step here costs about 32 µs.
-``tests/sc_envs/envs/test_env_slew.py`` checks ``gyrostat_rates`` against ``gyrostat_rhs`` and
-``control_step`` against ``rk4`` of ``gyrostat_rhs`` to 1e-12.
+``tests/sc_envs/dynamics/test_gyrostat_forms.py`` and ``tests/sc_envs/envs/test_env_slew.py``
+check ``gyrostat_rates`` against ``gyrostat_rhs`` and ``control_step`` against ``rk4`` of
+``gyrostat_rhs`` to 1e-12.
 
 Equations, body frame, SI units:
     q̇ = 1/2 q ⊗ [ω; 0]                                          (2.69)
@@ -38,13 +39,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sc_envs.envs._options import bounded_int, fail, is_finite_real, real_vector
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
     "ARRAY_OPS",
-    "MAX_ROTATION_PER_SUBSTEP_RAD",
-    "MAX_SUBSTEPS",
     "N_STATE",
     "N_WHEELS",
     "SCALAR_OPS",
@@ -53,16 +51,9 @@ __all__ = [
     "actuate",
     "body_rate_bound_rad_s",
     "control_step",
-    "fail",
     "gyrostat_coefficients",
     "gyrostat_rates",
-    "is_finite_real",
     "max_step_energy_J",
-    "validate_finite_vector3",
-    "validate_positive_int",
-    "validate_real_options",
-    "validate_substep",
-    "validate_vehicle",
     "wheel_rate_bound_rad_s",
 ]
 
@@ -241,61 +232,7 @@ def control_step(state, torque_cmd, c: GyrostatCoefficients, ops: Ops = SCALAR_O
             energy * c.half_energy_per_rotor_inertia)
 
 
-# ---- option validation shared by the environments -------------------------------------------
-
-#: Largest rotation per RK4 sub-step accepted, h ω_max [rad]. RK4's local error on a
-#: rotation by θ is θ^5/120 of its size (8e-3 at 1 rad) and its stability limit for a
-#: rotation is θ = 2√2; beyond 1 rad a sub-step no longer integrates (2.69)-(2.71).
-MAX_ROTATION_PER_SUBSTEP_RAD = 1.0
-#: Most RK4 sub-steps per control step (about 15 µs each on one state: 0.15 s per step).
-MAX_SUBSTEPS = 10_000
-
-
-def validate_real_options(env_name: str, params, specs) -> None:
-    """Check and coerce to float the real-valued fields of a frozen dataclass.
-
-    Args:
-        env_name: environment name for the messages.
-        params: the dataclass instance (fields set with ``object.__setattr__``).
-        specs: (field name, validity test, requirement for the message) triples.
-    """
-    for name, is_valid, requirement in specs:
-        value = getattr(params, name)
-        if not (is_finite_real(value) and is_valid(value)):
-            fail(env_name, name, requirement, value)
-        object.__setattr__(params, name, float(value))
-
-
-def validate_positive_int(env_name: str, option: str, value, high: int = 2**62) -> int:
-    """``value`` as an int if it is an integer in [1, high] (bool excluded), else
-    ``ValueError`` naming ``option``."""
-    return bounded_int(env_name, option, value, 1, high)
-
-
-def validate_vehicle(env_name: str, vehicle) -> None:
-    """``ValueError`` unless ``vehicle`` is an ``AgileImager`` with ``N_WHEELS`` wheels whose
-    derived coefficients are finite: J^-1, 1 / (2 J_r) and the largest ADCS energy of a
-    control step, n_r ρ_max² / J_r (``max_step_energy_J``)."""
-    if not isinstance(vehicle, AgileImager) or vehicle.n_wheels != N_WHEELS:
-        fail(env_name, "vehicle", f"an AgileImager with {N_WHEELS} wheels", vehicle)
-    with np.errstate(all="ignore"):
-        derived = [*np.linalg.inv(vehicle.inertia_kg_m2).ravel(),
-                   0.5 / vehicle.rotor_inertia_kg_m2, max_step_energy_J(vehicle),
-                   body_rate_bound_rad_s(vehicle)]
-    if not all(map(math.isfinite, derived)):
-        fail(env_name, "vehicle", "an AgileImager with finite J^-1, 1/J_r, rho_max^2/J_r "
-             "and wheel-held body rate", vehicle)
-
-
-def validate_finite_vector3(env_name: str, option: str, value, requirement: str,
-                            nonzero: bool = False) -> np.ndarray:
-    """``value`` as a float64 (3,) array if finite real (and nonzero if asked), else
-    ``ValueError`` naming ``option`` with ``requirement``."""
-    arr = real_vector(env_name, option, value, (3,), requirement)
-    if nonzero and not arr.any():
-        fail(env_name, option, requirement, value)
-    return arr
-
+# ---- bounds for the option checks of the environments ---------------------------------------
 
 def max_step_energy_J(vehicle: AgileImager) -> float:
     """Upper bound on the ADCS energy (B.38)-(B.39) of one control step [J]: each wheel's
@@ -336,23 +273,3 @@ def body_rate_bound_rad_s(vehicle: AgileImager, inertia_kg_m2=None, *,
         lam = float(inertia_min_eig_kg_m2)
         wheel = float(np.linalg.norm(actuator, 2)) * rho / lam
     return wheel + torque_ext_Nm * horizon_s / lam if torque_ext_Nm else wheel
-
-
-def validate_substep(env_name: str, option: str, value, substep_s: float,
-                     rate_bound_rad_s: float, source: str, substep_text: str) -> None:
-    """``ValueError`` naming ``option`` unless h ω_max <= ``MAX_ROTATION_PER_SUBSTEP_RAD``.
-
-    Args:
-        option, value: the option to name (e.g. "n_substeps") and its value.
-        substep_s: RK4 sub-step h [s]; rate_bound_rad_s: ω_max (``body_rate_bound_rad_s``).
-        source: what sets ω_max, for the message (e.g. "the vehicle's wheels").
-        substep_text: how h is set, for the message (e.g. "control_step_s / n_substeps").
-    """
-    rotation = substep_s * rate_bound_rad_s
-    if not rotation <= MAX_ROTATION_PER_SUBSTEP_RAD:
-        need = rotation / MAX_ROTATION_PER_SUBSTEP_RAD
-        fail(env_name, option, f"such that an RK4 sub-step turns the body by at most "
-             f"{MAX_ROTATION_PER_SUBSTEP_RAD:g} rad at the fastest rate {source} allow "
-             f"({rate_bound_rad_s:.4g} rad/s): the sub-step {substep_text} = {substep_s:.4g} s "
-             f"turns it by {rotation:.4g} rad; use about {need:.3g} times as many sub-steps "
-             f"or a shorter step", value)

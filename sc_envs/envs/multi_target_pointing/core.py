@@ -1,11 +1,11 @@
 """Simulation core of ``sc_envs/MultiTargetPointing-v0``: tasks and the pure transition,
-observation and objective functions of multi-target pointing (thesis Sec. 3.3); the
-parameters (``PointingParams``) live in ``multi_target_pointing_params`` and are
-re-exported here. ``seeded_random_task(seed)`` is the task the env's random mode draws for
-a seed.
+observation and objective functions of multi-target pointing (thesis Sec. 3.3). They take
+validated values: the options and their checks live in ``multi_target_pointing.params``
+(``PointingParams``). ``seeded_random_task(seed)`` is the task the env's random mode draws
+for a seed.
 
-The integrator is the float-level RK4 of the gyrostat shared with Slew-v0
-(``gyrostat_core.control_step``) applied to the *inertial* attitude (q body-to-inertial),
+The integrator is the float-level RK4 of the gyrostat shared with Slew-v0 (the scalar form
+``sc_envs.dynamics.gyrostat.control_step``) applied to the *inertial* attitude (q body-to-inertial),
 with the disturbance as its external body torque τ_ext (2.71); with τ_ext = 0 a step is the
 Slew-v0 step bit for bit (tested). As in the Slew core, every function acts on component
 sequences of Python floats (one env) or (n,) float64 arrays (the vector env), with the same
@@ -52,16 +52,7 @@ from sc_envs.dynamics.quaternion import (
     rotation_matrix_to_quat,
 )
 from sc_envs.envs._options import seed_or_none
-from sc_envs.envs.multi_target_pointing.params import (
-    CONTROL_STEP_S,
-    ENV_NAME,
-    WINDOW_S,
-    PointingParams,
-    fail,
-    make_params,
-    validate_attitude_error_deg,
-    validate_task,
-)
+from sc_envs.envs.multi_target_pointing.params import ENV_NAME, PointingParams
 from sc_envs.scenarios.earth_observation import (
     EarthObservationPass,
     PassGeometry,
@@ -78,31 +69,24 @@ from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2
 
 __all__ = [
     "ARRAY_OPS",
-    "CONTROL_STEP_S",
-    "ENV_NAME",
     "N_OBS",
     "N_STATE",
     "N_WHEELS",
     "SCALAR_OPS",
-    "THESIS_MISMATCH_INERTIA_KG_M2",
     "TIME_OBS_SCALE_S",
-    "WINDOW_S",
+    "EpisodeSetup",
     "Objective",
-    "PointingParams",
     "PointingTask",
     "control_step",
     "default_task",
-    "fail",
     "load_task",
-    "make_params",
     "objective_3_14",
     "observation_components",
     "pointing_error",
     "rate_error",
+    "sample_episode",
     "sample_random_task",
     "seeded_random_task",
-    "validate_attitude_error_deg",
-    "validate_task",
 ]
 
 #: Observation: e_cur (3), e_next (3), ω / ω_bound (3), ρ_r / ρ_max (4), 5 schedule scalars.

@@ -1,9 +1,10 @@
 """``sc_envs/MultiTargetPointing-v0``: minimum-effort multi-target pointing of the Table 3.1
 agile imager over a 10-minute Earth-observation pass (thesis Sec. 3.3).
 
-A thin Gymnasium shell around ``sc_envs.envs.multi_target_pointing.core`` (parameters, tasks,
-pure transition, observation and objective functions), rendering in
-``multi_target_pointing_render``.
+A thin Gymnasium shell: the options and their validation in ``multi_target_pointing.params``,
+the tasks and the pure transition, observation and objective functions in
+``multi_target_pointing.core``, the drawing in ``multi_target_pointing.render`` (on
+``sc_envs.envs._render``); the batched env is ``multi_target_pointing.vector``.
 """
 
 from __future__ import annotations
@@ -15,14 +16,24 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
-from sc_envs.envs._options import action_values, reset_options, seed_or_none
+from sc_envs.envs._options import (
+    check_render_mode,
+    clip_unit,
+    finite_action_values,
+    seed_or_none,
+)
+from sc_envs.envs._render import RenderMixin
 from sc_envs.envs.multi_target_pointing import core
+from sc_envs.envs.multi_target_pointing.params import (
+    CONTROL_STEP_S,
+    ENV_NAME,
+    make_params,
+    parse_reset_options,
+)
 from sc_envs.scenarios.pointing_schedule import NodeTargets, PointingSchedule
-from sc_envs.spacecraft import AgileImager
+from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
 
 __all__ = ["MultiTargetPointingEnv", "PointingReferenceProblem", "observation_space_bounds"]
-
-_RESET_OPTIONS = ("task", "initial_attitude_error_deg")
 
 
 def observation_space_bounds() -> tuple[np.ndarray, np.ndarray]:
@@ -31,15 +42,6 @@ def observation_space_bounds() -> tuple[np.ndarray, np.ndarray]:
     low = -np.ones(core.N_OBS, dtype=np.float32)
     low[13:] = 0.0
     return low, np.ones(core.N_OBS, dtype=np.float32)
-
-
-def parse_reset_options(options: dict | None, params: core.PointingParams) -> tuple[str, float]:
-    """(task, initial attitude error [deg]) from ``reset`` options over the constructor's."""
-    options = reset_options(core.ENV_NAME, options, _RESET_OPTIONS)
-    task = core.validate_task(options.get("task", params.task))
-    error_deg = core.validate_attitude_error_deg(
-        options.get("initial_attitude_error_deg", params.initial_attitude_error_deg))
-    return task, error_deg
 
 
 def _readonly(values) -> np.ndarray:
@@ -86,7 +88,7 @@ class PointingReferenceProblem:
     rate_obs_scale_rad_s: np.ndarray
 
 
-class MultiTargetPointingEnv(gym.Env):
+class MultiTargetPointingEnv(RenderMixin, gym.Env):
     r"""Point an agile imager at a schedule of ground targets during a 10-minute pass.
 
     ## Description
@@ -192,7 +194,7 @@ class MultiTargetPointingEnv(gym.Env):
       1 s / ``n_substeps`` cannot resolve (more than 1 rad per sub-step).
 
     The task that ``reset(seed=S)`` draws in the random mode is
-    ``multi_target_pointing_core.seeded_random_task(S)``.
+    ``multi_target_pointing.core.seeded_random_task(S)``.
 
     Planners get the model through ``env.unwrapped.reference_problem()``
     (``PointingReferenceProblem``: nominal vehicle, x0, node times, targets, weights) and
@@ -214,23 +216,22 @@ class MultiTargetPointingEnv(gym.Env):
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    _env_name = ENV_NAME
 
     def __init__(self, render_mode: str | None = None, **options) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"{core.ENV_NAME}: option 'render_mode' must be None or one of "
-                             f"{self.metadata['render_modes']}, got {render_mode!r}")
-        self.params = p = core.make_params(**options)
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(ENV_NAME, render_mode,
+                                             self.metadata["render_modes"])
+        self.params = p = make_params(**options)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32)
         low, high = observation_space_bounds()
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self._nominal_coefficients = p.coefficients()
         self._thesis_coefficients = (p.coefficients(
-            p.vehicle.with_inertia(core.THESIS_MISMATCH_INERTIA_KG_M2))
+            p.vehicle.with_inertia(THESIS_MISMATCH_INERTIA_KG_M2))
             if p.inertia_mismatch == "thesis" else None)
         w_q, w_w = p.weights
         self._rate_weight = w_w / w_q
-        self._effort_weight = (p.rho * core.CONTROL_STEP_S
+        self._effort_weight = (p.rho * CONTROL_STEP_S
                                / (w_q * p.torque_unit_Nm * p.torque_unit_Nm))
         self._rate_scale_inv = tuple((1.0 / p.rate_bound_rad_s).tolist())
         self._rho_max = p.vehicle.wheel_momentum_max_Nms
@@ -242,7 +243,7 @@ class MultiTargetPointingEnv(gym.Env):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed_or_none(core.ENV_NAME, seed))
+        super().reset(seed=seed_or_none(ENV_NAME, seed))
         task_name, error_deg = parse_reset_options(options, self.params)
         setup = core.sample_episode(self.np_random, self.params, task_name, error_deg)
         self._task = setup.task
@@ -274,25 +275,13 @@ class MultiTargetPointingEnv(gym.Env):
 
     def step(self, action):
         if self._state is None:
-            raise RuntimeError(f"{core.ENV_NAME}: call reset() before step()")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before step()")
         if self._node >= self._task.n_nodes - 1:
-            raise RuntimeError(f"{core.ENV_NAME}: the episode ended at t_f = "
+            raise RuntimeError(f"{ENV_NAME}: the episode ended at t_f = "
                                f"{self._task.t_final_s:g} s (truncated); call reset()")
-        values = action_values(core.ENV_NAME, "MultiTargetPointingEnv.step", action,
-                               core.N_WHEELS)
-        if not all(map(math.isfinite, values)):
-            bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
-            raise ValueError(f"{core.ENV_NAME} (MultiTargetPointingEnv.step): non-finite "
-                             f"action components at indices {bad}: {[values[i] for i in bad]}")
-        clipped = 0
-        torque = []
-        tau_max = self._tau_max
-        for v in values:
-            if v > 1.0:
-                v, clipped = 1.0, clipped + 1
-            elif v < -1.0:
-                v, clipped = -1.0, clipped + 1
-            torque.append(tau_max * v)
+        values = finite_action_values(ENV_NAME, "MultiTargetPointingEnv.step", action,
+                                      core.N_WHEELS)
+        torque, clipped = clip_unit(values, self._tau_max)
         self._state, energy = core.control_step(self._state, torque, self._coefficients,
                                                 self._disturbance)
         self._node += 1
@@ -305,7 +294,7 @@ class MultiTargetPointingEnv(gym.Env):
         cost = self._pending_cost + node_cost + effort
         self._pending_cost = 0.0
         obs = self._observation_list()
-        info = self._info(obs, energy / core.CONTROL_STEP_S, clipped, observed, obs_error)
+        info = self._info(obs, energy / CONTROL_STEP_S, clipped, observed, obs_error)
         if self.render_mode is not None:
             self._history.append((info["time_s"], info["pointing_error_deg"],
                                   self._state[:4]))
@@ -314,24 +303,13 @@ class MultiTargetPointingEnv(gym.Env):
         truncated = self._node >= self._task.n_nodes - 1
         return np.array(obs, dtype=np.float32), -cost, False, truncated, info
 
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn(f"{core.ENV_NAME}: render() called without a render_mode; pass "
-                            f"render_mode='rgb_array' or 'human' to gym.make")
-            return None
-        if self._state is None:
-            raise RuntimeError(f"{core.ENV_NAME}: call reset() before render()")
-        if self._renderer is None:
-            from sc_envs.envs.multi_target_pointing.render import PointingRenderer
+    def _make_renderer(self):
+        from sc_envs.envs.multi_target_pointing.render import PointingRenderer  # matplotlib
 
-            self._renderer = PointingRenderer(self.render_mode, self.metadata["render_fps"])
-        return self._renderer.draw(self._task, self._history, self._hits,
-                                   self.params.hit_tolerance)
+        return PointingRenderer(self.render_mode, self.metadata["render_fps"])
 
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+    def _draw(self, renderer):
+        return renderer.draw(self._task, self._history, self._hits, self.params.hit_tolerance)
 
     # ---- model access for reference policies -----------------------------------------
 
@@ -343,7 +321,7 @@ class MultiTargetPointingEnv(gym.Env):
             RuntimeError: before the first ``reset``.
         """
         if self._state is None:
-            raise RuntimeError(f"{core.ENV_NAME}: call reset() before reference_problem()")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before reference_problem()")
         p, task = self.params, self._task
         return PointingReferenceProblem(
             vehicle=p.vehicle,
@@ -351,7 +329,7 @@ class MultiTargetPointingEnv(gym.Env):
             node_times_s=_readonly(np.arange(task.n_nodes) * task.node_step_s),
             node_targets=task.node_targets,
             schedule=task.schedule,
-            control_step_s=core.CONTROL_STEP_S,
+            control_step_s=CONTROL_STEP_S,
             n_substeps=p.n_substeps,
             gamma=p.gamma,
             rho=p.rho,
@@ -366,7 +344,7 @@ class MultiTargetPointingEnv(gym.Env):
         """Current state [q (body-to-inertial), ω, ρ_r], fresh float64 (11,) array
         [-, rad/s, N m s]."""
         if self._state is None:
-            raise RuntimeError(f"{core.ENV_NAME}: call reset() before physical_state()")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before physical_state()")
         return np.array(self._state, dtype=np.float64)
 
     # ---- helpers ---------------------------------------------------------------------
@@ -415,7 +393,7 @@ class MultiTargetPointingEnv(gym.Env):
         at_end = self._node >= self._task.n_nodes - 1
         sin_half = math.sqrt(obs[0] * obs[0] + obs[1] * obs[1] + obs[2] * obs[2])
         return {
-            "time_s": self._node * core.CONTROL_STEP_S,
+            "time_s": self._node * CONTROL_STEP_S,
             "pointing_error_deg": math.degrees(2.0 * math.asin(min(sin_half, 1.0))),
             "observed": observed,
             "observation_error": obs_error,

@@ -1,40 +1,57 @@
 """Options of ``sc_envs/MultiTargetPointing-v0``: the validated ``PointingParams`` and the
-validators of the constructor and reset options (re-exported by
-``multi_target_pointing_core``).
+validators of the constructor and reset options.
 
-Every invalid value raises ``ValueError("MultiTargetPointing-v0: option '<name>' must be
-..., got <value>")``. Beyond types and ranges, two checks tie options together:
+Every invalid value raises ``ValueError("MultiTargetPointing-v0: option '<name>' must ...,
+got <value>")`` (``sc_envs.envs._options.fail``; the vehicle check is Slew-v0's,
+``slew.params.validate_vehicle``). Beyond types and ranges, two checks tie options together:
 
 - the RK4 sub-step h = 1 s / ``n_substeps`` must turn the body by at most 1 rad at the
-  fastest rate the episode can reach (``gyrostat_core.body_rate_bound_rad_s``: the wheels'
-  momentum through the simulated inertia, plus the disturbance torque accumulated over the
-  600 s window), so that the integration stays an integration;
-- the per-step reward must stay within ``validation.MAX_ABS_STEP_REWARD`` (weights ``gamma``
+  fastest rate the episode can reach (``sc_envs.dynamics.gyrostat.body_rate_bound_rad_s``:
+  the wheels' momentum through the simulated inertia, plus the disturbance torque
+  accumulated over the 600 s window), so that the integration stays an integration;
+- the per-step reward must stay within ``_options.MAX_ABS_STEP_REWARD`` (weights ``gamma``
   and ``rho``).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from sc_envs.dynamics import gyrostat as gyrostat_core
-from sc_envs.dynamics.gyrostat import MAX_SUBSTEPS, N_WHEELS, GyrostatCoefficients
-from sc_envs.envs._options import MAX_ABS_STEP_REWARD, is_finite_real
+from sc_envs.dynamics.gyrostat import (
+    N_WHEELS,
+    GyrostatCoefficients,
+    body_rate_bound_rad_s,
+    gyrostat_coefficients,
+    wheel_rate_bound_rad_s,
+)
+from sc_envs.envs._options import (
+    MAX_ABS_STEP_REWARD,
+    MAX_SUBSTEPS,
+    build_params,
+    check_substep,
+    fail,
+    finite_vector3,
+    is_finite_real,
+    positive_int,
+    real_fields,
+    reset_options,
+)
+from sc_envs.envs.slew.params import validate_vehicle
 from sc_envs.scenarios.earth_observation import PassGeometry
 from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
 
 __all__ = [
     "CONTROL_STEP_S",
     "ENV_NAME",
+    "RESET_OPTIONS",
     "WINDOW_S",
     "PointingParams",
-    "fail",
     "make_params",
+    "parse_reset_options",
     "validate_attitude_error_deg",
     "validate_task",
 ]
@@ -44,34 +61,31 @@ ENV_NAME = "MultiTargetPointing-v0"
 CONTROL_STEP_S = PassGeometry().node_step_s
 #: The pass window t_f, the same for the default and the random tasks [s].
 WINDOW_S = PassGeometry().window_s
+#: Keys ``reset(options=...)`` accepts, over the constructor's values for one episode.
+RESET_OPTIONS = ("task", "initial_attitude_error_deg")
 _GAMMA_ON = ("attitude", "rate")
 _TASKS = ("default", "random")
-
-
-def fail(option: str, requirement: str, value) -> None:
-    """``gyrostat_core.fail`` with this env's name."""
-    gyrostat_core.fail(ENV_NAME, option, requirement, value)
 
 
 def validate_task(value, option: str = "task") -> str:
     """``value`` if it is one of "default", "random"."""
     if not (isinstance(value, str) and value in _TASKS):
-        fail(option, f"one of {_TASKS}", value)
+        fail(ENV_NAME, option, f"be one of {_TASKS}", value)
     return str(value)
 
 
 def validate_attitude_error_deg(value, option: str = "initial_attitude_error_deg") -> float:
     """``value`` as a float if it is a finite angle in [0, 180] deg."""
     if not (is_finite_real(value) and 0.0 <= value <= 180.0):
-        fail(option, "a finite angle in [0, 180] deg", value)
+        fail(ENV_NAME, option, "be a finite angle in [0, 180] deg", value)
     return float(value)
 
 
 _REAL_OPTIONS = (  # (name, validity test, requirement for the error message)
-    ("gamma", lambda v: 1e-12 <= v <= 1e12, "a weight in [1e-12, 1e12]"),
-    ("rho", lambda v: 0 <= v <= 1e12, "a weight in [0, 1e12]"),
-    ("hit_tolerance", lambda v: 0 < v < math.sqrt(2.0), "in (0, sqrt 2) (a bound on e_q)"),
-    ("disturbance_torque_random_Nm", lambda v: v >= 0, "a non-negative torque [N m]"),
+    ("gamma", lambda v: 1e-12 <= v <= 1e12, "be a weight in [1e-12, 1e12]"),
+    ("rho", lambda v: 0 <= v <= 1e12, "be a weight in [0, 1e12]"),
+    ("hit_tolerance", lambda v: 0 < v < math.sqrt(2.0), "be in (0, sqrt 2) (a bound on e_q)"),
+    ("disturbance_torque_random_Nm", lambda v: v >= 0, "be a non-negative torque [N m]"),
 )
 
 
@@ -114,25 +128,24 @@ class PointingParams:
     hit_tolerance: float = 0.01
 
     def __post_init__(self) -> None:
-        gyrostat_core.validate_vehicle(ENV_NAME, self.vehicle)
+        validate_vehicle(ENV_NAME, self.vehicle)
         validate_task(self.task)
-        object.__setattr__(self, "n_substeps", gyrostat_core.validate_positive_int(
+        object.__setattr__(self, "n_substeps", positive_int(
             ENV_NAME, "n_substeps", self.n_substeps, MAX_SUBSTEPS))
         object.__setattr__(self, "initial_attitude_error_deg",
                            validate_attitude_error_deg(self.initial_attitude_error_deg))
-        gyrostat_core.validate_real_options(ENV_NAME, self, _REAL_OPTIONS)
+        real_fields(ENV_NAME, self, _REAL_OPTIONS)
         if not (isinstance(self.gamma_on, str) and self.gamma_on in _GAMMA_ON):
-            fail("gamma_on", f"one of {_GAMMA_ON}", self.gamma_on)
+            fail(ENV_NAME, "gamma_on", f"be one of {_GAMMA_ON}", self.gamma_on)
         mismatch = self.inertia_mismatch
         if mismatch is not None and not (isinstance(mismatch, str) and mismatch == "thesis"):
             if not (is_finite_real(mismatch) and 0.0 <= mismatch < self.max_inertia_mismatch):
-                fail("inertia_mismatch", f"None, 'thesis' or a relative size in "
+                fail(ENV_NAME, "inertia_mismatch", f"be None, 'thesis' or a relative size in "
                      f"[0, {self.max_inertia_mismatch:.4f})", mismatch)
             object.__setattr__(self, "inertia_mismatch", float(mismatch))
         if self.disturbance_torque_Nm is not None:
-            torque = gyrostat_core.validate_finite_vector3(
-                ENV_NAME, "disturbance_torque_Nm", self.disturbance_torque_Nm,
-                "None or a finite 3-vector [N m]")
+            torque = finite_vector3(ENV_NAME, "disturbance_torque_Nm", self.disturbance_torque_Nm,
+                                    "be None or a finite 3-vector [N m]")
             object.__setattr__(self, "disturbance_torque_Nm", tuple(torque.tolist()))
         self._check_torque_unit()
         sources = ["the vehicle's wheels"]
@@ -143,17 +156,17 @@ class PointingParams:
                            f"'disturbance_torque_random_Nm': up to "
                            f"{self.disturbance_bound_Nm:.3g} N m) over the {WINDOW_S:g} s "
                            f"window")
-        gyrostat_core.validate_substep(
-            ENV_NAME, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
-            self.body_rate_bound_rad_s, ", ".join(sources), f"{CONTROL_STEP_S:g} s / n_substeps")
+        check_substep(ENV_NAME, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
+                      self.body_rate_bound_rad_s, ", ".join(sources),
+                      f"{CONTROL_STEP_S:g} s / n_substeps")
         self._check_reward_bound()
 
     def _check_torque_unit(self) -> None:
         ratio = self.vehicle.wheel_torque_max_Nm / self.torque_unit_Nm
         unit = self.torque_unit_Nm
         if not (math.isfinite(ratio * ratio) and unit * unit > 0.0):
-            fail("vehicle", "an AgileImager whose mass gives a usable torque unit τ_r0 = m "
-                 "1 m²/s² (2.90)", self.vehicle)
+            fail(ENV_NAME, "vehicle", "be an AgileImager whose mass gives a usable torque unit "
+                 "τ_r0 = m 1 m²/s² (2.90)", self.vehicle)
 
     def _check_reward_bound(self) -> None:
         """|r| <= 2 (√2 + (w_ω / w_q) ω_max) + (ρ / w_q) Δt n_r (τ_max / τ_r0)² per step (the
@@ -163,7 +176,7 @@ class PointingParams:
         bound = (2.0 * (math.sqrt(2.0) + w_w / w_q * self.body_rate_bound_rad_s)
                  + self.rho / w_q * CONTROL_STEP_S * N_WHEELS * ratio * ratio)
         if not bound <= MAX_ABS_STEP_REWARD:
-            fail("gamma", f"with 'rho' and 'gamma_on' such that rewards stay within "
+            fail(ENV_NAME, "gamma", f"be, with 'rho' and 'gamma_on', such that rewards stay within "
                  f"{MAX_ABS_STEP_REWARD:g} per step (bound {bound:.3g})", self.gamma)
 
     @property
@@ -189,18 +202,18 @@ class PointingParams:
     @functools.cached_property
     def body_rate_bound_rad_s(self) -> float:
         """Upper bound on ||ω|| over the window of any episode [rad/s]
-        (``gyrostat_core.body_rate_bound_rad_s`` of the simulated inertia: nominal, J̃ of
+        (``gyrostat.body_rate_bound_rad_s`` of the simulated inertia: nominal, J̃ of
         (3.33), or for a random mismatch ε the Weyl bound λ_min(J̃) >= λ_min(J) - ε ||J||_2)."""
         vehicle, mismatch = self.vehicle, self.inertia_mismatch
         kwargs = {"torque_ext_Nm": self.disturbance_bound_Nm, "horizon_s": WINDOW_S}
         if mismatch == "thesis":
-            return gyrostat_core.body_rate_bound_rad_s(vehicle, THESIS_MISMATCH_INERTIA_KG_M2,
+            return body_rate_bound_rad_s(vehicle, THESIS_MISMATCH_INERTIA_KG_M2,
                                                        **kwargs)
         if isinstance(mismatch, float) and mismatch > 0:
             eig = np.linalg.eigvalsh(vehicle.inertia_kg_m2)
-            return gyrostat_core.body_rate_bound_rad_s(
+            return body_rate_bound_rad_s(
                 vehicle, inertia_min_eig_kg_m2=float(eig[0] - mismatch * eig[-1]), **kwargs)
-        return gyrostat_core.body_rate_bound_rad_s(vehicle, **kwargs)
+        return body_rate_bound_rad_s(vehicle, **kwargs)
 
     @property
     def weights(self) -> tuple[float, float]:
@@ -215,14 +228,14 @@ class PointingParams:
     def coefficients(self, vehicle: AgileImager | None = None) -> GyrostatCoefficients:
         """Integration coefficients of ``vehicle`` (default: the nominal one) for the 1 s
         control step of ``n_substeps`` RK4 sub-steps."""
-        return gyrostat_core.gyrostat_coefficients(vehicle or self.vehicle, CONTROL_STEP_S,
+        return gyrostat_coefficients(vehicle or self.vehicle, CONTROL_STEP_S,
                                                    self.n_substeps)
 
     @functools.cached_property
     def rate_bound_rad_s(self) -> np.ndarray:
         """Observation scale of ω per axis, as in Slew-v0: ρ_max ||row_i(J^-1 A_r)||_1 of the
         nominal vehicle (0.256, 0.256, 0.139) rad/s [rad/s]."""
-        return gyrostat_core.wheel_rate_bound_rad_s(self.vehicle)
+        return wheel_rate_bound_rad_s(self.vehicle)
 
 
 def make_params(**options) -> PointingParams:
@@ -231,10 +244,13 @@ def make_params(**options) -> PointingParams:
     Raises:
         ValueError: naming an unknown option or an invalid value.
     """
-    if options.get("vehicle", 0) is None:
-        del options["vehicle"]
-    known = [f.name for f in dataclasses.fields(PointingParams) if f.init]
-    unknown = sorted(set(options) - set(known))
-    if unknown:
-        raise ValueError(f"{ENV_NAME}: unknown option(s) {unknown}; known: {known}")
-    return PointingParams(**options)
+    return build_params(PointingParams, ENV_NAME, options)
+
+
+def parse_reset_options(options: dict | None, params: PointingParams) -> tuple[str, float]:
+    """(task, initial attitude error [deg]) from ``reset`` options over the constructor's."""
+    options = reset_options(ENV_NAME, options, RESET_OPTIONS)
+    task = validate_task(options.get("task", params.task))
+    error_deg = validate_attitude_error_deg(
+        options.get("initial_attitude_error_deg", params.initial_attitude_error_deg))
+    return task, error_deg

@@ -4,14 +4,11 @@ only when an env renders (matplotlib is heavy)."""
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from sc_envs.constants import R_EARTH_M
 from sc_envs.dynamics.quaternion import quat_to_rotation_matrix
+from sc_envs.envs._render import Renderer
 from sc_envs.scenarios.earth_observation import eci_to_ecef
 
 _FIGSIZE_IN = (9.0, 4.0)
@@ -44,22 +41,11 @@ def boresight_ground_ecef(r_eci_m, q, t_s, earth_angle0_rad: float) -> np.ndarra
     return eci_to_ecef(r + s[..., None] * d, t_s, earth_angle0_rad)
 
 
-class PointingRenderer:
-    """Draws frames for ``render_mode`` "rgb_array" (returns (H, W, 3) uint8) or "human"
-    (a pyplot window, returns None)."""
+class PointingRenderer(Renderer):
+    """Frames of ``MultiTargetPointing-v0`` (see ``Renderer`` for the modes)."""
 
     def __init__(self, render_mode: str, render_fps: float) -> None:
-        self.render_mode = render_mode
-        self.pause_s = 1.0 / render_fps
-        if render_mode == "human":
-            import matplotlib.pyplot as plt
-
-            self._plt = plt
-            self.figure = plt.figure(figsize=_FIGSIZE_IN, dpi=_DPI)
-        else:
-            self._plt = None
-            self.figure = Figure(figsize=_FIGSIZE_IN, dpi=_DPI)
-            FigureCanvasAgg(self.figure)
+        super().__init__(render_mode, render_fps, _FIGSIZE_IN, _DPI)
 
     def draw(self, task, history, hits, hit_tolerance: float):
         """Redraw the map and the error history.
@@ -107,16 +93,4 @@ class PointingRenderer:
         ax2.set(xlabel="time [s]", ylabel="error to upcoming target [deg]")
         ax2.legend(loc="upper right", fontsize=8)
         fig.tight_layout()
-        if self.render_mode == "human":
-            fig.canvas.draw_idle()
-            with warnings.catch_warnings():
-                # A non-interactive backend (headless run) has nothing to show.
-                warnings.filterwarnings("ignore", message=".*non-interactive.*")
-                self._plt.pause(self.pause_s)
-            return None
-        fig.canvas.draw()
-        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-
-    def close(self) -> None:
-        if self._plt is not None:
-            self._plt.close(self.figure)
+        return self.show()

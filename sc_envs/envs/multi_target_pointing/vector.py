@@ -6,11 +6,9 @@ single env seeded with ``seed + i`` step for step, bit for bit (observations, re
 flags and infos; ``pointing_error_deg`` may differ by an ulp between ``math.asin`` and
 ``np.arcsin``). All sub-environments share the default schedule (one lookup table), or with
 ``task="random"`` each draws its own at its resets (0.2-0.5 s per new schedule).
-Autoreset follows Gymnasium 1.x's default ``AutoresetMode.NEXT_STEP`` (the step after an
-episode ends resets that sub-environment, ignores its action and returns its reset
-observation with reward 0 and both flags false), with the constructor's ``task`` and
-``initial_attitude_error_deg``; truncation after ``max_episode_steps`` (600 = the window) is
-done here, as vector envs get no TimeLimit.
+Seeding, reset masks, autoreset (Gymnasium's ``NEXT_STEP``, with the constructor's ``task``
+and ``initial_attitude_error_deg``), truncation after ``max_episode_steps`` (600 = the
+window) and the info masks are those of ``sc_envs.envs._vector``.
 """
 
 from __future__ import annotations
@@ -19,47 +17,35 @@ from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils import seeding
-from gymnasium.vector import AutoresetMode
-from gymnasium.vector.utils import batch_space
 
-from sc_envs.dynamics.gyrostat import validate_positive_int
-from sc_envs.envs._options import (
-    batched_actions,
-    check_batch_memory,
-    reset_mask,
-    reset_options,
-    vector_seeds,
-)
+from sc_envs.envs._vector import VectorEnvBase, clip_unit_batch
 from sc_envs.envs.multi_target_pointing import core
-from sc_envs.envs.multi_target_pointing.env import (
-    _RESET_OPTIONS,
-    observation_space_bounds,
+from sc_envs.envs.multi_target_pointing.env import observation_space_bounds
+from sc_envs.envs.multi_target_pointing.params import (
+    CONTROL_STEP_S,
+    ENV_NAME,
+    RESET_OPTIONS,
+    WINDOW_S,
+    make_params,
     parse_reset_options,
 )
+from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2
 
 __all__ = ["MultiTargetPointingVectorEnv"]
 
 _OPS = core.ARRAY_OPS
-_INFO_KEYS = (
-    "time_s", "pointing_error_deg", "observed", "observation_error", "rate_norm_rad_s",
-    "wheel_momentum_margin_Nms", "power_W", "action_clipped", "action_clipped_total",
-    "wheel_saturation", "targets_total", "targets_passed", "targets_hit", "q_e_max",
-    "q_e_avg", "omega_e_max_rad_s", "omega_e_avg_rad_s", "omega_e_max_rate_nodes_rad_s",
-    "omega_e_avg_rate_nodes_rad_s", "energy_J", "objective", "is_success",
-)
 # Episode metric accumulators, as in the single env: passed, hits, Σ e_q, max e_q,
 # Σ e_ω and max e_ω at the observations, number, Σ and max of e_ω at the rate nodes.
 _N_METRICS = 9
 #: Control steps of the window (600); the episode ends there.
-_WINDOW_STEPS = round(core.WINDOW_S / core.CONTROL_STEP_S)
+_WINDOW_STEPS = round(WINDOW_S / CONTROL_STEP_S)
 #: Memory per sub-environment, measured (tracemalloc peak over reset and steps: 2.1 KiB),
 #: with margin, and per random task (a built schedule holds about 1.1 MB) [bytes].
 _BYTES_PER_ENV = 4096
 _BYTES_PER_RANDOM_TASK = 1.5e6
 
 
-class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
+class MultiTargetPointingVectorEnv(VectorEnvBase):
     """``num_envs`` independent ``MultiTargetPointing-v0`` episodes in one numpy batch.
 
     Args:
@@ -81,34 +67,33 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
     ``ValueError``.
     """
 
-    metadata: ClassVar[dict] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    env_name = ENV_NAME
+    reset_option_keys = RESET_OPTIONS
+    info_keys = (
+        "time_s", "pointing_error_deg", "observed", "observation_error", "rate_norm_rad_s",
+        "wheel_momentum_margin_Nms", "power_W", "action_clipped", "action_clipped_total",
+        "wheel_saturation", "targets_total", "targets_passed", "targets_hit", "q_e_max",
+        "q_e_avg", "omega_e_max_rad_s", "omega_e_avg_rad_s", "omega_e_max_rate_nodes_rad_s",
+        "omega_e_avg_rate_nodes_rad_s", "energy_J", "objective", "is_success",
+    )
+    step_info_dtypes: ClassVar[dict] = {"power_W": np.float64, "action_clipped": np.int64,
+                                        "observed": np.bool_, "observation_error": np.float64}
+    make_params = staticmethod(make_params)
 
     def __init__(self, num_envs: int, max_episode_steps: int = 600, render_mode=None,
                  **options) -> None:
-        self.num_envs = validate_positive_int(core.ENV_NAME, "num_envs", num_envs)
-        self.max_episode_steps = validate_positive_int(core.ENV_NAME, "max_episode_steps",
-                                                       max_episode_steps, _WINDOW_STEPS)
-        if render_mode is not None:
-            core.fail("render_mode", "None for the vector env", render_mode)
-        self.params = p = core.make_params(**options)
-        check_batch_memory(core.ENV_NAME, self.num_envs, _BYTES_PER_ENV + (
-            _BYTES_PER_RANDOM_TASK if p.task == "random" else 0))
-        self.render_mode = None
-        self.single_action_space = gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32)
-        low, high = observation_space_bounds()
-        self.single_observation_space = gym.spaces.Box(low, high, dtype=np.float32)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        n = self.num_envs
+        super().__init__(num_envs, max_episode_steps, render_mode, options,
+                         max_episode_steps_high=_WINDOW_STEPS)
+        n, p = self.num_envs, self.params
         w_q, w_w = p.weights
         self._rate_weight = w_w / w_q
-        self._effort_weight = (p.rho * core.CONTROL_STEP_S
+        self._effort_weight = (p.rho * CONTROL_STEP_S
                                / (w_q * p.torque_unit_Nm * p.torque_unit_Nm))
         self._rate_scale_inv = tuple((1.0 / p.rate_bound_rad_s).tolist())
         self._rho_max_inv = 1.0 / p.vehicle.wheel_momentum_max_Nms
         if p.inertia_mismatch == "thesis":
             self._coefficients = p.coefficients(
-                p.vehicle.with_inertia(core.THESIS_MISMATCH_INERTIA_KG_M2))
+                p.vehicle.with_inertia(THESIS_MISMATCH_INERTIA_KG_M2))
         else:
             self._coefficients = p.coefficients()
         nominal = self._coefficients
@@ -118,60 +103,43 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
             self._inertia = [np.full(n, v) for v in nominal.inertia]
             self._inertia_inv = [np.full(n, v) for v in nominal.inertia_inv]
         self._disturbance = [np.zeros(n) for _ in range(3)] if p.has_disturbance else None
-        self._env_rngs: list[np.random.Generator | None] = [None] * n
         self._tasks: list = [None] * n
-        self._state: list[np.ndarray] | None = None
-        self._steps = np.zeros(n, dtype=np.int64)
+        self._state = [np.zeros(n) for _ in range(core.N_STATE)]
         self._node = np.zeros(n, dtype=np.int64)
         self._energy_J = np.zeros(n)
         self._clipped_total = np.zeros(n, dtype=np.int64)
         self._objective = np.zeros(n)
         self._pending = np.zeros(n)
         self._metrics = [np.zeros(n) for _ in range(_N_METRICS)]
-        self._autoreset = np.zeros(n, dtype=bool)
 
-    # ---- Gymnasium API ---------------------------------------------------------------
+    # ---- the hooks of VectorEnvBase --------------------------------------------------
 
-    def reset(self, *, seed=None, options: dict | None = None):
-        n = self.num_envs
-        seeds = vector_seeds(core.ENV_NAME, seed, n)
-        super().reset(seed=seeds[0] if isinstance(seed, (int, np.integer)) else None)
-        options = reset_options(core.ENV_NAME, options, (*_RESET_OPTIONS, "reset_mask"))
-        mask = reset_mask(core.ENV_NAME, options, n, first_reset=self._state is None)
-        task_name, error_deg = parse_reset_options(options, self.params)
-        if self._state is None:
-            self._state = [np.zeros(n) for _ in range(core.N_STATE)]
-        indices = np.flatnonzero(mask)
-        for i in indices:
-            if seeds[i] is not None or self._env_rngs[i] is None:
-                self._env_rngs[i], _ = seeding.np_random(seeds[i])
+    @staticmethod
+    def _bytes_per_env(params) -> float:
+        return _BYTES_PER_ENV + (_BYTES_PER_RANDOM_TASK if params.task == "random" else 0)
+
+    @staticmethod
+    def _single_spaces(params):
+        low, high = observation_space_bounds()
+        return (gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32),
+                gym.spaces.Box(low, high, dtype=np.float32))
+
+    def _episode_options(self, options: dict) -> tuple[str, float]:
+        return parse_reset_options(options, self.params)
+
+    def _start_episodes(self, indices, episode) -> dict:
+        task_name, error_deg = episode
         self._reset_rows(indices, task_name, error_deg)
-        self._autoreset[indices] = False
-        n_zero = np.zeros(n, dtype=np.int64)
         observed, obs_error = self._reset_costs(indices)
-        return self._observations_and_infos(np.zeros(n), n_zero, observed, obs_error)
+        return {"observed": observed, "observation_error": obs_error}
 
-    def step(self, actions):
-        if self._state is None:
-            raise RuntimeError(f"{core.ENV_NAME}: call reset() before step()")
+    def _advance(self, actions):
         n, p = self.num_envs, self.params
-        actions = batched_actions(core.ENV_NAME, "MultiTargetPointingVectorEnv.step", actions,
-                                  n, core.N_WHEELS)
-        stepping = ~self._autoreset
-        finite = np.isfinite(actions)
-        if not finite[stepping].all():
-            env_idx, comp = np.nonzero(~finite & stepping[:, None])
-            raise ValueError(f"{core.ENV_NAME} (MultiTargetPointingVectorEnv.step): "
-                             f"non-finite action components (env, index) "
-                             f"{list(zip(env_idx.tolist(), comp.tolist()))}")
-        # Ignored actions of resetting sub-environments may be anything; make them harmless.
-        actions = np.where(stepping[:, None], actions, 0.0)
-        clipped = np.count_nonzero((actions > 1.0) | (actions < -1.0), axis=1)
-        torque = list((p.vehicle.wheel_torque_max_Nm * np.clip(actions, -1.0, 1.0)).T.copy())
+        actions, clipped = clip_unit_batch(actions)
+        torque = list((p.vehicle.wheel_torque_max_Nm * actions).T.copy())
         self._state, energy = core.control_step(self._state, torque, self._step_coefficients(),
                                                 self._disturbance, _OPS)
         self._node += 1
-        self._steps += 1
         self._energy_J += energy
         self._clipped_total += clipped
         t1, t2, t3, t4 = torque
@@ -181,21 +149,9 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
         rewards = -(self._pending + node_cost + effort)
         self._pending[:] = 0.0
         terminated = np.zeros(n, dtype=bool)
-        truncated = (self._steps >= self.max_episode_steps) | (self._node >= self._n_nodes - 1)
-        power = energy / core.CONTROL_STEP_S
-        resetting = np.flatnonzero(self._autoreset)
-        if resetting.size:
-            self._reset_rows(resetting, self.params.task, self.params.initial_attitude_error_deg)
-            obs_reset, err_reset = self._reset_costs(resetting)
-            observed[resetting] = obs_reset[resetting]
-            obs_error[resetting] = err_reset[resetting]
-            for array in (rewards, power):
-                array[resetting] = 0.0
-            truncated[resetting] = False
-            clipped[resetting] = 0
-        self._autoreset = terminated | truncated
-        obs, infos = self._observations_and_infos(power, clipped, observed, obs_error)
-        return obs, rewards, terminated, truncated, infos
+        step_info = {"power_W": energy / CONTROL_STEP_S, "action_clipped": clipped,
+                     "observed": observed, "observation_error": obs_error}
+        return rewards, terminated, self._node >= self._n_nodes - 1, step_info
 
     # ---- helpers ---------------------------------------------------------------------
 
@@ -224,8 +180,8 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
             if self._disturbance is not None:
                 for array, value in zip(self._disturbance, setup.disturbance_Nm):
                     array[i] = value
-        for counter in (self._steps, self._node, self._energy_J, self._clipped_total,
-                        self._objective, self._pending, *self._metrics):
+        for counter in (self._node, self._energy_J, self._clipped_total, self._objective,
+                        self._pending, *self._metrics):
             counter[indices] = 0
         self._refresh_tables()
 
@@ -244,7 +200,7 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
             index[i] = slot
         n_nodes = {t.n_nodes for t in tasks}
         if len(n_nodes) != 1:
-            raise ValueError(f"{core.ENV_NAME}: tasks of different lengths {n_nodes}")
+            raise ValueError(f"{ENV_NAME}: tasks of different lengths {n_nodes}")
         self._n_nodes = n_nodes.pop()
         self._task_index = index
         self._obs_table = np.stack([t.obs_table for t in tasks])
@@ -286,8 +242,8 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
         m[5] = np.where(has_q, np.maximum(m[5], e_w), m[5])
         return cost, has_q, np.where(has_q, e_q, 0.0)
 
-    def _observations_and_infos(self, power_W, clipped, observed, obs_error):
-        n, state = self.num_envs, self._state
+    def _observations_and_infos(self, step_info: dict):
+        state = self._state
         node = np.minimum(self._node, self._n_nodes - 1)
         rows = list(self._obs_table[self._task_index, node].T)
         comps = core.observation_components(state, rows, self._rate_scale_inv,
@@ -301,14 +257,14 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
         safe_passed, safe_rate = np.maximum(passed, 1.0), np.maximum(n_rate, 1.0)
         at_end = self._node >= self._n_nodes - 1
         values = {
-            "time_s": self._node * core.CONTROL_STEP_S,
+            "time_s": self._node * CONTROL_STEP_S,
             "pointing_error_deg": np.degrees(2.0 * np.arcsin(np.minimum(sin_half, 1.0))),
-            "observed": np.array(observed, dtype=bool),
-            "observation_error": np.array(obs_error, dtype=np.float64),
+            "observed": np.array(step_info["observed"], dtype=bool),
+            "observation_error": np.array(step_info["observation_error"], dtype=np.float64),
             "rate_norm_rad_s": np.sqrt(w1 * w1 + w2 * w2 + w3 * w3),
             "wheel_momentum_margin_Nms": rho_max - rho_abs.max(axis=1),
-            "power_W": np.array(power_W, dtype=np.float64),
-            "action_clipped": np.array(clipped, dtype=np.int64),
+            "power_W": np.array(step_info["power_W"], dtype=np.float64),
+            "action_clipped": np.array(step_info["action_clipped"], dtype=np.int64),
             "action_clipped_total": self._clipped_total.copy(),
             "wheel_saturation": rho_abs >= rho_max,
             "targets_total": self._targets_total.copy(),
@@ -324,8 +280,4 @@ class MultiTargetPointingVectorEnv(gym.vector.VectorEnv):
             "objective": self._objective * self.params.weights[0],
             "is_success": at_end & (m[1] == self._targets_total),
         }
-        infos = {}
-        for key in _INFO_KEYS:
-            infos[key] = values[key]
-            infos[f"_{key}"] = np.ones(n, dtype=bool)
-        return np.stack(comps, axis=1).astype(np.float32), infos
+        return np.stack(comps, axis=1).astype(np.float32), values

@@ -1,7 +1,8 @@
 """``sc_envs/Slew-v0``: rest-to-rest reaction-wheel slew of the Table 3.1 agile imager.
 
-A thin Gymnasium shell around ``sc_envs.envs.slew.core`` (parameters and pure transition,
-observation, reward and termination functions) with rendering in ``slew_render``.
+A thin Gymnasium shell: the options and their validation in ``slew.params``, the pure
+transition, observation, reward and termination functions in ``slew.core``, the drawing in
+``slew.render`` (on ``sc_envs.envs._render``); the batched env is ``slew.vector``.
 """
 
 from __future__ import annotations
@@ -14,13 +15,18 @@ import gymnasium as gym
 import numpy as np
 
 from sc_envs.dynamics.quaternion import axis_angle_to_quat, quat_multiply
-from sc_envs.envs._options import action_values, reset_options, seed_or_none
+from sc_envs.envs._options import (
+    check_render_mode,
+    clip_unit,
+    finite_action_values,
+    seed_or_none,
+)
+from sc_envs.envs._render import RenderMixin
 from sc_envs.envs.slew import core
+from sc_envs.envs.slew.params import ENV_NAME, make_params, parse_reset_options
 from sc_envs.spacecraft import AgileImager
 
 __all__ = ["SlewEnv", "SlewProblem", "observation_space_bounds"]
-
-_RESET_OPTIONS = ("axis", "angle_deg")
 
 
 def observation_space_bounds() -> tuple[np.ndarray, np.ndarray]:
@@ -69,7 +75,7 @@ class SlewProblem:
     rate_obs_scale_rad_s: np.ndarray
 
 
-class SlewEnv(gym.Env):
+class SlewEnv(RenderMixin, gym.Env):
     r"""Rest-to-rest, minimum-time reorientation of an agile imager with four reaction wheels.
 
     ## Description
@@ -171,13 +177,12 @@ class SlewEnv(gym.Env):
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
+    _env_name = ENV_NAME
 
     def __init__(self, render_mode: str | None = None, **options) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"Slew-v0: option 'render_mode' must be None or one of "
-                             f"{self.metadata['render_modes']}, got {render_mode!r}")
-        self.params = core.make_params(**options)
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(ENV_NAME, render_mode,
+                                             self.metadata["render_modes"])
+        self.params = make_params(**options)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32)
         low, high = observation_space_bounds()
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
@@ -187,8 +192,8 @@ class SlewEnv(gym.Env):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed_or_none(core.ENV_NAME, seed))
-        axis, angle_deg = _parse_reset_options(options)
+        super().reset(seed=seed_or_none(ENV_NAME, seed))
+        axis, angle_deg = parse_reset_options(options)
         axis, angle_deg = core.sample_target(self.np_random, self.params, axis, angle_deg)
         angle_rad = math.radians(angle_deg)
         self._target_axis = axis
@@ -207,21 +212,10 @@ class SlewEnv(gym.Env):
 
     def step(self, action):
         if self._state is None:
-            raise RuntimeError("Slew-v0: call reset() before step()")
-        values = action_values(core.ENV_NAME, "SlewEnv.step", action, core.N_WHEELS)
-        if not all(map(math.isfinite, values)):
-            bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
-            raise ValueError(f"Slew-v0 (SlewEnv.step): non-finite action components at "
-                             f"indices {bad}: {[values[i] for i in bad]}")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before step()")
+        values = finite_action_values(ENV_NAME, "SlewEnv.step", action, core.N_WHEELS)
         c = self.params.coefficients
-        clipped = 0
-        torque = []
-        for v in values:
-            if v > 1.0:
-                v, clipped = 1.0, clipped + 1
-            elif v < -1.0:
-                v, clipped = -1.0, clipped + 1
-            torque.append(c.tau_max * v)
+        torque, clipped = clip_unit(values, c.tau_max)
         self._state, energy = core.control_step(self._state, torque, c)
         self._elapsed_s += self.params.control_step_s
         self._energy_J += energy
@@ -236,25 +230,15 @@ class SlewEnv(gym.Env):
                 self.render()
         return self._observation(), reward, terminated, False, info
 
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn("Slew-v0: render() called without a render_mode; pass "
-                            "render_mode='rgb_array' or 'human' to gym.make")
-            return None
-        if self._state is None:
-            raise RuntimeError("Slew-v0: call reset() before render()")
-        if self._renderer is None:
-            from sc_envs.envs.slew.render import SlewRenderer  # matplotlib, lazily
+    def _make_renderer(self):
+        from sc_envs.envs.slew.render import SlewRenderer  # matplotlib, lazily
 
-            self._renderer = SlewRenderer(self.render_mode, self.metadata["render_fps"])
+        return SlewRenderer(self.render_mode, self.metadata["render_fps"])
+
+    def _draw(self, renderer):
         q = self.physical_state()[:4]
-        return self._renderer.draw(q, self._target_quaternion, self._history,
-                                   self.params.attitude_tol_deg)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        return renderer.draw(q, self._target_quaternion, self._history,
+                             self.params.attitude_tol_deg)
 
     # ---- model access for reference policies -----------------------------------------
 
@@ -268,7 +252,7 @@ class SlewEnv(gym.Env):
             RuntimeError: before the first ``reset``.
         """
         if self._state is None:
-            raise RuntimeError("Slew-v0: call reset() before reference_problem()")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before reference_problem()")
         p = self.params
         x0 = np.zeros(core.N_STATE)
         x0[3] = 1.0
@@ -290,7 +274,7 @@ class SlewEnv(gym.Env):
         """Current state [q (body-to-inertial), ω, ρ_r], fresh float64 (11,) array
         [-, rad/s, N m s]; q = q_d ⊗ q_e."""
         if self._state is None:
-            raise RuntimeError("Slew-v0: call reset() before physical_state()")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before physical_state()")
         x = np.array(self._state, dtype=np.float64)
         x[:4] = quat_multiply(self._target_quaternion, x[:4])
         return x
@@ -317,15 +301,3 @@ class SlewEnv(gym.Env):
             "energy_J": self._energy_J,
             "is_success": success,
         }
-
-
-def _parse_reset_options(options: dict | None) -> tuple:
-    """(axis, angle_deg) from ``reset`` options, validated; None where not given."""
-    options = reset_options(core.ENV_NAME, options, _RESET_OPTIONS)
-    axis = options.get("axis")
-    angle_deg = options.get("angle_deg")
-    if axis is not None:
-        axis = core.validate_axis(axis, option="axis")
-    if angle_deg is not None:
-        angle_deg = core.validate_angle_deg(angle_deg, option="angle_deg")
-    return axis, angle_deg

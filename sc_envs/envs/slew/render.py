@@ -3,13 +3,10 @@ and the attitude-error history. Imported only when an env renders (matplotlib is
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from sc_envs.dynamics.quaternion import quat_to_rotation_matrix
+from sc_envs.envs._render import Renderer
 
 _AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 _FIGSIZE_IN = (8.0, 4.0)
@@ -18,22 +15,11 @@ _DPI = 80
 _ERROR_FLOOR_DEG = 1e-4
 
 
-class SlewRenderer:
-    """Draws frames for ``render_mode`` "rgb_array" (returns (H, W, 3) uint8) or "human"
-    (a pyplot window, returns None)."""
+class SlewRenderer(Renderer):
+    """Frames of ``Slew-v0`` (see ``Renderer`` for the modes)."""
 
     def __init__(self, render_mode: str, render_fps: float) -> None:
-        self.render_mode = render_mode
-        self.pause_s = 1.0 / render_fps
-        if render_mode == "human":
-            import matplotlib.pyplot as plt
-
-            self._plt = plt
-            self.figure = plt.figure(figsize=_FIGSIZE_IN, dpi=_DPI)
-        else:
-            self._plt = None
-            self.figure = Figure(figsize=_FIGSIZE_IN, dpi=_DPI)
-            FigureCanvasAgg(self.figure)
+        super().__init__(render_mode, render_fps, _FIGSIZE_IN, _DPI)
 
     def draw(self, q, q_target, history, attitude_tol_deg: float):
         """Redraw: body axes R(q) e_i (solid) and target axes R(q_d) e_i (dashed), unit
@@ -66,16 +52,4 @@ class SlewRenderer:
         ax.set_title(f"t = {times[-1]:.1f} s, error = {history[-1][1]:.3g} deg", fontsize=9)
         ax.legend(loc="lower left", fontsize=8)
         fig.tight_layout()
-        if self.render_mode == "human":
-            fig.canvas.draw_idle()
-            with warnings.catch_warnings():
-                # A non-interactive backend (headless run) has nothing to show.
-                warnings.filterwarnings("ignore", message=".*non-interactive.*")
-                self._plt.pause(self.pause_s)
-            return None
-        fig.canvas.draw()
-        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-
-    def close(self) -> None:
-        if self._plt is not None:
-            self._plt.close(self.figure)
+        return self.show()

@@ -20,6 +20,7 @@ import sc_envs  # noqa: F401  (registers the ids)
 from sc_envs.dynamics.attitude import gyrostat_rhs
 from sc_envs.envs.multi_target_pointing import core
 from sc_envs.envs.multi_target_pointing import env as mtp
+from sc_envs.envs.multi_target_pointing import params as mtp_params
 from sc_envs.envs.multi_target_pointing.vector import MultiTargetPointingVectorEnv
 from sc_envs.envs.slew import core as slew_core
 from sc_envs.envs.slew.vector import SlewVectorEnv
@@ -404,7 +405,7 @@ def test_rk4_episode_matches_solve_ivp(disturbance):
 
 
 def test_disturbed_step_equals_the_slew_core_at_zero_torque():
-    c = core.make_params().coefficients()
+    c = mtp_params.make_params().coefficients()
     rng = np.random.default_rng(0)
     q = rng.normal(size=4)
     state = [*(q / np.linalg.norm(q)).tolist(), *rng.uniform(-0.1, 0.1, 3).tolist(),

@@ -27,6 +27,7 @@ from sc_envs.dynamics.integrators import propagate, rk4
 from sc_envs.dynamics.quaternion import axis_angle_to_quat, quat_canonical
 from sc_envs.envs.slew import core
 from sc_envs.envs.slew import env as slew_module
+from sc_envs.envs.slew.params import SlewParams
 from sc_envs.envs.slew.vector import SlewVectorEnv
 from sc_envs.spacecraft import AgileImager
 
@@ -285,7 +286,7 @@ TILTED_VEHICLE = VEHICLE.with_inertia([[8.5, 0.3, -0.2], [0.3, 8.1, 0.4], [-0.2,
 @pytest.mark.parametrize("vehicle", [VEHICLE, TILTED_VEHICLE], ids=["table_3_1", "tilted"])
 def test_fast_kernel_equals_gyrostat_rhs(vehicle):
     rng = np.random.default_rng(11)
-    c = core.SlewParams(vehicle=vehicle).coefficients
+    c = SlewParams(vehicle=vehicle).coefficients
     for _ in range(20):
         x = np.r_[rng.standard_normal(4), 0.2 * rng.standard_normal(3),
                   0.3 * rng.uniform(-1, 1, 4)]
@@ -293,7 +294,7 @@ def test_fast_kernel_equals_gyrostat_rhs(vehicle):
         u = TAU_MAX * rng.uniform(-1, 1, 4)
         hw = vehicle.actuator_jacobian @ x[7:]
         tb = vehicle.actuator_jacobian @ u
-        rates = core._gyrostat_rates(x[:7], x[:7], 0.0, hw, tb, c.inertia, c.inertia_inv)
+        rates = gyrostat_core.gyrostat_rates(x[:7], x[:7], 0.0, hw, tb, c.inertia, c.inertia_inv)
         np.testing.assert_allclose(rates, gyrostat_rhs(x, u, vehicle)[:7], rtol=1e-12,
                                    atol=1e-15)
         expected = rk4(make_gyrostat_rhs(vehicle), 0.5, 2)(x, u)
@@ -356,7 +357,7 @@ def test_shared_kernel_with_external_torque_equals_gyrostat_rhs(vehicle):
 def test_step_energy_is_the_integral_of_adcs_power(rho0, torque):
     """Exact energy of (B.38)-(B.39) vs the trapezoid rule on a dense sampling of the
     piecewise-linear wheel momentum (including zero crossings and saturation)."""
-    p = core.SlewParams()
+    p = SlewParams()
     c = p.coefficients
     state = [0, 0, 0, 1.0, 0, 0, 0, rho0, 0.0, 0.0, 0.0]
     _, energy = core.control_step(state, [torque, 0.0, 0.0, 0.0], c)
