@@ -22,8 +22,8 @@ from scipy.integrate import solve_ivp
 from baselines.ocp.orbit.blocks import MU
 from baselines.scp.engine import Guess
 from sc_envs.dynamics import orbit_geometry as geo
+from sc_envs.dynamics.low_thrust import edelbaum_delta_v, rocket_burn_time_s
 from sc_envs.dynamics.orbital import leo_rhs
-from sc_envs.envs.orbit_raise.core import edelbaum_delta_v, rocket_burn_time_s
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = ["nodes_for", "rtn_profile_guess", "tangential_spiral_time_s",

@@ -50,8 +50,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
+from sc_envs.dynamics.low_thrust import edelbaum_delta_v, rocket_burn_time_s
 from sc_envs.dynamics.orbital import drag_accel
-from sc_envs.envs.orbit_raise.core import edelbaum_delta_v, rocket_burn_time_s
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = [

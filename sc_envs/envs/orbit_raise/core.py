@@ -1,11 +1,12 @@
 """Pure core of the low-thrust orbit-raise environment (thesis Sec. 4.2, App. C.3).
 
 Functional style after Gymnasium's ``phys2d`` envs: a frozen parameter dataclass, a small
-immutable state, and pure functions ``initial_state``, ``transition``, ``observation``,
-``potential_h`` and ``step_reward``. The parameters (``OrbitRaiseParams``, with the model's
-validity limits), the time bound and the potential live in ``orbit_raise_params`` and are
-re-exported here. The Gymnasium shell (``orbit_raise.py``) only validates
-user input, keeps the current state and renders.
+immutable state, and pure functions ``initial_state``, ``transition``, ``observation`` and
+``step_reward``. They take validated values: the parameters (``OrbitRaiseParams``, with the
+model's validity limits) and the shaping potential live in ``orbit_raise.params``, the
+checks of the user-unit options in ``orbit_raise.options``, the Edelbaum / rocket-equation
+bounds in ``sc_envs.dynamics.low_thrust``. The Gymnasium shell (``orbit_raise.env``) keeps
+the current state; ``orbit_raise.render`` draws it.
 
 Dynamics: (2.36)-(2.38)/(C.119)-(C.121) with J2 (2.32) and drag (2.33) switchable, thrust
 from the action held constant **in the RTN frame** of the current state over a control step
@@ -46,34 +47,21 @@ from sc_envs.dynamics.atmosphere import HARRIS_PRIESTER_ALTITUDE_M, density_and_
 from sc_envs.dynamics.orbit_elements import circular_elements_to_rv
 from sc_envs.dynamics.orbit_geometry import from_rtn
 from sc_envs.dynamics.orbital import leo_rhs
-from sc_envs.envs.orbit_raise.params import (
-    ECCENTRICITY_DV_FACTOR,
-    InvalidParameter,
-    OrbitRaiseParams,
-    edelbaum_delta_v,
-    potential_h,
-    rocket_burn_time_s,
-)
+from sc_envs.envs.orbit_raise.params import OrbitRaiseParams
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = [
-    "ECCENTRICITY_DV_FACTOR",
     "OBSERVATION_HIGH",
     "OBSERVATION_LOW",
     "OBSERVATION_NAMES",
-    "InvalidParameter",
-    "OrbitRaiseParams",
     "OrbitRaiseState",
     "OrbitSummary",
     "StepResult",
-    "edelbaum_delta_v",
     "initial_state",
     "leo_rhs_rtn",
     "norm3",
     "observation",
     "orbit_summary",
-    "potential_h",
-    "rocket_burn_time_s",
     "rtn_rk4_stepper",
     "step_reward",
     "transition",

@@ -1,6 +1,9 @@
 """``sc_envs/OrbitRaise-v0``: minimum-time low-thrust LEO orbit raise with J2 and drag.
 
-The Gymnasium shell around :mod:`sc_envs.envs.orbit_raise.core` (pure model and reward).
+A thin Gymnasium shell: the user-unit options and their validation in
+``orbit_raise.options`` (into the SI ``OrbitRaiseParams`` of ``orbit_raise.params``), the
+pure model and reward in ``orbit_raise.core``, the drawing in ``orbit_raise.render`` (on
+``sc_envs.envs._render``).
 """
 
 from __future__ import annotations
@@ -14,9 +17,18 @@ import numpy as np
 from gymnasium import spaces
 
 from sc_envs.constants import MU_EARTH_M3_S2
-from sc_envs.envs._options import action_values, reset_options, seed_or_none
+from sc_envs.envs._options import (
+    check_render_mode,
+    finite_action_values,
+    reset_options,
+    seed_or_none,
+    unknown_options,
+)
+from sc_envs.envs._render import RenderMixin
 from sc_envs.envs.orbit_raise import core
 from sc_envs.envs.orbit_raise import options as opts
+from sc_envs.envs.orbit_raise.options import ENV_NAME
+from sc_envs.envs.orbit_raise.params import potential_h
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = ["OrbitRaiseEnv", "OrbitRaiseProblem"]
@@ -74,7 +86,7 @@ class OrbitRaiseProblem:
     thrust_frame: str = "RTN"
 
 
-class OrbitRaiseEnv(gym.Env):
+class OrbitRaiseEnv(RenderMixin, gym.Env):
     r"""Minimum-time orbit raise and circularisation with continuous low thrust (Sec. 4.2).
 
     ## Description
@@ -119,7 +131,7 @@ class OrbitRaiseEnv(gym.Env):
     In hours. Per step r = -dt_h + gamma Phi(s') - Phi(s) (dt_h = 300 s = 1/12 h), where
     Phi = -(estimated time to go) [h]: the rocket-equation full-thrust time at the current
     mass for the Edelbaum delta-v from a to a_des (with the inclination change) plus
-    0.6485 v_C(a_des) e to circularise (``orbit_raise_core.potential_h``). Potential-based
+    0.6485 v_C(a_des) e to circularise (``orbit_raise.params.potential_h``). Potential-based
     shaping leaves the optimal policy unchanged (Ng, Harada & Russell 1999) when gamma is
     the learner's discount; the default gamma = 1 makes it telescope. At termination
     Phi(s') := 0 (absorbing state). On failure a terminal cost -(t_limit - t) [h] -
@@ -189,6 +201,7 @@ class OrbitRaiseEnv(gym.Env):
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    _env_name = ENV_NAME
 
     def __init__(self, render_mode: str | None = None, *, initial_altitude_km: float = 250.0,
                  target_altitude_km: float = 550.0, initial_inclination_deg: float = 28.5,
@@ -200,13 +213,9 @@ class OrbitRaiseEnv(gym.Env):
                  eccentricity_tol: float = 1e-3, inclination_tol_deg: float = 0.1,
                  time_limit_factor: float = 1.5, shaping_gamma: float = 1.0,
                  failure_penalty_h: float | None = None, **unknown) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"OrbitRaiseEnv: option 'render_mode' must be one of "
-                             f"{self.metadata['render_modes']} or None, got {render_mode!r}")
-        if unknown:
-            raise ValueError(f"OrbitRaiseEnv: unknown option(s) {sorted(unknown)}; known: "
-                             f"{['render_mode', *opts.OPTIONS]}")
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(ENV_NAME, render_mode,
+                                             self.metadata["render_modes"])
+        unknown_options(ENV_NAME, unknown, ["render_mode", *opts.OPTIONS])
         self._config = {
             "initial_altitude_km": initial_altitude_km, "target_altitude_km": target_altitude_km,
             "initial_inclination_deg": initial_inclination_deg,
@@ -225,14 +234,14 @@ class OrbitRaiseEnv(gym.Env):
         self.observation_space = spaces.Box(core.OBSERVATION_LOW, core.OBSERVATION_HIGH,
                                             dtype=np.float32)
         self._state: core.OrbitRaiseState | None = None
-        self._figure = None
+        self._renderer = None
         self._history: list[tuple[float, float, float, float, float]] = []
 
     # --- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed_or_none("OrbitRaiseEnv", seed))
+        super().reset(seed=seed_or_none(ENV_NAME, seed))
         config = dict(self._config)
-        config.update(reset_options("OrbitRaiseEnv.reset", options, opts.RESET_OPTIONS))
+        config.update(reset_options(ENV_NAME, options, opts.RESET_OPTIONS))
         self.params = opts.make_params(config)
         # Draw both angles every reset so the generator advances the same way either way.
         raan, arg_latitude = self.np_random.uniform(0.0, 2.0 * math.pi, size=2)
@@ -262,13 +271,8 @@ class OrbitRaiseEnv(gym.Env):
 
     def step(self, action):
         if self._state is None:
-            raise RuntimeError("OrbitRaiseEnv.step called before reset()")
-        a_r, a_t, a_n = action_values("OrbitRaiseEnv", "OrbitRaiseEnv.step", action, 3)
-        if not (math.isfinite(a_r) and math.isfinite(a_t) and math.isfinite(a_n)):
-            values = (a_r, a_t, a_n)
-            bad = [f"{k} ({_AXES[k]})" for k in range(3) if not math.isfinite(values[k])]
-            raise ValueError(f"OrbitRaiseEnv: non-finite action component(s) {', '.join(bad)} "
-                             f"in {list(values)}")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before step()")
+        a_r, a_t, a_n = finite_action_values(ENV_NAME, "OrbitRaiseEnv.step", action, 3, _AXES)
         largest = max(abs(a_r), abs(a_t), abs(a_n))
         out_of_bounds = largest > 1.0
         if out_of_bounds:  # into the box first (direction exact), so no square can overflow
@@ -337,7 +341,7 @@ class OrbitRaiseEnv(gym.Env):
             :class:`OrbitRaiseProblem` (frozen; SI units; ``initial_state`` read-only).
         """
         if self._state is None or not self._history:
-            raise RuntimeError("OrbitRaiseEnv.reference_problem: call reset() first")
+            raise RuntimeError(f"{ENV_NAME}: call reset() before reference_problem()")
         p = self.params
         x0 = np.array(self._initial_x, dtype=np.float64)
         x0.setflags(write=False)
@@ -353,10 +357,9 @@ class OrbitRaiseEnv(gym.Env):
             control_step_s=p.control_step_s, time_limit_s=p.time_limit_s,
             time_lower_bound_s=p.time_lower_bound_s)
 
-    # --- internals and rendering ------------------------------------------------------------
+    # --- internals --------------------------------------------------------------------------
     def _potential_of(self, state: core.OrbitRaiseState, summary: core.OrbitSummary) -> float:
-        return core.potential_h(summary.a, summary.e, summary.inclination, state.x[6],
-                                self.params)
+        return potential_h(summary.a, summary.e, summary.inclination, state.x[6], self.params)
 
     def _record(self) -> None:
         if not self._history:
@@ -366,76 +369,10 @@ class OrbitRaiseEnv(gym.Env):
             self._history.append((self._state.time_s / _S_PER_H, x[0], x[1], x[2],
                                   self._summary.altitude / 1e3))
 
-    def render(self):
-        """Draw the ECI trajectory (3-D, 1000 km units) and altitude vs time.
+    def _make_renderer(self):
+        from sc_envs.envs.orbit_raise.render import OrbitRaiseRenderer  # matplotlib, lazily
 
-        Returns an (H, W, 3) uint8 array for "rgb_array"; draws a window for "human".
-        """
-        if self.render_mode is None:
-            gym.logger.warn("OrbitRaiseEnv.render called without a render_mode")
-            return None
-        if self._state is None:
-            raise RuntimeError("OrbitRaiseEnv.render: call reset() first")
-        if self._figure is None:
-            self._figure = self._make_figure()
-        fig = self._figure
-        hist = np.array(self._history)
-        ax3d, ax_alt = fig.axes
-        for ax in (ax3d, ax_alt):
-            for artist in list(ax.lines):
-                artist.remove()
-        ax3d.plot(hist[:, 1] / 1e6, hist[:, 2] / 1e6, hist[:, 3] / 1e6, color="tab:blue", lw=0.8)
-        ax3d.plot(hist[-1:, 1] / 1e6, hist[-1:, 2] / 1e6, hist[-1:, 3] / 1e6, "o",
-                  color="tab:red")
-        p = self.params
-        ax_alt.plot(hist[:, 0], hist[:, 4], color="tab:blue", lw=0.8)
-        for level, style in ((p.altitude_min_m, "k--"), (p.altitude_max_m, "k--"),
-                             (p.target_altitude_m, "g:")):
-            ax_alt.plot([0.0, p.time_limit_s / _S_PER_H], [level / 1e3] * 2, style, lw=0.8)
-        ax_alt.set_xlim(0.0, p.time_limit_s / _S_PER_H)
-        ax_alt.set_ylim(p.altitude_min_m / 1e3 - 20.0, p.altitude_max_m / 1e3 + 20.0)
-        if self.render_mode == "human":
-            import matplotlib.pyplot as plt
+        return OrbitRaiseRenderer(self.render_mode, self.metadata["render_fps"])
 
-            fig.canvas.draw_idle()
-            plt.pause(1.0 / self.metadata["render_fps"])
-            return None
-        fig.canvas.draw()
-        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-
-    def _make_figure(self):
-        if self.render_mode == "human":
-            import matplotlib.pyplot as plt
-
-            plt.ion()
-            fig = plt.figure(figsize=(10, 4.5))
-        else:
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
-            from matplotlib.figure import Figure
-
-            fig = Figure(figsize=(10, 4.5), dpi=80)
-            FigureCanvasAgg(fig)
-        ax3d = fig.add_subplot(1, 2, 1, projection="3d")
-        u, w = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
-        radius = 6.378137
-        ax3d.plot_wireframe(radius * np.cos(u) * np.sin(w), radius * np.sin(u) * np.sin(w),
-                            radius * np.cos(w), color="0.7", lw=0.3)
-        for setter in (ax3d.set_xlim, ax3d.set_ylim, ax3d.set_zlim):
-            setter(-7.2, 7.2)
-        ax3d.set_xlabel("x [1000 km]")
-        ax3d.set_ylabel("y [1000 km]")
-        ax3d.set_zlabel("z [1000 km]")
-        ax3d.set_title("ECI trajectory")
-        ax_alt = fig.add_subplot(1, 2, 2)
-        ax_alt.set_xlabel("time [h]")
-        ax_alt.set_ylabel("altitude [km]")
-        ax_alt.set_title("altitude")
-        fig.tight_layout()
-        return fig
-
-    def close(self) -> None:
-        if self._figure is not None and self.render_mode == "human":
-            import matplotlib.pyplot as plt
-
-            plt.close(self._figure)
-        self._figure = None
+    def _draw(self, renderer):
+        return renderer.draw(self._history, self.params)

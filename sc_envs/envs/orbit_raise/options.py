@@ -1,5 +1,6 @@
 """User-unit options of ``sc_envs/OrbitRaise-v0`` (km, deg, h) -> validated
-``OrbitRaiseParams`` (SI), with errors that name the option the user passed.
+``OrbitRaiseParams`` (SI), with errors that name the option the user passed, in the format
+of every env (``sc_envs.envs._options.fail``: ``OrbitRaiseEnv: option '<name>' must ...``).
 
 The ranges of each option are those of ``OrbitRaiseParams`` (``orbit_raise_params``) in the
 user's units; the model validity limits checked there (RK4 sub-step, speed change per
@@ -13,10 +14,11 @@ import math
 
 import numpy as np
 
-from sc_envs.envs.orbit_raise.params import InvalidParameter, OrbitRaiseParams
+from sc_envs.envs._options import InvalidParameter, fail
+from sc_envs.envs.orbit_raise.params import OrbitRaiseParams
 from sc_envs.spacecraft import LowThrustSmallsat
 
-__all__ = ["OPTIONS", "RESET_OPTIONS", "make_params"]
+__all__ = ["ENV_NAME", "OPTIONS", "RESET_OPTIONS", "make_params"]
 
 ENV_NAME = "OrbitRaiseEnv"
 #: Task options, also accepted by ``reset(options=...)`` for one episode.
@@ -41,10 +43,6 @@ _USER_NAME = {
 }
 
 
-def _fail(name: str, what: str, value) -> None:
-    raise ValueError(f"{ENV_NAME} option '{name}' must {what}, got {value!r}")
-
-
 def make_params(config: dict) -> OrbitRaiseParams:
     """Validate user-unit options (naming the option on error) and build the params.
 
@@ -60,12 +58,12 @@ def make_params(config: dict) -> OrbitRaiseParams:
             return None
         if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.number) \
                 or isinstance(value, np.complexfloating) or not math.isfinite(value):
-            _fail(name, "be a finite number", value)
+            fail(ENV_NAME, name, "be a finite number", value)
         return float(value)
 
     def check(ok: bool, name: str, what: str) -> None:
         if not ok:
-            _fail(name, what, config[name])
+            fail(ENV_NAME, name, what, config[name])
 
     for name in ("j2", "drag"):
         check(isinstance(config[name], bool | np.bool_), name, "be a bool")
@@ -120,5 +118,4 @@ def make_params(config: dict) -> OrbitRaiseParams:
                              f"'target_inclination_deg' and 'vehicle' is infeasible: {err}"
                              ) from err
         name = _USER_NAME.get(err.field, err.field)
-        raise ValueError(f"{ENV_NAME} option '{name}' must {err.requirement}, got "
-                         f"{config.get(name, err.value)!r}") from err
+        fail(ENV_NAME, name, err.requirement, config.get(name, err.value))

@@ -1,9 +1,10 @@
 """Task parameters of the low-thrust orbit-raise environment (thesis Sec. 4.2, App. C.3):
-the validated ``OrbitRaiseParams``, the Edelbaum / rocket-equation time bound and the
-shaping potential (re-exported by ``orbit_raise_core``).
+the validated ``OrbitRaiseParams`` (SI units; the env's user-unit options are checked and
+converted in ``orbit_raise.options``) and the shaping potential. The Edelbaum /
+rocket-equation bounds are physics: ``sc_envs.dynamics.low_thrust``.
 
 Validity limits of the model, beyond types and ranges (each refused with
-``InvalidParameter``, a ``ValueError`` naming the field):
+``sc_envs.envs._options.InvalidParameter``, a ``ValueError`` naming the field):
 
 - the RK4 sub-step h = control_step_s / substeps must follow the orbit: h n <= 0.5 rad at
   the band's lowest altitude (n the mean motion; RK4's phase error on a rotation by θ is
@@ -23,18 +24,20 @@ from functools import cached_property
 
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
 from sc_envs.dynamics.atmosphere import density_and_derivative
+from sc_envs.dynamics.low_thrust import (
+    ECCENTRICITY_DV_FACTOR,
+    edelbaum_delta_v,
+    rocket_burn_time_s,
+)
+from sc_envs.envs._options import InvalidParameter
 from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = [
-    "ECCENTRICITY_DV_FACTOR",
     "MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD",
     "MAX_SPEED_CHANGE_PER_SUBSTEP",
     "MAX_TIME_LIMIT_S",
-    "InvalidParameter",
     "OrbitRaiseParams",
-    "edelbaum_delta_v",
     "potential_h",
-    "rocket_burn_time_s",
 ]
 
 _MU = MU_EARTH_M3_S2
@@ -46,58 +49,7 @@ MAX_TIME_LIMIT_S = 1e9
 _MAX_SUBSTEPS = 10_000
 _MAX_FAILURE_PENALTY_H = 1e6
 _MAX_TIME_LIMIT_FACTOR = 100.0
-
-#: Low-thrust delta-v per unit eccentricity removed from a near-circular orbit, in units of
-#: v_c: steering along -grad_f(e) of Gauss' equation (f_R, f_T) ~ (e_T, -2 e_R) gives
-#: |de/dt| = (f/v) sqrt(1 + 3 cos^2 nu); its orbit average is (4/pi) E(3/4) = 1.54196, so
-#: dv = v e / 1.54196 = 0.64852 v e (E the complete elliptic integral, parameter m = 3/4).
-ECCENTRICITY_DV_FACTOR = 0.6485233924101425
-
-
-class InvalidParameter(ValueError):
-    """An ``OrbitRaiseParams`` field out of its domain (``field``, ``requirement``, ``value``)."""
-
-    def __init__(self, field_name: str, requirement: str, value) -> None:
-        super().__init__(f"OrbitRaiseParams.{field_name} must {requirement}, got {value!r}")
-        self.field = field_name
-        self.requirement = requirement
-        self.value = value
-
-
-def edelbaum_delta_v(radius0_m: float, radius1_m: float, delta_i_rad: float) -> float:
-    """Edelbaum's low-thrust delta-v between circular orbits [m/s].
-
-    dv = sqrt(v0^2 + v1^2 - 2 v0 v1 cos(pi/2 * delta_i)) with v_k = sqrt(mu / r_k) (2.14);
-    for delta_i = 0 this is |v0 - v1|, the slow tangential-spiral delta-v. A radius of +inf
-    is the limit v_k = 0.
-
-    Raises:
-        ValueError: unless both radii are positive (not NaN) and delta_i is finite.
-    """
-    if not (radius0_m > 0.0 and radius1_m > 0.0 and math.isfinite(delta_i_rad)):
-        raise ValueError(f"edelbaum_delta_v: radii must be positive and delta_i finite, got "
-                         f"{radius0_m!r}, {radius1_m!r}, {delta_i_rad!r}")
-    v0, v1 = math.sqrt(_MU / radius0_m), math.sqrt(_MU / radius1_m)
-    return math.sqrt(max(v0 * v0 + v1 * v1 - 2.0 * v0 * v1 * math.cos(0.5 * math.pi * delta_i_rad),
-                         0.0))
-
-
-def rocket_burn_time_s(delta_v_m_s: float, mass_kg: float, vehicle: LowThrustSmallsat) -> float:
-    """Full-thrust time to deliver delta_v from mass m [s].
-
-    t = m g0 Isp (1 - exp(-dv / (g0 Isp))) / T_max: the rocket equation with the constant
-    mass flow (2.35) of ||T|| = T_max.
-
-    Raises:
-        ValueError: unless delta_v >= 0 (inf allowed: the whole mass) and the mass is
-            positive and finite.
-    """
-    if not (delta_v_m_s >= 0.0 and 0.0 < mass_kg < math.inf):
-        raise ValueError(f"rocket_burn_time_s: need delta_v >= 0 and a positive finite mass, "
-                         f"got {delta_v_m_s!r}, {mass_kg!r}")
-    c = G0_M_S2 * vehicle.specific_impulse_s
-    return mass_kg * c * (1.0 - math.exp(-delta_v_m_s / c)) / vehicle.thrust_max_N
-
+_OWNER = "OrbitRaiseParams"
 
 @dataclass(frozen=True)
 class OrbitRaiseParams:
@@ -146,7 +98,7 @@ class OrbitRaiseParams:
     def __post_init__(self) -> None:
         def need(ok: bool, name: str, what: str) -> None:
             if not ok:
-                raise InvalidParameter(name, what, getattr(self, name))
+                raise InvalidParameter(_OWNER, name, what, getattr(self, name))
 
         need(isinstance(self.vehicle, LowThrustSmallsat), "vehicle", "be a LowThrustSmallsat")
         need(1.0 <= self.vehicle.specific_impulse_s <= 1e5, "vehicle",
@@ -195,8 +147,9 @@ class OrbitRaiseParams:
         floor = f"the band floor (altitude_min_km = {self.altitude_min_m / 1e3:g})"
         if not h * mean_motion <= MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:
             raise InvalidParameter(
-                "substeps", f"make the RK4 sub-step control_step_s / substeps follow the orbit "
-                f"(at most {MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:g} rad of it at {floor}, i.e. "
+                _OWNER, "substeps", f"make the RK4 sub-step control_step_s / substeps follow "
+                f"the orbit (at most {MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD:g} rad of it at {floor}, "
+                f"i.e. "
                 f"{MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD / mean_motion:.4g} s); {h:.4g} s covers "
                 f"{h * mean_motion:.3g} rad", self.substeps)
         vehicle = self.vehicle
@@ -208,8 +161,8 @@ class OrbitRaiseParams:
         accel = (vehicle.thrust_max_N + drag) / self.dry_mass_kg
         if not accel * h <= MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:
             raise InvalidParameter(
-                "substeps", f"make the RK4 sub-step control_step_s / substeps short enough "
-                f"that the vehicle's thrust and drag at {floor} change the speed by at most "
+                _OWNER, "substeps", f"make the RK4 sub-step control_step_s / substeps short "
+                f"enough that the vehicle's thrust and drag at {floor} change the speed by at most "
                 f"{MAX_SPEED_CHANGE_PER_SUBSTEP:.0%} of the circular speed: {accel:.4g} m/s^2 "
                 f"over {h:.4g} s gives {accel * h:.4g} m/s against "
                 f"{MAX_SPEED_CHANGE_PER_SUBSTEP * v_circular:.4g} m/s", self.substeps)
@@ -224,7 +177,7 @@ class OrbitRaiseParams:
 
     @cached_property
     def transfer_delta_v_m_s(self) -> float:
-        """Edelbaum delta-v of the task [m/s] (see :func:`edelbaum_delta_v`)."""
+        """Edelbaum delta-v of the task [m/s] (``low_thrust.edelbaum_delta_v``)."""
         return edelbaum_delta_v(R_EARTH_M + self.initial_altitude_m,
                                 self.target_semi_major_axis_m,
                                 self.target_inclination_rad - self.initial_inclination_rad)
@@ -285,7 +238,7 @@ def potential_h(a_m: float, e: float, inclination_rad: float, mass_kg: float,
                 params: OrbitRaiseParams) -> float:
     """Shaping potential Phi = -(estimated time to go) [h], <= 0.
 
-    Time to go = rocket burn time (see :func:`rocket_burn_time_s`) at the current mass for
+    Time to go = rocket burn time (``low_thrust.rocket_burn_time_s``) at the current mass for
     dv = Edelbaum(a -> a_des, i - i_des) + ECCENTRICITY_DV_FACTOR v_c(a_des) e. A heuristic:
     potential-based shaping leaves the optimal policy unchanged whatever Phi is.
     """

@@ -11,12 +11,12 @@ import math
 import numpy as np
 import pytest
 
+from sc_envs.dynamics.low_thrust import edelbaum_delta_v, rocket_burn_time_s
 from sc_envs.envs._options import unit_vector
 from sc_envs.envs.multi_target_pointing.env import MultiTargetPointingEnv
 from sc_envs.envs.multi_target_pointing.vector import MultiTargetPointingVectorEnv
 from sc_envs.envs.orbit_raise import core as orbit_raise_core
 from sc_envs.envs.orbit_raise.env import OrbitRaiseEnv
-from sc_envs.envs.orbit_raise.params import edelbaum_delta_v, rocket_burn_time_s
 from sc_envs.envs.slew.env import SlewEnv
 from sc_envs.envs.slew.vector import SlewVectorEnv
 from sc_envs.spacecraft import AgileImager, LowThrustSmallsat

@@ -17,6 +17,7 @@ from gymnasium.utils.env_checker import check_env
 
 import sc_envs  # noqa: F401  (registers the ids)
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
+from sc_envs.dynamics import low_thrust
 from sc_envs.dynamics.integrators import propagate, rk4_step
 from sc_envs.dynamics.orbit_geometry import eccentricity, semi_major_axis
 from sc_envs.envs.orbit_raise import core
@@ -87,9 +88,9 @@ def test_registered_limit_matches_default_task():
     assert params.transfer_delta_v_m_s == pytest.approx(v0 - v1, rel=1e-12)
     # Edelbaum plane change at constant radius: 2 v sin(pi Δi / 4), -> (pi/2) v Δi for small Δi.
     v = math.sqrt(MU_EARTH_M3_S2 / 7e6)
-    assert core.edelbaum_delta_v(7e6, 7e6, math.pi / 2) == pytest.approx(
+    assert low_thrust.edelbaum_delta_v(7e6, 7e6, math.pi / 2) == pytest.approx(
         2.0 * v * math.sin(math.pi**2 / 8.0), rel=1e-12)
-    assert core.edelbaum_delta_v(7e6, 7e6, 1e-4) == pytest.approx(math.pi / 2 * v * 1e-4,
+    assert low_thrust.edelbaum_delta_v(7e6, 7e6, 1e-4) == pytest.approx(math.pi / 2 * v * 1e-4,
                                                                   rel=1e-6)
 
 
