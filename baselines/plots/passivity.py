@@ -29,7 +29,7 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from sc_envs.envs.areostationary_phasing.env import draw_constellation
+    from sc_envs.envs.areostationary_phasing.render import draw_constellation
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

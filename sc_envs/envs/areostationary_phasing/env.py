@@ -1,5 +1,7 @@
-"""PettingZoo ParallelEnv shell of the areostationary phasing task; the physics, observations
-and rewards live in ``areostationary_core``."""
+"""PettingZoo ParallelEnv shell of the areostationary phasing task: the parameters and their
+validation in ``areostationary_phasing.params``, the physics, observations and rewards in
+``areostationary_phasing.core``, the drawing in ``areostationary_phasing.render``; the
+factory functions (``parallel_env``, ``env``) in ``sc_envs.areostationary_phasing_v0``."""
 
 from __future__ import annotations
 
@@ -13,8 +15,8 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
-from sc_envs.constants import R_DEIMOS_ORBIT_M, R_MARS_M, R_PHOBOS_ORBIT_M, SOL_S
-from sc_envs.dynamics.planar import moon_angles
+from sc_envs.constants import SOL_S
+from sc_envs.envs._options import check_render_mode, reset_options, seed_or_none, unknown_options
 from sc_envs.envs.areostationary_phasing.core import (
     OBS_DIM,
     AreostationaryParams,
@@ -32,10 +34,10 @@ from sc_envs.envs.areostationary_phasing.core import (
     validate_states,
 )
 
-__all__ = ["AreostationaryPhasingEnv", "draw_constellation"]
+__all__ = ["AreostationaryPhasingEnv"]
 
 ENV_NAME = "areostationary_phasing_v0"
-_PARAM_NAMES = frozenset(f.name for f in fields(AreostationaryParams))
+_PARAM_NAMES = tuple(f.name for f in fields(AreostationaryParams))
 _RESET_OPTIONS = ("states", "moon_phases_rad")
 #: Accepted and ignored: ``pettingzoo.test.parallel_api_test`` (1.27) checks that reset takes
 #: options by passing ``{"options": 1}``; every other unknown key is refused.
@@ -122,14 +124,10 @@ class AreostationaryPhasingEnv(ParallelEnv):
                                 "is_parallelizable": True, "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, **param_kwargs: Any) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"{ENV_NAME}: render_mode must be None or 'rgb_array', "
-                             f"got {render_mode!r}")
-        self.render_mode = render_mode
-        unknown = sorted(set(param_kwargs) - _PARAM_NAMES)
-        if unknown:
-            raise ValueError(f"{ENV_NAME}: unknown option(s) {unknown}; allowed: render_mode "
-                             f"and the AreostationaryParams fields {sorted(_PARAM_NAMES)}")
+        self.render_mode = check_render_mode(ENV_NAME, render_mode,
+                                             self.metadata["render_modes"])
+        unknown_options(ENV_NAME, param_kwargs, ("render_mode", *_PARAM_NAMES))
+        self._renderer = None
         self.params = AreostationaryParams(**param_kwargs)
         self.max_cycles = self.params.n_steps
         n = self.params.n_satellites
@@ -179,12 +177,9 @@ class AreostationaryPhasingEnv(ParallelEnv):
     # --- API ----------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
         states_option, phases_option = self._reset_options(options)
+        seed = seed_or_none(ENV_NAME, seed)
         if seed is not None:
-            if isinstance(seed, bool | np.bool_) or not isinstance(seed, int | np.integer) \
-                    or seed < 0:
-                raise ValueError(f"{ENV_NAME}.reset: seed must be None or an integer >= 0, "
-                                 f"got {seed!r}")
-            self.np_random, self.np_random_seed = seeding.np_random(int(seed))
+            self.np_random, self.np_random_seed = seeding.np_random(seed)
         # drawn even when options replace them, so the generator advances the same way
         states, phases = sample_initial_conditions(self.params, self.np_random)
         if states_option is not None:
@@ -268,22 +263,18 @@ class AreostationaryPhasingEnv(ParallelEnv):
     def render(self):
         if self.render_mode is None:
             return None
-        import matplotlib
+        if self._renderer is None:
+            from sc_envs.envs.areostationary_phasing.render import (  # matplotlib, lazily
+                ConstellationRenderer,
+            )
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig = plt.figure(figsize=(5, 5), dpi=80)
-        ax = fig.add_subplot(projection="polar")
-        draw_constellation(ax, self.params, self._states, self._t_s, self._moon_phases)
-        ax.set_title(f"t = {self._t_s / SOL_S:.1f} sol")
-        fig.canvas.draw()
-        image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-        plt.close(fig)
-        return image
+            self._renderer = ConstellationRenderer(self.metadata["render_fps"])
+        return self._renderer.draw(self.params, self._states, self._t_s, self._moon_phases)
 
     def close(self) -> None:
-        return None
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     # --- helpers ------------------------------------------------------------------------------
     def _observations(self, err: np.ndarray | None = None) -> dict:
@@ -294,16 +285,8 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
     def _reset_options(self, options) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Checked ``reset`` options: (states or None, moon phases or None)."""
-        if options is None:
-            return None, None
-        if not isinstance(options, Mapping):
-            raise ValueError(f"{ENV_NAME}.reset: options must be a dict or None, got "
-                             f"{type(options).__name__}")
-        unknown = sorted(map(str, set(options) - set(_RESET_OPTIONS)
-                             - set(_IGNORED_RESET_OPTIONS)))
-        if unknown:
-            raise ValueError(f"{ENV_NAME}.reset: unknown option(s) {unknown}; allowed: "
-                             f"{list(_RESET_OPTIONS)}")
+        options = reset_options(ENV_NAME, options, _RESET_OPTIONS,
+                                ignored=_IGNORED_RESET_OPTIONS)
         states = phases = None
         if "states" in options:
             states = validate_states(self.params, options["states"],
@@ -372,23 +355,3 @@ class AreostationaryPhasingEnv(ParallelEnv):
             "delta_v_m_s": float(self._abs_thrust_sum[i].sum() * self.params.control_step_s
                                  / self.params.mass_kg),
         }
-
-
-def draw_constellation(ax, params: AreostationaryParams, states: np.ndarray, t_s: float,
-                       moon_phases_rad: np.ndarray) -> None:
-    """Draw Mars, the moons, their orbits, the areostationary orbit and the satellites on a
-    matplotlib polar axis, radii in thousands of km (like thesis Fig. 6.6)."""
-    scale = 1e-6
-    ring = np.linspace(0.0, 2.0 * np.pi, 361)
-    ax.fill(ring, np.full_like(ring, R_MARS_M * scale), color="firebrick", zorder=1)
-    theta_moons = moon_angles(t_s, moon_phases_rad[0], moon_phases_rad[1], params.mu_m3_s2)
-    for radius, theta, size in zip((R_PHOBOS_ORBIT_M, R_DEIMOS_ORBIT_M), theta_moons, (40, 30)):
-        ax.plot(ring, np.full_like(ring, radius * scale), color="gray", lw=0.5, ls="--")
-        ax.scatter([theta], [radius * scale], s=size, color="gray", zorder=3)
-    ax.plot(ring, np.full_like(ring, params.radius_desired_m * scale), color="k", lw=0.5,
-            ls=":")
-    ax.scatter(states[:, 3], states[:, 0] * scale, s=14, c=np.arange(len(states)),
-               cmap="viridis", zorder=4)
-    ax.set_rlim(0.0, 1.1 * R_DEIMOS_ORBIT_M * scale)
-    ax.set_yticklabels([])
-

@@ -1,7 +1,8 @@
 """Parameters of the areostationary phasing task (thesis Sec. 6.5-6.6), their validation, the
 Sec. 6.5 initial-condition sampler and the checks of user-given states and moon angles.
 
-Every bad value raises ``ValueError`` naming the field and the value. Beyond signs and
+Every bad value raises ``ValueError`` naming the field and the value
+(``sc_envs.envs._options.InvalidParameter``: ``AreostationaryParams.<field> must ...``). Beyond signs and
 finiteness, the checks keep the model well posed, each where the thesis is silent:
 
 * the RK4 sub-step h/n_substeps is at most 1/25 of the areostationary period (0.25 rad of
@@ -30,6 +31,7 @@ from sc_envs.constants import (
     SOL_S,
 )
 from sc_envs.dynamics.planar import chain_incidence_matrix
+from sc_envs.envs._options import InvalidParameter
 from sc_envs.spacecraft import AreostationarySmallsat
 
 __all__ = [
@@ -142,8 +144,7 @@ class AreostationaryParams:
         name = type(self).__name__
 
         def fail(field_name: str, what: str) -> None:
-            raise ValueError(f"{name}.{field_name} must {what}, got "
-                             f"{getattr(self, field_name)!r}")
+            raise InvalidParameter(name, field_name, what, getattr(self, field_name))
 
         if not _is_integer(self.n_satellites) or self.n_satellites < 2:
             fail("n_satellites", "be an integer >= 2")
