@@ -2,8 +2,8 @@
 Sec. 6.5 initial-condition sampler and the checks of user-given states and moon angles.
 
 Every bad value raises ``ValueError`` naming the field and the value
-(``sc_envs.envs._options.InvalidParameter``: ``AreostationaryParams.<field> must ...``). Beyond signs and
-finiteness, the checks keep the model well posed, each where the thesis is silent:
+(``sc_envs.envs._options.InvalidParameter``: ``AreostationaryParams.<field> must ...``).
+Beyond signs and finiteness, the checks keep the model well posed, each where the thesis is silent:
 
 * the RK4 sub-step h/n_substeps is at most 1/25 of the areostationary period (0.25 rad of
   orbit; RK4's relative error per step is then ~1e-6, and far longer steps make the
