@@ -42,8 +42,8 @@ from sc_envs.dynamics.quaternion import (
     error_to_rotation_vector,
     quat_multiply,
     rotation_vector_to_quat,
-    skew,
 )
+from sc_envs.dynamics.vectors import skew
 from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
 
 __all__ = [

@@ -5,6 +5,14 @@ n_r rotors whose spin axes are fixed in the body, their Jacobians (B.48)-(B.54),
 power and energy metrics (B.38)-(B.39) and the actuator envelopes of App. B.3 (B.24).
 All kernels are pure functions on float64 arrays, batched over leading axes.
 
+The batched gyrostat comes in two evaluation orders, equal to rounding (1e-12 relative,
+``tests/sc_envs/dynamics/test_gyrostat_forms.py``): ``gyrostat_rhs`` / ``gyrostat_jacobians``
+(any vehicle per call, an external torque, the LQR tracker and the pointing OCP) and
+``GyrostatModel`` (one vehicle, fewer numpy calls: the PTR discretisation of the slew OCP;
+ω̇ = J^-1 (h × ω) - (J^-1 A_r) τ_r there, J^-1 (h × ω - A_r τ_r) here). Results of each
+user depend on its order bit for bit, so the two are kept; their kinematic blocks are one
+code. The scalar form, for one state in floats, is ``sc_envs.dynamics.gyrostat``.
+
 Notation:
     x = [q (4), ω (3), ρ_r (n_r)]   state (B.44); q scalar-last body-to-inertial [-],
                                     ω body rate in body coordinates [rad/s],
@@ -15,7 +23,7 @@ Notation:
     J_r                             inertia of one rotor about its axis [kg m^2]
     h = J ω + A_r ρ_r               total angular momentum, body coordinates [N m s]
     τ_ext                           external torque, body coordinates [N m]
-    x^×                             cross-product matrix (see ``quaternion.skew``)
+    x^×                             cross-product matrix (see ``vectors.skew``)
 """
 
 from __future__ import annotations
@@ -26,7 +34,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sc_envs.dynamics.quaternion import cross, quat_kinematics, rotate_vector, skew
+from sc_envs.dynamics.gyrostat import N_WHEELS, actuate, gyrostat_rates
+from sc_envs.dynamics.quaternion import quat_kinematics, rotate_vector
+from sc_envs.dynamics.vectors import cross, skew
 from sc_envs.spacecraft import AgileImager
 
 __all__ = [
@@ -35,6 +45,7 @@ __all__ = [
     "OMEGA_SLICE",
     "QUAT_SLICE",
     "RHO_START",
+    "GyrostatModel",
     "adcs_energy_J",
     "adcs_power_W",
     "gyrostat_jacobians",
@@ -159,13 +170,8 @@ def gyrostat_jacobians(x, u, vehicle: AgileImager, torque_ext=None):
     h_x = skew(_body_momentum(omega, rho_r, mats))
 
     A = np.zeros((*lead, nx, nx))
-    qq = A[..., QUAT_SLICE, QUAT_SLICE]
-    qq[..., :3, :3] = -0.5 * omega_x
-    qq[..., :3, 3] = 0.5 * omega
-    qq[..., 3, :3] = -0.5 * omega
-    qw = A[..., QUAT_SLICE, OMEGA_SLICE]
-    qw[..., :3, :] = 0.5 * (q[..., 3, None, None] * np.eye(3) + skew(q[..., :3]))
-    qw[..., 3, :] = -0.5 * q[..., :3]
+    A[..., QUAT_SLICE, QUAT_SLICE] = _quat_rate_jacobian(omega, omega_x)
+    A[..., QUAT_SLICE, OMEGA_SLICE] = _quat_rate_matrix(q)
     A[..., OMEGA_SLICE, OMEGA_SLICE] = -mats.inertia_inv @ (omega_x @ mats.inertia - h_x)
     A[..., OMEGA_SLICE, RHO_START:] = -mats.inertia_inv @ omega_x @ mats.actuator
 
@@ -189,6 +195,111 @@ def make_gyrostat_rhs(
         return gyrostat_rhs(x, u, vehicle, torque_ext)
 
     return f
+
+
+def _quat_rate_jacobian(omega, omega_x) -> np.ndarray:
+    """∂q̇/∂q = 1/2 [[-ω^×, ω], [-ω^T, 0]] of (2.69), (B.50), shape (..., 4, 4)."""
+    out = np.zeros((*omega.shape[:-1], N_QUAT, N_QUAT))
+    out[..., :3, :3] = -0.5 * omega_x
+    out[..., :3, 3] = 0.5 * omega
+    out[..., 3, :3] = -0.5 * omega
+    return out
+
+
+def _quat_rate_matrix(q) -> np.ndarray:
+    """∂q̇/∂ω = 1/2 [q_s I + q_v^×; -q_v^T] of (2.69), (B.51), shape (..., 4, 3); q̇ is this
+    times ω."""
+    out = np.empty((*q.shape[:-1], N_QUAT, N_OMEGA))
+    out[..., :3, :] = 0.5 * (q[..., 3, None, None] * np.eye(3) + skew(q[..., :3]))
+    out[..., 3, :] = -0.5 * q[..., :3]
+    return out
+
+
+def _broadcast_leading(x, u) -> tuple[np.ndarray, np.ndarray]:
+    x, u = np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64)
+    if x.shape[:-1] == u.shape[:-1]:
+        return x, u
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+    return (np.broadcast_to(x, (*lead, x.shape[-1])),
+            np.broadcast_to(u, (*lead, u.shape[-1])))
+
+
+#: Stage increment k of ``gyrostat_rates`` for evaluating the rates at the state itself.
+_ZERO_RATES = (0.0,) * (N_QUAT + N_OMEGA)
+
+
+class GyrostatModel:
+    """The gyrostat (3.3) of one vehicle in the forms a trajectory optimiser calls: ``rhs``
+    and ``jacobians`` batched over leading axes with few numpy calls (a FOH discretisation
+    calls them ~40 times an iteration on (K-1, nx)), and ``rhs_one`` for one state in float
+    arithmetic (the scalar form's ``gyrostat_rates``: ~6 µs against ~60 µs for
+    ``gyrostat_rhs`` at size 11, for an open-loop propagation of ~10^3 calls). No external
+    torque. Each equals ``gyrostat_rhs`` / ``gyrostat_jacobians`` to rounding (module
+    docstring for the order of operations).
+
+    Attributes:
+        vehicle: the parameters (J, A_r); nx = 7 + n_r, nu = n_r.
+    """
+
+    def __init__(self, vehicle: AgileImager) -> None:
+        self.vehicle = vehicle
+        self.nu = vehicle.n_wheels
+        self.nx = RHO_START + self.nu
+        self._mats = mats = _matrices(vehicle)
+        self._inertia_flat = tuple(mats.inertia.ravel().tolist())
+        self._inertia_inv_flat = tuple(mats.inertia_inv.ravel().tolist())
+        self._actuator_flat = tuple(mats.actuator.ravel().tolist())
+        self._actuator_rows = tuple(tuple(row) for row in mats.actuator.tolist())
+
+    def rhs(self, x, u) -> np.ndarray:
+        """ẋ of (3.3) for x (..., nx), u (..., nu) [1/s, rad/s^2, N m]."""
+        mats = self._mats
+        x, u = _broadcast_leading(x, u)
+        omega, rho = x[..., OMEGA_SLICE], x[..., RHO_START:]
+        momentum = _body_momentum(omega, rho, mats)  # h [N m s]
+        xdot = np.empty(x.shape)
+        # q̇ = ∂q̇/∂ω ω (q̇ is linear in ω), (2.69).
+        xdot[..., QUAT_SLICE] = np.matmul(_quat_rate_matrix(x[..., QUAT_SLICE]),
+                                          omega[..., None])[..., 0]
+        # ω̇ = J^-1 (h × ω - A_r τ_r) = J^-1 (h^× ω) - J^-1 A_r τ_r, (2.71).
+        h_cross_w = np.matmul(skew(momentum), omega[..., None])[..., 0]
+        xdot[..., OMEGA_SLICE] = h_cross_w @ mats.inertia_inv.T - u @ mats.inv_actuator.T
+        xdot[..., RHO_START:] = u
+        return xdot
+
+    def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) = (∂f/∂x, ∂f/∂u) of (B.48)-(B.54), shapes (..., nx, nx), (..., nx, nu)."""
+        mats = self._mats
+        x, u = _broadcast_leading(x, u)
+        lead, nx = x.shape[:-1], self.nx
+        omega, rho = x[..., OMEGA_SLICE], x[..., RHO_START:]
+        momentum = _body_momentum(omega, rho, mats)
+        omega_x = skew(omega)
+        jinv_omega_x = mats.inertia_inv @ omega_x
+        a = np.zeros((*lead, nx, nx))
+        a[..., QUAT_SLICE, QUAT_SLICE] = _quat_rate_jacobian(omega, omega_x)     # (B.50)
+        a[..., QUAT_SLICE, OMEGA_SLICE] = _quat_rate_matrix(x[..., QUAT_SLICE])  # (B.51)
+        a[..., OMEGA_SLICE, OMEGA_SLICE] = (mats.inertia_inv @ skew(momentum)    # (B.52)
+                                            - jinv_omega_x @ mats.inertia)
+        a[..., OMEGA_SLICE, RHO_START:] = -(jinv_omega_x @ mats.actuator)       # (B.53)
+        b = np.zeros((*lead, nx, self.nu))
+        b[..., OMEGA_SLICE, :] = -mats.inv_actuator                              # (B.54)
+        b[..., RHO_START:, :] = np.eye(self.nu)
+        return a, b
+
+    def rhs_one(self, x, u) -> np.ndarray:
+        """``rhs`` for one state x (nx,) and input u (nu,), in float arithmetic."""
+        xs, us = x.tolist(), u.tolist()
+        rho = xs[RHO_START:]
+        if self.nu == N_WHEELS:
+            hw, tb = actuate(self._actuator_flat, rho), actuate(self._actuator_flat, us)
+        else:
+            hw = [sum([a * r for a, r in zip(row, rho)]) for row in self._actuator_rows]
+            tb = [sum([a * t for a, t in zip(row, us)]) for row in self._actuator_rows]
+        # hw = A_r ρ_r [N m s], tb = A_r τ_r [N m]; rates evaluated at xs itself (zero stage).
+        rates = gyrostat_rates(xs, _ZERO_RATES, 0.0, hw, tb, self._inertia_flat,
+                               self._inertia_inv_flat)
+        return np.array(rates + tuple(us))
 
 
 def adcs_power_W(rho_r, tau_r, rotor_inertia_kg_m2: float) -> np.ndarray:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sc_envs.dynamics.quaternion import skew
+from sc_envs.dynamics.vectors import skew
 
 __all__ = [
     "angular_momentum",

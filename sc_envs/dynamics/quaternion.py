@@ -7,7 +7,7 @@ Notation:
     q = [q_v; q_s] = [q1, q2, q3, q4] = [d sin(θ/2), cos(θ/2)]   scalar-last, (2.58)
     d      unit rotation axis (3,) [-];  θ rotation angle [rad]
     a ⊗ b  Hamilton product (2.60);  q^+ = [-q_v; q_s] conjugate (2.64)
-    x^×    cross-product (skew-symmetric) matrix, x^× y = x × y
+    x^×    cross-product (skew-symmetric) matrix, x^× y = x × y (``vectors.skew``)
     R(q)   body-to-inertial rotation, x_I = R(q) x_B (2.66)-(2.68)
     ω      body angular velocity w.r.t. the inertial frame, body coordinates [rad/s]
     φ      rotation vector φ = θ d [rad]
@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from sc_envs.dynamics.vectors import cross, skew
+
 __all__ = [
     "QUAT_IDENTITY",
     "attitude_error_angle_rad",
     "axis_angle_to_quat",
-    "cross",
     "error_quaternion",
     "error_to_rotation_vector",
     "quat_canonical",
@@ -37,7 +38,6 @@ __all__ = [
     "rotate_vector",
     "rotation_matrix_to_quat",
     "rotation_vector_to_quat",
-    "skew",
     "slerp",
 ]
 
@@ -52,49 +52,6 @@ _SMALL_ANGLE_RATIO = 1e-8
 
 def _as_float(a) -> np.ndarray:
     return np.asarray(a, dtype=np.float64)
-
-
-# Cyclic index permutations for the cross product: (a × b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}.
-_NEXT = np.array([1, 2, 0])
-_NEXT2 = np.array([2, 0, 1])
-
-
-def cross(a, b) -> np.ndarray:
-    """Cross product a × b over the last axis, broadcasting leading axes.
-
-    Same result as ``np.cross``, several times cheaper for the small arrays of a single
-    state (``np.cross`` validates and moves axes on every call).
-
-    Args:
-        a, b: vectors, shape (..., 3) [any units].
-
-    Returns:
-        a × b, shape (..., 3) [unit of a times unit of b].
-    """
-    a, b = _as_float(a), _as_float(b)
-    return a[..., _NEXT] * b[..., _NEXT2] - a[..., _NEXT2] * b[..., _NEXT]
-
-
-def skew(v) -> np.ndarray:
-    """Cross-product matrix v^× with v^× y = v × y.
-
-    Args:
-        v: vectors, shape (..., 3) [any unit].
-
-    Returns:
-        Skew-symmetric matrices, shape (..., 3, 3) [unit of v].
-    """
-    v = _as_float(v)
-    zero = np.zeros_like(v[..., 0])
-    v1, v2, v3 = v[..., 0], v[..., 1], v[..., 2]
-    return np.stack(
-        [
-            np.stack([zero, -v3, v2], axis=-1),
-            np.stack([v3, zero, -v1], axis=-1),
-            np.stack([-v2, v1, zero], axis=-1),
-        ],
-        axis=-2,
-    )
 
 
 def quat_multiply(qa, qb) -> np.ndarray:

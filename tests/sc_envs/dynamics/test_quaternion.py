@@ -9,7 +9,6 @@ from sc_envs.dynamics.quaternion import (
     QUAT_IDENTITY,
     attitude_error_angle_rad,
     axis_angle_to_quat,
-    cross,
     error_quaternion,
     error_to_rotation_vector,
     quat_canonical,
@@ -24,9 +23,9 @@ from sc_envs.dynamics.quaternion import (
     random_quaternion,
     rotate_vector,
     rotation_vector_to_quat,
-    skew,
     slerp,
 )
+from sc_envs.dynamics.vectors import cross, skew
 
 N = 200
 

@@ -1,0 +1,57 @@
+"""3-vector algebra of the attitude and orbit kernels: the cross product and the
+cross-product (skew-symmetric) matrix (thesis Sec. 2.2).
+
+Pure functions on float64 arrays, batched over leading axes: a 3-vector has shape (..., 3)
+and leading axes broadcast with numpy's rules.
+
+Notation:
+    a × b   cross product;  x^×  cross-product matrix, x^× y = x × y
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["cross", "skew"]
+
+# Cyclic index permutations for the cross product: (a × b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}.
+_NEXT = np.array([1, 2, 0])
+_NEXT2 = np.array([2, 0, 1])
+
+
+def cross(a, b) -> np.ndarray:
+    """Cross product a × b over the last axis, broadcasting leading axes.
+
+    Same result as ``np.cross``, several times cheaper for the small arrays of a single
+    state (``np.cross`` validates and moves axes on every call).
+
+    Args:
+        a, b: vectors, shape (..., 3) [any units].
+
+    Returns:
+        a × b, shape (..., 3) [unit of a times unit of b].
+    """
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return a[..., _NEXT] * b[..., _NEXT2] - a[..., _NEXT2] * b[..., _NEXT]
+
+
+def skew(v) -> np.ndarray:
+    """Cross-product matrix v^× with v^× y = v × y.
+
+    Args:
+        v: vectors, shape (..., 3) [any unit].
+
+    Returns:
+        Skew-symmetric matrices, shape (..., 3, 3) [unit of v].
+    """
+    v = np.asarray(v, dtype=np.float64)
+    zero = np.zeros_like(v[..., 0])
+    v1, v2, v3 = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack(
+        [
+            np.stack([zero, -v3, v2], axis=-1),
+            np.stack([v3, zero, -v1], axis=-1),
+            np.stack([-v2, v1, zero], axis=-1),
+        ],
+        axis=-2,
+    )
