@@ -1,6 +1,8 @@
 """Closed-loop phasing of an areostationary constellation under the passivity controller
-(thesis Sec. 6.5-6.6): the Sec. 6.5 initial conditions, the env's plant, the thrust clipped to
-the per-axis bound, and the run's metrics. Notation as ``baselines.control.passivity.law``.
+(thesis Sec. 6.5-6.6): the Sec. 6.5 initial conditions, the env's plant (its core's
+``propagate_step`` / ``propagate_columns`` when the thrust is held over a step; the fused
+closed loop of ``closed_loop`` when it is evaluated at every RK4 stage), the thrust clipped
+to the per-axis bound, and the run's metrics. Notation as ``baselines.control.passivity.law``.
 
 A run that leaves the radius band (the env's "satellite lost", |r - r_d| > 2000 km by
 default) or becomes non-finite is stopped there and reported with ``status == "diverged"``;
@@ -30,12 +32,12 @@ from sc_envs.dynamics.planar_chain import (
     SCALAR_MAX_SATELLITES,
     moon_accel_columns,
     moon_accel_scalar,
-    planar_rhs_columns,
     rk4_columns,
-    rk4_held_scalar,
 )
 from sc_envs.envs.areostationary_phasing.core import (
     AreostationaryParams,
+    propagate_columns,
+    propagate_step,
     sample_initial_conditions,
     spacing_errors,
 )
@@ -105,20 +107,12 @@ def _run_columns(params, gains, states, phases, feedback, saturate):
             thrust_cols[k, 0] = thrust_r
             thrust_cols[k, 1] = thrust_t
             if feedback == "continuous":
-                step_rhs = rhs
-            else:
+                columns = rk4_columns(rhs, columns, t, dt, params.n_substeps, k1=k1)
+            else:  # the env's plant step with the thrust held
                 held = (thrust_r, thrust_t)
                 if saturate:
                     held = tuple(np.minimum(np.maximum(a, -tau_max), tau_max) for a in held)
-                force = io["held_force"]
-                accel_r, accel_t = held[0] / params.mass_kg, held[1] / params.mass_kg
-                if force is not None:
-                    accel_r, accel_t = accel_r + force[0], accel_t + force[1]
-
-                def step_rhs(x, time_s, out, accel_r=accel_r, accel_t=accel_t):
-                    return planar_rhs_columns(x, accel_r, accel_t, mu=mu, out=out)
-
-            columns = rk4_columns(step_rhs, columns, t, dt, params.n_substeps, k1=k1)
+                columns = propagate_columns(params, columns, held, t, phases, k1=k1)
             x_cols[k + 1] = columns
             if (k + 1) % _CHECK_EVERY == 0 or k + 1 == n_steps:
                 bad = _first_bad_step(x_cols[checked:k + 2].transpose(0, 2, 1), r_d, band)
@@ -140,7 +134,7 @@ def _run_scalar(params, gains, states, phases, feedback, saturate):
     """``_run_columns`` per satellite in floats (short chains, moon force held per step);
     returns as ``_run_columns``."""
     n_steps, dt = params.n_steps, params.control_step_s
-    tau_max, mass, mu = params.thrust_max_N, params.mass_kg, params.mu_m3_s2
+    tau_max, mu = params.thrust_max_N, params.mu_m3_s2
     r_d, band = params.radius_desired_m, params.radius_band_m
     x_hist = np.empty((n_steps + 1, params.n_satellites, 4))
     thrust_hist = np.empty((n_steps + 1, params.n_satellites, 2))
@@ -154,18 +148,17 @@ def _run_scalar(params, gains, states, phases, feedback, saturate):
         with np.errstate(all="ignore"):
             for k in range(n_steps):
                 t = k * dt
-                if params.moons:
-                    force = moon_accel_scalar([row[0] for row in rows],
-                                              [row[3] for row in rows], t, phases, mu=mu)
                 if feedback == "continuous":
+                    if params.moons:
+                        force = moon_accel_scalar([row[0] for row in rows],
+                                                  [row[3] for row in rows], t, phases, mu=mu)
                     rows, commanded = closed_loop_step_scalar(params, gains, rows, t, force,
                                                               saturate=saturate)
-                else:
-                    commanded = thrust_from_states(np.array(rows), t, params, gains)
+                else:  # the env's plant step with the thrust held
+                    states = np.array(rows)
+                    commanded = thrust_from_states(states, t, params, gains)
                     held = np.clip(commanded, -tau_max, tau_max) if saturate else commanded
-                    accel = held / mass if force is None else held / mass + np.array(force)
-                    rows = [rk4_held_scalar(row, a_r, a_t, dt, params.n_substeps, mu=mu)
-                            for row, (a_r, a_t) in zip(rows, accel.tolist())]
+                    rows = propagate_step(params, states, held, t, phases).tolist()
                 thrust_hist[k] = commanded
                 x_hist[k + 1] = rows
                 if (k + 1) % _CHECK_EVERY == 0 or k + 1 == n_steps:

@@ -1,8 +1,9 @@
 """Simulation core of the areostationary phasing task (thesis Ch. 6): the sampled-data plant
 step, local observations, the global state and the per-agent reward, with the parameters, the
-Sec. 6.5 initial-condition sampler and the state checks of ``areostationary_params``
-(re-exported here). Pure functions on float64 arrays; the PettingZoo shell
-(``areostationary_phasing.py``) only converts to and from agent dictionaries.
+Sec. 6.5 initial-condition sampler and the state checks of ``areostationary_phasing.params``
+(re-exported here: planners and the passivity study build ``AreostationaryParams`` from this
+module). Pure functions on float64 arrays; the PettingZoo shell (``areostationary_phasing.env``)
+only converts to and from agent dictionaries.
 
 The plant is the planar simulation model (6.7) of ``sc_envs.dynamics.planar`` with the
 Phobos and Deimos point-mass forces (6.32)-(6.33) on circular equatorial orbits (Sec. 6.5),
@@ -179,6 +180,8 @@ def propagate_columns(
     thrust_N: tuple[np.ndarray, np.ndarray] | ColumnThrustLaw,
     t_s: float,
     moon_phases_rad: np.ndarray,
+    *,
+    k1: np.ndarray | None = None,
 ) -> np.ndarray:
     """``propagate_step`` on the column-form state (4, N), rows [r, v, ω, θ], the fast path.
 
@@ -189,6 +192,8 @@ def propagate_columns(
             evaluated at every RK4 stage.
         t_s: time at the start of the step [s].
         moon_phases_rad: (2,) moon angles at t = 0 [rad].
+        k1: dX/dt at (columns, t_s) if the caller has evaluated it already (a closed loop
+            that computes its command there), passed to ``planar_chain.rk4_columns``.
 
     Returns:
         (4, N) at t_s + h.
@@ -222,7 +227,7 @@ def propagate_columns(
         def rhs(x: np.ndarray, t: float, out: np.ndarray) -> np.ndarray:
             return planar_rhs_columns(x, accel_r, accel_t, mu=mu, out=out)
 
-    return rk4_columns(rhs, columns, t_s, params.control_step_s, params.n_substeps)
+    return rk4_columns(rhs, columns, t_s, params.control_step_s, params.n_substeps, k1=k1)
 
 
 def spacing_errors(params: AreostationaryParams, states: np.ndarray) -> np.ndarray:
