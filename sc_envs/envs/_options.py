@@ -50,6 +50,7 @@ __all__ = [
     "finite_vector3",
     "is_finite_real",
     "positive_int",
+    "readonly_array",
     "real_fields",
     "real_vector",
     "reset_mask",
@@ -290,6 +291,14 @@ def build_params(params_class, env_name: str, options: dict):
     known = [name for name, f in params_class.__dataclass_fields__.items() if f.init]
     unknown_options(env_name, options, known)
     return params_class(**options)
+
+
+def readonly_array(values, dtype=None) -> np.ndarray:
+    """A fresh read-only copy of ``values`` (the arrays of the frozen model views an env
+    hands to planners: a caller cannot change the env's episode through them)."""
+    arr = np.array(values, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
 
 
 def reset_options(env_name: str, options, known, ignored=()) -> dict:

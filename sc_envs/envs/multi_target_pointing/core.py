@@ -42,7 +42,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from sc_envs.dynamics import gyrostat as gyrostat_core
-from sc_envs.dynamics.gyrostat import ARRAY_OPS, N_STATE, N_WHEELS, SCALAR_OPS
+from sc_envs.dynamics.gyrostat import N_STATE, SCALAR_OPS
 from sc_envs.dynamics.quaternion import (
     QUAT_IDENTITY,
     axis_angle_to_quat,
@@ -51,7 +51,7 @@ from sc_envs.dynamics.quaternion import (
     quat_multiply,
     rotation_matrix_to_quat,
 )
-from sc_envs.envs._options import seed_or_none
+from sc_envs.envs._options import readonly_array, seed_or_none
 from sc_envs.envs.multi_target_pointing.params import ENV_NAME, PointingParams
 from sc_envs.scenarios.earth_observation import (
     EarthObservationPass,
@@ -68,11 +68,7 @@ from sc_envs.scenarios.pointing_schedule import (
 from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2
 
 __all__ = [
-    "ARRAY_OPS",
     "N_OBS",
-    "N_STATE",
-    "N_WHEELS",
-    "SCALAR_OPS",
     "TIME_OBS_SCALE_S",
     "EpisodeSetup",
     "Objective",
@@ -99,12 +95,6 @@ _RANDOM_TASK_ATTEMPTS = 20
 
 
 # ---- tasks ----------------------------------------------------------------------------------
-
-def _readonly(a) -> np.ndarray:
-    a = np.array(a)
-    a.setflags(write=False)
-    return a
-
 
 @dataclass(frozen=True, eq=False)
 class PointingTask:
@@ -182,17 +172,17 @@ def load_task(geometry: PassGeometry, options: ScheduleOptions) -> PointingTask:
     if schedule.n_observations == 0:
         raise ValueError(f"{ENV_NAME}: the schedule of {geometry!r} has no observation")
     targets = schedule.node_targets(geometry.n_nodes)
-    targets = NodeTargets(*(_readonly(a) for a in dataclasses.astuple(targets)))
+    targets = NodeTargets(*(readonly_array(a) for a in dataclasses.astuple(targets)))
     r0, v0 = scenario.r_eci_m[0], scenario.v_eci_m_s[0]
     nadir = r0 * (1.0 - geometry.altitude_m / np.linalg.norm(r0))
     q0 = rotation_matrix_to_quat(pointing_frame(r0, v0, nadir))
     obs_table, cost_table = _lookup_tables(schedule, targets, geometry.node_step_s)
     return PointingTask(
         scenario=scenario, schedule=schedule, node_targets=targets, n_nodes=geometry.n_nodes,
-        node_step_s=float(geometry.node_step_s), initial_quaternion=_readonly(q0),
+        node_step_s=float(geometry.node_step_s), initial_quaternion=readonly_array(q0),
         obs_rows=tuple(tuple(row) for row in obs_table.tolist()),
         cost_rows=tuple(tuple(row) for row in cost_table.tolist()),
-        obs_table=_readonly(obs_table), cost_table=_readonly(cost_table))
+        obs_table=readonly_array(obs_table), cost_table=readonly_array(cost_table))
 
 
 def default_task() -> PointingTask:

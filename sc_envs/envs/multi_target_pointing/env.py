@@ -16,10 +16,12 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
+from sc_envs.dynamics.gyrostat import N_WHEELS
 from sc_envs.envs._options import (
     check_render_mode,
     clip_unit,
     finite_action_values,
+    readonly_array,
     seed_or_none,
 )
 from sc_envs.envs._render import RenderMixin
@@ -42,12 +44,6 @@ def observation_space_bounds() -> tuple[np.ndarray, np.ndarray]:
     low = -np.ones(core.N_OBS, dtype=np.float32)
     low[13:] = 0.0
     return low, np.ones(core.N_OBS, dtype=np.float32)
-
-
-def _readonly(values) -> np.ndarray:
-    arr = np.array(values, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,7 +218,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         self.render_mode = check_render_mode(ENV_NAME, render_mode,
                                              self.metadata["render_modes"])
         self.params = p = make_params(**options)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (N_WHEELS,), np.float32)
         low, high = observation_space_bounds()
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self._nominal_coefficients = p.coefficients()
@@ -280,7 +276,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
             raise RuntimeError(f"{ENV_NAME}: the episode ended at t_f = "
                                f"{self._task.t_final_s:g} s (truncated); call reset()")
         values = finite_action_values(ENV_NAME, "MultiTargetPointingEnv.step", action,
-                                      core.N_WHEELS)
+                                      N_WHEELS)
         torque, clipped = clip_unit(values, self._tau_max)
         self._state, energy = core.control_step(self._state, torque, self._coefficients,
                                                 self._disturbance)
@@ -325,8 +321,8 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         p, task = self.params, self._task
         return PointingReferenceProblem(
             vehicle=p.vehicle,
-            initial_state=_readonly(self._initial_state),
-            node_times_s=_readonly(np.arange(task.n_nodes) * task.node_step_s),
+            initial_state=readonly_array(self._initial_state, np.float64),
+            node_times_s=readonly_array(np.arange(task.n_nodes) * task.node_step_s, np.float64),
             node_targets=task.node_targets,
             schedule=task.schedule,
             control_step_s=CONTROL_STEP_S,
@@ -337,7 +333,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
             torque_unit_Nm=p.torque_unit_Nm,
             objective_scale=p.weights[0],
             hit_tolerance=p.hit_tolerance,
-            rate_obs_scale_rad_s=_readonly(p.rate_bound_rad_s),
+            rate_obs_scale_rad_s=readonly_array(p.rate_bound_rad_s, np.float64),
         )
 
     def physical_state(self) -> np.ndarray:

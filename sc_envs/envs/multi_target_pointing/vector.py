@@ -18,6 +18,7 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
+from sc_envs.dynamics.gyrostat import ARRAY_OPS, N_STATE, N_WHEELS
 from sc_envs.envs._vector import VectorEnvBase, clip_unit_batch
 from sc_envs.envs.multi_target_pointing import core
 from sc_envs.envs.multi_target_pointing.env import observation_space_bounds
@@ -33,7 +34,7 @@ from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2
 
 __all__ = ["MultiTargetPointingVectorEnv"]
 
-_OPS = core.ARRAY_OPS
+_OPS = ARRAY_OPS
 # Episode metric accumulators, as in the single env: passed, hits, Σ e_q, max e_q,
 # Σ e_ω and max e_ω at the observations, number, Σ and max of e_ω at the rate nodes.
 _N_METRICS = 9
@@ -104,7 +105,7 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
             self._inertia_inv = [np.full(n, v) for v in nominal.inertia_inv]
         self._disturbance = [np.zeros(n) for _ in range(3)] if p.has_disturbance else None
         self._tasks: list = [None] * n
-        self._state = [np.zeros(n) for _ in range(core.N_STATE)]
+        self._state = [np.zeros(n) for _ in range(N_STATE)]
         self._node = np.zeros(n, dtype=np.int64)
         self._energy_J = np.zeros(n)
         self._clipped_total = np.zeros(n, dtype=np.int64)
@@ -121,7 +122,7 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
     @staticmethod
     def _single_spaces(params):
         low, high = observation_space_bounds()
-        return (gym.spaces.Box(-1.0, 1.0, (core.N_WHEELS,), np.float32),
+        return (gym.spaces.Box(-1.0, 1.0, (N_WHEELS,), np.float32),
                 gym.spaces.Box(low, high, dtype=np.float32))
 
     def _episode_options(self, options: dict) -> tuple[str, float]:

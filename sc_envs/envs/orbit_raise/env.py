@@ -20,6 +20,7 @@ from sc_envs.constants import MU_EARTH_M3_S2
 from sc_envs.envs._options import (
     check_render_mode,
     finite_action_values,
+    readonly_array,
     reset_options,
     seed_or_none,
     unknown_options,
@@ -343,8 +344,7 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
         if self._state is None or not self._history:
             raise RuntimeError(f"{ENV_NAME}: call reset() before reference_problem()")
         p = self.params
-        x0 = np.array(self._initial_x, dtype=np.float64)
-        x0.setflags(write=False)
+        x0 = readonly_array(self._initial_x, np.float64)
         return OrbitRaiseProblem(
             vehicle=p.vehicle, initial_state=x0, initial_mass_kg=float(x0[6]),
             dry_mass_kg=p.dry_mass_kg, initial_inclination_rad=p.initial_inclination_rad,

@@ -19,6 +19,7 @@ from sc_envs.envs._options import (
     check_render_mode,
     clip_unit,
     finite_action_values,
+    readonly_array,
     seed_or_none,
 )
 from sc_envs.envs._render import RenderMixin
@@ -35,12 +36,6 @@ def observation_space_bounds() -> tuple[np.ndarray, np.ndarray]:
     low = -np.ones(core.N_OBS, dtype=np.float32)
     low[3] = 0.0
     return low, np.ones(core.N_OBS, dtype=np.float32)
-
-
-def _readonly(values) -> np.ndarray:
-    arr = np.array(values, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -258,16 +253,16 @@ class SlewEnv(RenderMixin, gym.Env):
         x0[3] = 1.0
         return SlewProblem(
             vehicle=p.vehicle,
-            initial_state=_readonly(x0),
-            target_quaternion=_readonly(self._target_quaternion),
-            target_axis=_readonly(self._target_axis),
+            initial_state=readonly_array(x0, np.float64),
+            target_quaternion=readonly_array(self._target_quaternion, np.float64),
+            target_axis=readonly_array(self._target_axis, np.float64),
             target_angle_rad=float(self._target_angle_rad),
             control_step_s=float(p.control_step_s),
             n_substeps=p.n_substeps,
             attitude_tol_rad=math.radians(p.attitude_tol_deg),
             rate_tol_rad_s=float(p.rate_tol_rad_s),
             energy_weight_s_per_J=float(p.energy_weight_s_per_J),
-            rate_obs_scale_rad_s=_readonly(p.rate_bound_rad_s),
+            rate_obs_scale_rad_s=readonly_array(p.rate_bound_rad_s, np.float64),
         )
 
     def physical_state(self) -> np.ndarray:
