@@ -1,1 +1,2 @@
-"""``areostationary_phasing_v0`` (PettingZoo): core, params, env."""
+"""``areostationary_phasing_v0`` (PettingZoo): params, core, env, render; the factories in
+``sc_envs.areostationary_phasing_v0``."""

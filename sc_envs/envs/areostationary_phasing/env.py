@@ -69,7 +69,8 @@ class AreostationaryPhasingEnv(ParallelEnv):
     3 θ_{i-1} - θ_i - 2π/N [rad] (link ahead), 4 θ_i - θ_{i+1} - 2π/N [rad] (link behind)
     (both clipped to ±2π, 0 where the link does not exist), 5-6 masks of those links (0/1),
     7 elapsed fraction of the episode in [0, 1] (time-varying controllers need t).
-    ``state()`` (``state_space``) gives the global state of ``areostationary_core.global_state``.
+    ``state()`` (``state_space``) gives the global state of
+    ``areostationary_phasing.core.global_state``.
 
     ## Rewards
     Per agent and step: -(mean |spacing error| of its links [rad]) · h / sol - w · Δv_i with
@@ -82,7 +83,7 @@ class AreostationaryPhasingEnv(ParallelEnv):
     unless fixed by ``theta0_phobos_rad`` / ``theta0_deimos_rad``. ``reset(options=...)`` may
     pass ``{"states": (N, 4) array, "moon_phases_rad": (2,)}`` [m, m/s, rad/s, rad] and
     [rad]; the states must lie inside the radius band and the observation envelope
-    (``areostationary_params.validate_states``). Unknown keys, bad values and a ``seed``
+    (``areostationary_phasing.params.validate_states``). Unknown keys, bad values and a ``seed``
     that is not a non-negative integer raise ``ValueError`` naming them (the key
     ``"options"``, with which PettingZoo's ``parallel_api_test`` probes reset, is ignored).
 

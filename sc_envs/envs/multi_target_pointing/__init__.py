@@ -1,1 +1,1 @@
-"""``sc_envs/MultiTargetPointing-v0``: core, params, env, vector, render."""
+"""``sc_envs/MultiTargetPointing-v0``: params, core, env, vector, render."""

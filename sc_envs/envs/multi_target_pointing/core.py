@@ -5,11 +5,11 @@ validated values: the options and their checks live in ``multi_target_pointing.p
 for a seed.
 
 The integrator is the float-level RK4 of the gyrostat shared with Slew-v0 (the scalar form
-``sc_envs.dynamics.gyrostat.control_step``) applied to the *inertial* attitude (q body-to-inertial),
-with the disturbance as its external body torque τ_ext (2.71); with τ_ext = 0 a step is the
-Slew-v0 step bit for bit (tested). As in the Slew core, every function acts on component
-sequences of Python floats (one env) or (n,) float64 arrays (the vector env), with the same
-arithmetic in the same order.
+``sc_envs.dynamics.gyrostat.control_step``) applied to the *inertial* attitude (q
+body-to-inertial), with the disturbance as its external body torque τ_ext (2.71); with
+τ_ext = 0 a step is the Slew-v0 step bit for bit (tested). As in the Slew core, every
+function acts on component sequences of Python floats (one env) or (n,) float64 arrays (the
+vector env), with the same arithmetic in the same order.
 
 Objective (3.14) in the thesis' designer units (2.84)-(2.93): r_0 = 1 m, s_0 = 1 s, m_0 = m,
 so q and ω [rad/s] are unchanged and τ̄_r = τ_r / τ_r0, τ_r0 = m r_0² / s_0² (110 N m for
@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium.utils import seeding
 
-from sc_envs.dynamics import gyrostat as gyrostat_core
+from sc_envs.dynamics import gyrostat
 from sc_envs.dynamics.gyrostat import N_STATE, SCALAR_OPS
 from sc_envs.dynamics.quaternion import (
     QUAT_IDENTITY,
@@ -280,7 +280,7 @@ def sample_episode(rng: np.random.Generator, params: PointingParams, task: str,
 
 def control_step(state, torque_cmd, c, disturbance=None, ops=SCALAR_OPS):
     """One 1 s control step with the commanded wheel torques held and a constant body
-    disturbance τ_ext: ``gyrostat_core.control_step`` (RK4 sub-steps of (2.71), wheel
+    disturbance τ_ext: ``gyrostat.control_step`` (RK4 sub-steps of (2.71), wheel
     momentum saturation per sub-step, exact ADCS energy (B.38)-(B.39)).
 
     Args:
@@ -293,7 +293,7 @@ def control_step(state, torque_cmd, c, disturbance=None, ops=SCALAR_OPS):
     Returns:
         (next state components (list of 11), ADCS energy over the step [J]).
     """
-    return gyrostat_core.control_step(state, torque_cmd, c, ops, torque_ext=disturbance)
+    return gyrostat.control_step(state, torque_cmd, c, ops, torque_ext=disturbance)
 
 
 # ---- observation and objective terms --------------------------------------------------------

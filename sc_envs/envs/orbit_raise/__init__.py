@@ -1,1 +1,1 @@
-"""``sc_envs/OrbitRaise-v0``: core, params, options, env."""
+"""``sc_envs/OrbitRaise-v0``: params, options (user units), core, env, render."""

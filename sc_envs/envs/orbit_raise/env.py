@@ -184,8 +184,8 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
     ``semi_major_axis_tol_km`` (1), ``eccentricity_tol`` (1e-3), ``inclination_tol_deg``
     (0.1), ``time_limit_factor`` (1.5), ``shaping_gamma`` (1), ``failure_penalty_h`` (None).
     Altitudes must lie strictly inside the band; invalid values raise ``ValueError`` naming
-    the option (ranges and the model's validity limits: ``orbit_raise_options``,
-    ``orbit_raise_params``), unknown options too. ``reference_problem()`` (on
+    the option (ranges and the model's validity limits: ``orbit_raise.options``,
+    ``orbit_raise.params``), unknown options too. ``reference_problem()`` (on
     ``env.unwrapped``) returns the planner's view.
 
     ## Version History

@@ -2,7 +2,7 @@
 ``OrbitRaiseParams`` (SI), with errors that name the option the user passed, in the format
 of every env (``sc_envs.envs._options.fail``: ``OrbitRaiseEnv: option '<name>' must ...``).
 
-The ranges of each option are those of ``OrbitRaiseParams`` (``orbit_raise_params``) in the
+The ranges of each option are those of ``OrbitRaiseParams`` (``orbit_raise.params``) in the
 user's units; the model validity limits checked there (RK4 sub-step, speed change per
 sub-step, time limit) and the propellant feasibility are reported under the user's option
 names.

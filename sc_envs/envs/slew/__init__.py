@@ -1,1 +1,1 @@
-"""``sc_envs/Slew-v0``: core (pure transition), env (Gymnasium shell), vector, render."""
+"""``sc_envs/Slew-v0``: params, core (pure transition), env (Gymnasium shell), vector, render."""
