@@ -15,6 +15,7 @@ import pytest
 from sc_envs.envs._options import InvalidParameter, fail, finite_action_values
 from sc_envs.envs._vector import VectorEnvBase, clip_unit_batch
 
+
 @pytest.mark.parametrize("env_id, option, value", [
     ("sc_envs/Slew-v0", "control_step_s", -1.0),
     ("sc_envs/MultiTargetPointing-v0", "gamma", 0.0),
