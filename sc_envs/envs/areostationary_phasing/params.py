@@ -175,7 +175,14 @@ class AreostationaryParams:
 
     def _check_geometry(self, fail) -> None:
         """Coupled checks; each message names every field it involves."""
-        period_s = 2.0 * math.pi / self.omega_desired_rad_s
+        try:
+            omega_d = self.omega_desired_rad_s
+        except ArithmeticError:  # radius_desired_m**3 beyond the float range
+            omega_d = 0.0
+        if not (math.isfinite(omega_d) and omega_d > 0.0):
+            fail("radius_desired_m", "give with mu_m3_s2 a finite positive orbit rate "
+                 "ω_d = sqrt(mu_m3_s2 / radius_desired_m^3)")
+        period_s = 2.0 * math.pi / omega_d
         max_step_s = MAX_STEP_FRACTION_OF_PERIOD * period_s
         if self.control_step_s / self.n_substeps > max_step_s:
             fail("control_step_s", f"give an RK4 sub-step control_step_s / n_substeps "

@@ -1,6 +1,6 @@
 """User-unit options of ``sc_envs/OrbitRaise-v0`` (km, deg, h) -> validated
 ``OrbitRaiseParams`` (SI), with errors that name the option the user passed, in the format
-of every env (``sc_envs.envs._options.fail``: ``OrbitRaiseEnv: option '<name>' must ...``).
+of every env (``sc_envs.envs._options.fail``: ``OrbitRaise-v0: option '<name>' must ...``).
 
 The ranges of each option are those of ``OrbitRaiseParams`` (``orbit_raise.params``) in the
 user's units; the model validity limits checked there (RK4 sub-step, speed change per
@@ -20,7 +20,7 @@ from sc_envs.spacecraft import LowThrustSmallsat
 
 __all__ = ["ENV_NAME", "OPTIONS", "RESET_OPTIONS", "make_params"]
 
-ENV_NAME = "OrbitRaiseEnv"
+ENV_NAME = "OrbitRaise-v0"
 #: Task options, also accepted by ``reset(options=...)`` for one episode.
 RESET_OPTIONS = ("initial_altitude_km", "target_altitude_km", "initial_inclination_deg",
                  "target_inclination_deg", "raan_deg", "arg_latitude_deg")

@@ -25,8 +25,7 @@ from sc_envs.envs._vector import VectorEnvBase, clip_unit_batch
 def test_every_gymnasium_env_words_a_bad_option_alike(env_id, option, value):
     import sc_envs
 
-    name = {"sc_envs/Slew-v0": "Slew-v0", "sc_envs/MultiTargetPointing-v0":
-            "MultiTargetPointing-v0", "sc_envs/OrbitRaise-v0": "OrbitRaiseEnv"}[env_id]
+    name = env_id.removeprefix("sc_envs/")
     entry = sc_envs.env_entry(env_id)
     env_class = sc_envs.registry.load_entry_point(entry.entry_point)
     with pytest.raises(ValueError) as info:
@@ -43,6 +42,17 @@ def test_fail_and_invalid_parameter_formats():
     assert str(err) == "ToyParams.x must be positive, got -1"
     assert (err.field, err.requirement, err.value) == ("x", "be positive", -1)
     assert isinstance(err, ValueError)
+
+
+@pytest.mark.parametrize("options", [{"radius_desired_m": 1e120}, {"radius_desired_m": 1e-120},
+                                     {"mu_m3_s2": 1e-320}])
+def test_a_parameter_dataclass_names_the_field_of_an_unusable_orbit_rate(options):
+    """Radii and μ whose ω_d = sqrt(μ / r_d^3) overflows or vanishes are refused with the
+    dataclass-field message (they raised OverflowError / ZeroDivisionError before)."""
+    from sc_envs import areostationary_phasing_v0
+
+    with pytest.raises(InvalidParameter, match=r"^AreostationaryParams\.radius_desired_m must"):
+        areostationary_phasing_v0.parallel_env(**options)
 
 
 def test_finite_action_values_names_the_bad_components():
