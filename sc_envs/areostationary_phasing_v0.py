@@ -6,11 +6,13 @@ conversion; ``raw_env`` is the ParallelEnv class itself. Keyword arguments are t
 ``AreostationaryPhasingEnv`` (e.g. ``n_satellites``, ``control_step_s``, ``episode_sols``,
 ``moons``, ``render_mode``).
 
-Example::
+Example:
 
-    from sc_envs import areostationary_phasing_v0
-    env = areostationary_phasing_v0.parallel_env(n_satellites=10)
-    observations, infos = env.reset(seed=0)
+>>> from sc_envs import areostationary_phasing_v0
+>>> env = areostationary_phasing_v0.parallel_env(n_satellites=10)
+>>> observations, infos = env.reset(seed=0)
+>>> len(observations), observations["satellite_0"].shape
+(10, (8,))
 """
 
 from __future__ import annotations

@@ -42,10 +42,7 @@ import sc_envs
 from baselines.evaluation.records import flatten_info, merge_agent_infos
 from sc_envs.registry import EnvEntry, load_entry_point
 
-KNOWN_FAILURES = {
-    ("test_docstring_examples_run", "areostationary_phasing_v0"):
-        "the examples of areostationary_phasing_v0 are `Example::` blocks, not doctests",
-}
+KNOWN_FAILURES: dict[tuple[str, str], str] = {}
 #: Steps of a PettingZoo episode here (its ``max_cycles`` is set to this).
 PETTINGZOO_EPISODE_STEPS = 20
 VECTOR_ENVS, VECTOR_EPISODE_STEPS, VECTOR_STEPS = 3, 4, 10

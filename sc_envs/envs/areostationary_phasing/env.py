@@ -112,13 +112,14 @@ class AreostationaryPhasingEnv(ParallelEnv):
     ## Version History
     v0: initial version.
 
-    Example::
-
-        from sc_envs import areostationary_phasing_v0
-        env = areostationary_phasing_v0.parallel_env(n_satellites=10)
-        obs, infos = env.reset(seed=0)
-        actions = {a: env.action_space(a).sample() for a in env.agents}
-        obs, rewards, terminations, truncations, infos = env.step(actions)
+    ## Example
+    >>> from sc_envs import areostationary_phasing_v0
+    >>> env = areostationary_phasing_v0.parallel_env(n_satellites=10)
+    >>> obs, infos = env.reset(seed=0)
+    >>> actions = {a: env.action_space(a).sample() for a in env.agents}
+    >>> obs, rewards, terminations, truncations, infos = env.step(actions)
+    >>> len(rewards), all(not done for done in terminations.values())
+    (10, True)
     """
 
     metadata: ClassVar[dict] = {"name": ENV_NAME, "render_modes": ["rgb_array"],
