@@ -23,7 +23,7 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     Returns:
         The written paths.
     """
-    from sc_envs.envs.areostationary_phasing.env import draw_constellation
+    from sc_envs.envs.areostationary_phasing.render import draw_constellation
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

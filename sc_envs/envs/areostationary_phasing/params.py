@@ -1,8 +1,9 @@
 """Parameters of the areostationary phasing task (thesis Sec. 6.5-6.6), their validation, the
 Sec. 6.5 initial-condition sampler and the checks of user-given states and moon angles.
 
-Every bad value raises ``ValueError`` naming the field and the value. Beyond signs and
-finiteness, the checks keep the model well posed, each where the thesis is silent:
+Every bad value raises ``ValueError`` naming the field and the value
+(``sc_envs.envs._options.InvalidParameter``: ``AreostationaryParams.<field> must ...``).
+Beyond signs and finiteness, the checks keep the model well posed, each where the thesis is silent:
 
 * the RK4 sub-step h/n_substeps is at most 1/25 of the areostationary period (0.25 rad of
   orbit; RK4's relative error per step is then ~1e-6, and far longer steps make the
@@ -30,6 +31,7 @@ from sc_envs.constants import (
     SOL_S,
 )
 from sc_envs.dynamics.planar import chain_incidence_matrix
+from sc_envs.envs._options import InvalidParameter
 from sc_envs.spacecraft import AreostationarySmallsat
 
 __all__ = [
@@ -142,8 +144,7 @@ class AreostationaryParams:
         name = type(self).__name__
 
         def fail(field_name: str, what: str) -> None:
-            raise ValueError(f"{name}.{field_name} must {what}, got "
-                             f"{getattr(self, field_name)!r}")
+            raise InvalidParameter(name, field_name, what, getattr(self, field_name))
 
         if not _is_integer(self.n_satellites) or self.n_satellites < 2:
             fail("n_satellites", "be an integer >= 2")
@@ -174,7 +175,14 @@ class AreostationaryParams:
 
     def _check_geometry(self, fail) -> None:
         """Coupled checks; each message names every field it involves."""
-        period_s = 2.0 * math.pi / self.omega_desired_rad_s
+        try:
+            omega_d = self.omega_desired_rad_s
+        except ArithmeticError:  # radius_desired_m**3 beyond the float range
+            omega_d = 0.0
+        if not (math.isfinite(omega_d) and omega_d > 0.0):
+            fail("radius_desired_m", "give with mu_m3_s2 a finite positive orbit rate "
+                 "ω_d = sqrt(mu_m3_s2 / radius_desired_m^3)")
+        period_s = 2.0 * math.pi / omega_d
         max_step_s = MAX_STEP_FRACTION_OF_PERIOD * period_s
         if self.control_step_s / self.n_substeps > max_step_s:
             fail("control_step_s", f"give an RK4 sub-step control_step_s / n_substeps "

@@ -1,15 +1,15 @@
 """Simulation core of ``sc_envs/MultiTargetPointing-v0``: tasks and the pure transition,
-observation and objective functions of multi-target pointing (thesis Sec. 3.3); the
-parameters (``PointingParams``) live in ``multi_target_pointing_params`` and are
-re-exported here. ``seeded_random_task(seed)`` is the task the env's random mode draws for
-a seed.
+observation and objective functions of multi-target pointing (thesis Sec. 3.3). They take
+validated values: the options and their checks live in ``multi_target_pointing.params``
+(``PointingParams``). ``seeded_random_task(seed)`` is the task the env's random mode draws
+for a seed.
 
-The integrator is the float-level RK4 of the gyrostat shared with Slew-v0
-(``gyrostat_core.control_step``) applied to the *inertial* attitude (q body-to-inertial),
-with the disturbance as its external body torque τ_ext (2.71); with τ_ext = 0 a step is the
-Slew-v0 step bit for bit (tested). As in the Slew core, every function acts on component
-sequences of Python floats (one env) or (n,) float64 arrays (the vector env), with the same
-arithmetic in the same order.
+The integrator is the float-level RK4 of the gyrostat shared with Slew-v0 (the scalar form
+``sc_envs.dynamics.gyrostat.control_step``) applied to the *inertial* attitude (q
+body-to-inertial), with the disturbance as its external body torque τ_ext (2.71); with
+τ_ext = 0 a step is the Slew-v0 step bit for bit (tested). As in the Slew core, every
+function acts on component sequences of Python floats (one env) or (n,) float64 arrays (the
+vector env), with the same arithmetic in the same order.
 
 Objective (3.14) in the thesis' designer units (2.84)-(2.93): r_0 = 1 m, s_0 = 1 s, m_0 = m,
 so q and ω [rad/s] are unchanged and τ̄_r = τ_r / τ_r0, τ_r0 = m r_0² / s_0² (110 N m for
@@ -41,8 +41,8 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium.utils import seeding
 
-from sc_envs.dynamics import gyrostat as gyrostat_core
-from sc_envs.dynamics.gyrostat import ARRAY_OPS, N_STATE, N_WHEELS, SCALAR_OPS
+from sc_envs.dynamics import gyrostat
+from sc_envs.dynamics.gyrostat import N_STATE, SCALAR_OPS
 from sc_envs.dynamics.quaternion import (
     QUAT_IDENTITY,
     axis_angle_to_quat,
@@ -51,17 +51,8 @@ from sc_envs.dynamics.quaternion import (
     quat_multiply,
     rotation_matrix_to_quat,
 )
-from sc_envs.envs._options import seed_or_none
-from sc_envs.envs.multi_target_pointing.params import (
-    CONTROL_STEP_S,
-    ENV_NAME,
-    WINDOW_S,
-    PointingParams,
-    fail,
-    make_params,
-    validate_attitude_error_deg,
-    validate_task,
-)
+from sc_envs.envs._options import readonly_array, seed_or_none
+from sc_envs.envs.multi_target_pointing.params import ENV_NAME, PointingParams
 from sc_envs.scenarios.earth_observation import (
     EarthObservationPass,
     PassGeometry,
@@ -77,32 +68,21 @@ from sc_envs.scenarios.pointing_schedule import (
 from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2
 
 __all__ = [
-    "ARRAY_OPS",
-    "CONTROL_STEP_S",
-    "ENV_NAME",
     "N_OBS",
-    "N_STATE",
-    "N_WHEELS",
-    "SCALAR_OPS",
-    "THESIS_MISMATCH_INERTIA_KG_M2",
     "TIME_OBS_SCALE_S",
-    "WINDOW_S",
+    "EpisodeSetup",
     "Objective",
-    "PointingParams",
     "PointingTask",
     "control_step",
     "default_task",
-    "fail",
     "load_task",
-    "make_params",
     "objective_3_14",
     "observation_components",
     "pointing_error",
     "rate_error",
+    "sample_episode",
     "sample_random_task",
     "seeded_random_task",
-    "validate_attitude_error_deg",
-    "validate_task",
 ]
 
 #: Observation: e_cur (3), e_next (3), ω / ω_bound (3), ρ_r / ρ_max (4), 5 schedule scalars.
@@ -115,12 +95,6 @@ _RANDOM_TASK_ATTEMPTS = 20
 
 
 # ---- tasks ----------------------------------------------------------------------------------
-
-def _readonly(a) -> np.ndarray:
-    a = np.array(a)
-    a.setflags(write=False)
-    return a
-
 
 @dataclass(frozen=True, eq=False)
 class PointingTask:
@@ -198,17 +172,17 @@ def load_task(geometry: PassGeometry, options: ScheduleOptions) -> PointingTask:
     if schedule.n_observations == 0:
         raise ValueError(f"{ENV_NAME}: the schedule of {geometry!r} has no observation")
     targets = schedule.node_targets(geometry.n_nodes)
-    targets = NodeTargets(*(_readonly(a) for a in dataclasses.astuple(targets)))
+    targets = NodeTargets(*(readonly_array(a) for a in dataclasses.astuple(targets)))
     r0, v0 = scenario.r_eci_m[0], scenario.v_eci_m_s[0]
     nadir = r0 * (1.0 - geometry.altitude_m / np.linalg.norm(r0))
     q0 = rotation_matrix_to_quat(pointing_frame(r0, v0, nadir))
     obs_table, cost_table = _lookup_tables(schedule, targets, geometry.node_step_s)
     return PointingTask(
         scenario=scenario, schedule=schedule, node_targets=targets, n_nodes=geometry.n_nodes,
-        node_step_s=float(geometry.node_step_s), initial_quaternion=_readonly(q0),
+        node_step_s=float(geometry.node_step_s), initial_quaternion=readonly_array(q0),
         obs_rows=tuple(tuple(row) for row in obs_table.tolist()),
         cost_rows=tuple(tuple(row) for row in cost_table.tolist()),
-        obs_table=_readonly(obs_table), cost_table=_readonly(cost_table))
+        obs_table=readonly_array(obs_table), cost_table=readonly_array(cost_table))
 
 
 def default_task() -> PointingTask:
@@ -306,7 +280,7 @@ def sample_episode(rng: np.random.Generator, params: PointingParams, task: str,
 
 def control_step(state, torque_cmd, c, disturbance=None, ops=SCALAR_OPS):
     """One 1 s control step with the commanded wheel torques held and a constant body
-    disturbance τ_ext: ``gyrostat_core.control_step`` (RK4 sub-steps of (2.71), wheel
+    disturbance τ_ext: ``gyrostat.control_step`` (RK4 sub-steps of (2.71), wheel
     momentum saturation per sub-step, exact ADCS energy (B.38)-(B.39)).
 
     Args:
@@ -319,7 +293,7 @@ def control_step(state, torque_cmd, c, disturbance=None, ops=SCALAR_OPS):
     Returns:
         (next state components (list of 11), ADCS energy over the step [J]).
     """
-    return gyrostat_core.control_step(state, torque_cmd, c, ops, torque_ext=disturbance)
+    return gyrostat.control_step(state, torque_cmd, c, ops, torque_ext=disturbance)
 
 
 # ---- observation and objective terms --------------------------------------------------------

@@ -357,5 +357,5 @@ def scale_into_box(action):
 def test_orbit_raise_options_and_actions_give_finite_in_space_output_or_name_the_field(
         kwargs, reset, seed, step_actions):
     # huge == norm-scaled, bit for bit; the reset "reward" checked is the potential
-    check_env_inputs(OrbitRaiseEnv, "OrbitRaiseEnv", kwargs, reset, seed, step_actions,
+    check_env_inputs(OrbitRaiseEnv, "OrbitRaise-v0", kwargs, reset, seed, step_actions,
                      scale_into_box, reset_reward=lambda info: info["potential_h"])
