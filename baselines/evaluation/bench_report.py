@@ -28,11 +28,13 @@ import json
 import math
 from pathlib import Path
 
-from baselines.common.jsonio import atomic_path, atomic_write, dumps
+from baselines.common.jsonio import atomic_write, dumps
 from baselines.evaluation.records import read_rows, to_float
+from baselines.plots import figure as plots_figure
+from baselines.plots.figure import save_figure
 from baselines.policies import PLAN_OK_STATUSES
 
-__all__ = ["format_mean_std", "new_figure", "save_figure", "trajectory_plot", "write_report"]
+__all__ = ["format_mean_std", "new_figure", "trajectory_plot", "write_report"]
 
 
 def format_mean_std(stats: dict | None) -> str:
@@ -61,19 +63,9 @@ def _planning_failures(run_dir: Path) -> int:
                r.get("planning_status", "") not in ("", *PLAN_OK_STATUSES) for r in rows)
 
 
-def save_figure(fig, path: Path) -> None:
-    """``fig.savefig`` to a temporary PNG beside ``path``, renamed onto it."""
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp)
-
-
 def new_figure(width: float = 6.4, height: float = 3.6):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=100)
-    FigureCanvasAgg(fig)
-    return fig
+    """The report's figure: ``baselines.plots.figure.new_figure`` at 100 dpi."""
+    return plots_figure.new_figure(width, height, dpi=100)
 
 
 def _bar_plot(path: Path, env: str, metric: str, bars: list[tuple[str, dict]]) -> None:

@@ -37,12 +37,7 @@ import numpy as np
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import atomic_write, dumps
 from baselines.common.preflight import check_memory, check_output_dir
-from baselines.evaluation.bench_report import (
-    format_mean_std,
-    new_figure,
-    save_figure,
-    trajectory_plot,
-)
+from baselines.evaluation.bench_report import format_mean_std, new_figure, trajectory_plot
 from baselines.evaluation.comparison import (
     PolicyGroup,
     TrainingRun,
@@ -62,6 +57,7 @@ from baselines.evaluation.stats import (
     bootstrap_memory_bytes,
     stratified_bootstrap_ci,
 )
+from baselines.plots.figure import save_figure
 
 __all__ = ["write_reports"]
 

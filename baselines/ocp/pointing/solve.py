@@ -110,6 +110,7 @@ __all__ = [
     "schedule_metrics",
     "solve_pointing",
     "task_from_schedule",
+    "trapezoid_weights",
 ]
 
 #: Table 3.3, Min-Error Mult-Pt row (N_max 20, w_vc 1e5, w_tr 1e-1, ε_vc 1e-3), with ε_tr
@@ -134,7 +135,7 @@ def designer_scaling(vehicle: AgileImager) -> Scaling:
     return Scaling(x_scale, np.zeros(7 + n_r), np.full(n_r, m0), np.zeros(n_r), 1.0)
 
 
-def _trapezoid_weights(n_nodes: int) -> np.ndarray:
+def trapezoid_weights(n_nodes: int) -> np.ndarray:
     """w_k of (3.24): 1 inside, 1/2 at both ends (times t_f / (K-1) for the integral)."""
     w = np.ones(n_nodes)
     w[[0, -1]] = 0.5
@@ -266,7 +267,7 @@ class PointingProblem:
         else:                                                                 # (3.25)-(3.26)
             constraints += [q_norms <= self.eps_q, w_norms <= self.eps_omega_rad_s]
             objective = 0.0
-        weights = _trapezoid_weights(n_nodes) * self.task.t_f_s / (n_nodes - 1)
+        weights = trapezoid_weights(n_nodes) * self.task.t_f_s / (n_nodes - 1)
         if self.rho > 0:                                                      # (3.23)-(3.24)
             # ∫||τ̄||² dt in designer units; ``effort_units="SI"`` weighs ∫||τ||² [N² m² s].
             tau_unit = veh.mass_kg if self.effort_units == "designer" else 1.0  # τ_r0 [N m]

@@ -24,9 +24,9 @@ from baselines.control.tracking import simulate_tracking
 from baselines.ocp.pointing.solve import (
     PointingProblem,
     PointingTask,
-    _trapezoid_weights,
     solve_pointing,
     task_from_schedule,
+    trapezoid_weights,
 )
 from baselines.scp.cvxpy_compile import soc_restructure_by_row_permutation
 from sc_envs.scenarios.earth_observation import EarthObservationPass
@@ -118,7 +118,7 @@ def test_task_alignment_flips_hemisphere_and_keeps_metrics(scenario, short_solut
 
 def test_trapezoid_weights_integrate_linear_functions_exactly():
     t = np.linspace(0.0, 600.0, 601)
-    w = _trapezoid_weights(601) * 600.0 / 600
+    w = trapezoid_weights(601) * 600.0 / 600
     assert w @ (3.0 * t + 2.0) == pytest.approx(1.5 * 600**2 + 2 * 600, rel=1e-12)
 
 
