@@ -13,12 +13,12 @@ import platform
 import re
 import shlex
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from baselines.common import provenance
 from baselines.common.checkpoints import (
     CHECKPOINT_DIR,
     MODEL_FILE,
@@ -56,15 +56,9 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def versions() -> dict[str, str]:
-    """Python and package versions (``"not installed"`` for a missing one)."""
-    out = {"python": platform.python_version()}
-    for key, distribution in _DISTRIBUTIONS.items():
-        try:
-            out[key] = metadata.version(distribution)
-        except metadata.PackageNotFoundError:
-            out[key] = "not installed"
-    out["platform"] = platform.platform()
-    return out
+    """Python, package (``"not installed"`` for a missing one) and platform versions."""
+    return {**provenance.versions(_DISTRIBUTIONS, missing="not installed"),
+            "platform": platform.platform()}
 
 
 def write_versions(out_dir: Path) -> None:

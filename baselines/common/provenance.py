@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import platform
 import subprocess
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from importlib import metadata
 from pathlib import Path
 
@@ -19,14 +19,18 @@ RESULT_DISTRIBUTIONS = ("sc-envs", "numpy", "scipy", "gymnasium", "pettingzoo", 
                         "qoco", "clarabel", "stable-baselines3", "torch")
 
 
-def versions(distributions: Iterable[str] = RESULT_DISTRIBUTIONS) -> dict[str, str | None]:
-    """``{"python": ..., name: version}`` for each distribution name (None: not installed)."""
+def versions(distributions: Iterable[str] | Mapping[str, str] = RESULT_DISTRIBUTIONS, *,
+             missing: str | None = None) -> dict[str, str | None]:
+    """``{"python": ..., key: version}`` for each distribution; ``distributions`` is a list of
+    distribution names (the keys) or a mapping key -> distribution name. A distribution that
+    is not installed gets ``missing``."""
+    names = distributions if isinstance(distributions, Mapping) else {n: n for n in distributions}
     out: dict[str, str | None] = {"python": platform.python_version()}
-    for name in distributions:
+    for key, name in names.items():
         try:
-            out[name] = metadata.version(name)
+            out[key] = metadata.version(name)
         except metadata.PackageNotFoundError:
-            out[name] = None
+            out[key] = missing
     return out
 
 
