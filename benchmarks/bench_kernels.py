@@ -3,11 +3,12 @@
 Gyrostat (3.3)/(B.48)-(B.54) and the LEO model with J2 and drag (C.119)-(C.125), for one
 state and for a batch of 1024 states. Writes results/benchmarks/bench_kernels.json.
 
-Run: python benchmarks/bench_kernels.py
+Run: python benchmarks/bench_kernels.py [--out FILE]
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -59,7 +60,11 @@ def bench_pair(rhs, jac, x, u, params, repeats, inner):
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bench_kernels.json",
+                        help="JSON record to write (default: %(default)s)")
+    args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
     imager, smallsat = AgileImager(), LowThrustSmallsat()
     record = {"what": "rhs + analytic Jacobian evaluation time", "machine": machine_info(),
@@ -74,7 +79,7 @@ def main() -> None:
             "single": bench_pair(rhs, jac, x1[0], u1[0], params, repeats=31, inner=200),
             "batch_1024": bench_pair(rhs, jac, xb, ub, params, repeats=31, inner=5),
         }
-    path = write_json_atomic(RESULTS_DIR / "bench_kernels.json", record)
+    path = write_json_atomic(args.out, record)
     for name, res in record["results"].items():
         print(f"{name:12s} single {res['single']['median_us_per_call']:8.1f} us/call   "
               f"batch 1024 {res['batch_1024']['median_us_per_state']:6.2f} us/state")

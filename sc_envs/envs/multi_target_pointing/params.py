@@ -180,6 +180,11 @@ class PointingParams:
                  f"{MAX_ABS_STEP_REWARD:g} per step (bound {bound:.3g})", self.gamma)
 
     @property
+    def control_step_s(self) -> float:
+        """Control step: the torque is held over one node step of the pass [s]."""
+        return CONTROL_STEP_S
+
+    @property
     def max_inertia_mismatch(self) -> float:
         """Largest relative inertia perturbation that cannot lose definiteness [-]."""
         eig = np.linalg.eigvalsh(self.vehicle.inertia_kg_m2)
