@@ -7,7 +7,7 @@ policy's units are its episode seeds). For each env, ``out_dir`` receives ``<env
 (``Slew-v0.md``, ``areostationary_phasing_v0.md``) with
 
 - a policy table: episodes, success rate, return mean ± std (ddof=1), return IQM and main
-  metric IQM with 95 % stratified-bootstrap percentile intervals (``baselines.evaluation.stats``,
+  metric IQM with 95 % two-stage bootstrap percentile intervals (``baselines.evaluation.stats``,
   B resamples, seeded), the ratio of the main metric's IQM to the best reference policy's,
   and the policy's compute time per step (planning included);
 - every numeric episode metric of the CSVs (mean ± std over episodes with a value);
@@ -51,11 +51,12 @@ from baselines.evaluation.comparison import (
     threshold_90,
     trajectory_spec,
 )
+from baselines.evaluation.profiles import improvement_lines, write_profile_plot
 from baselines.evaluation.records import read_rows, to_float
 from baselines.evaluation.stats import (
     DEFAULT_RESAMPLES,
     bootstrap_memory_bytes,
-    stratified_bootstrap_ci,
+    two_stage_bootstrap_ci,
 )
 from baselines.plots.figure import save_figure
 
@@ -181,9 +182,9 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
     metric = main_metric(env)
     ci = {"return": {}, metric.column: {}}
     for g in groups:
-        ci["return"][g.name] = stratified_bootstrap_ci(g.unit_values("return"), "iqm",
+        ci["return"][g.name] = two_stage_bootstrap_ci(g.unit_values("return"), "iqm",
                                                        n_resamples, seed=seed)
-        ci[metric.column][g.name] = stratified_bootstrap_ci(
+        ci[metric.column][g.name] = two_stage_bootstrap_ci(
             g.unit_values(metric.column, metric.successful_only), "iqm", n_resamples,
             seed=seed)
     main = {g.name: ci[metric.column][g.name].point for g in groups}
@@ -195,7 +196,7 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
              "Inputs: " + ", ".join(f"`{_shown(r.path)}`" for g in groups for r in g.runs), "",
              f"Main metric: `{metric.column}` ({which}{better} is better). IQM = "
              "interquartile mean (scipy.stats.trim_mean(x, 0.25)) over the pooled episodes; "
-             f"[95 % CI] = percentile interval of a stratified bootstrap ({n_resamples} "
+             f"[95 % CI] = percentile interval of a two-stage bootstrap ({n_resamples} "
              f"resamples, seed {seed}) resampling the units (an agent's training seeds, a "
              "reference policy's episode seeds) and the episodes within them. Ratio = main "
              f"metric IQM / the best reference policy's ({better} is better, so a ratio "
@@ -240,6 +241,19 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
         name = f"{slug}_{metric.column}.png"
         _bars(out_dir / name, slug, metric.column, bars)
         lines += [f"![{metric.column} per policy]({name})", ""]
+    scores = [(g.name, g.unit_values(metric.column, metric.successful_only)) for g in groups]
+    name = f"{slug}_profile.png"
+    if write_profile_plot(out_dir / name, slug, metric.column, scores, metric.lower_is_better,
+                          n_resamples, seed):
+        lines += ["## Performance profile", "",
+                  f"Fraction of the {'successful ' if metric.successful_only else ''}"
+                  f"episodes whose `{metric.column}` reaches a threshold "
+                  f"τ ({'at or below' if metric.lower_is_better else 'at or above'} it), per "
+                  "policy, with its 95 % two-stage bootstrap band (Agarwal et al. 2021): a "
+                  "curve above another is better at every threshold.", "",
+                  f"![performance profile]({name})", ""]
+    lines += improvement_lines(metric.column, scores, metric.lower_is_better, n_resamples,
+                               seed)
     lines += _learning_section(slug, groups, trainings, out_dir)
     spec = trajectory_spec(env)
     curves = [(g.name, read_rows(g.runs[0].path / "trajectory.csv")) for g in groups]

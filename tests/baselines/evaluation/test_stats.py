@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.stats import trim_mean
 
-from baselines.evaluation.stats import iqm, stratified_bootstrap_ci, trimmed_mean_rows
+from baselines.evaluation.stats import iqm, trimmed_mean_rows, two_stage_bootstrap_ci
 
 
 def test_iqm_of_one_to_eight_is_mean_of_middle_half():
@@ -49,25 +49,25 @@ def test_bootstrap_resamples_runs_not_pooled_episodes():
     # interval is [0, 10]; the central 40 % (30th-70th percentile) is [5, 5]. Pooling the
     # four episodes instead would also give 2.5 and 7.5 (30th percentile 2.5).
     runs = [[0.0, 0.0], [10.0, 10.0]]
-    wide = stratified_bootstrap_ci(runs, "mean", 2000, 0.95, seed=1)
+    wide = two_stage_bootstrap_ci(runs, "mean", 2000, 0.95, seed=1)
     assert (wide.point, wide.low, wide.high) == (5.0, 0.0, 10.0)
-    central = stratified_bootstrap_ci(runs, "mean", 2000, 0.40, seed=1)
+    central = two_stage_bootstrap_ci(runs, "mean", 2000, 0.40, seed=1)
     assert (central.low, central.high) == (5.0, 5.0)
     assert (wide.n_runs, wide.n_scores) == (2, 4)
 
 
 def test_one_run_still_resamples_its_episodes():
     # Episodes 0 and 10 of one run: resampled means 0, 5, 10 with probabilities 1/4, 1/2, 1/4.
-    estimate = stratified_bootstrap_ci([[0.0, 10.0]], "iqm", 2000, seed=2)
+    estimate = two_stage_bootstrap_ci([[0.0, 10.0]], "iqm", 2000, seed=2)
     assert (estimate.point, estimate.low, estimate.high) == (5.0, 0.0, 10.0)
 
 
 def test_bootstrap_is_reproducible_and_contains_the_point():
     rng = np.random.default_rng(7)
     runs = [rng.normal(loc=rng.normal(), size=m) for m in (10, 12, 8, 10, 11)]  # ragged
-    first = stratified_bootstrap_ci(runs, seed=5)
-    again = stratified_bootstrap_ci(runs, seed=5)
-    other = stratified_bootstrap_ci(runs, seed=6)
+    first = two_stage_bootstrap_ci(runs, seed=5)
+    again = two_stage_bootstrap_ci(runs, seed=5)
+    other = two_stage_bootstrap_ci(runs, seed=6)
     assert first == again
     assert (first.low, first.high) != (other.low, other.high)
     assert first.point == pytest.approx(trim_mean(np.concatenate(runs), 0.25))
@@ -82,21 +82,21 @@ def test_interval_covers_the_true_iqm_about_95_percent_of_the_time():
     trials = 200
     for trial in range(trials):
         runs = [rng.normal() + 0.3 * rng.normal(size=5) for _ in range(10)]
-        estimate = stratified_bootstrap_ci(runs, n_resamples=500, seed=trial)
+        estimate = two_stage_bootstrap_ci(runs, n_resamples=500, seed=trial)
         covered += estimate.low <= 0.0 <= estimate.high
-        naive = stratified_bootstrap_ci([np.concatenate(runs)], n_resamples=500, seed=trial)
+        naive = two_stage_bootstrap_ci([np.concatenate(runs)], n_resamples=500, seed=trial)
         pooled += naive.low <= 0.0 <= naive.high
     assert 0.85 <= covered / trials <= 0.99  # measured 0.93
     assert pooled / trials < 0.8             # measured 0.64
 
 
 def test_degenerate_inputs():
-    single = stratified_bootstrap_ci([[3.5]])
+    single = two_stage_bootstrap_ci([[3.5]])
     assert (single.point, single.low, single.high, single.n_runs) == (3.5, 3.5, 3.5, 1)
     assert single.format() == "3.5"
-    empty = stratified_bootstrap_ci([[], [np.nan]])
+    empty = two_stage_bootstrap_ci([[], [np.nan]])
     assert math.isnan(empty.point) and empty.n_runs == 0 and empty.format() == "–"
-    constant = stratified_bootstrap_ci([[2.0, 2.0], [2.0]])
+    constant = two_stage_bootstrap_ci([[2.0, 2.0], [2.0]])
     assert (constant.low, constant.high) == (2.0, 2.0)
 
 
@@ -105,7 +105,7 @@ def test_degenerate_inputs():
                                                  ({"confidence": 1.0}, "confidence")])
 def test_bad_arguments_raise(kwargs, message):
     with pytest.raises(ValueError, match=message):
-        stratified_bootstrap_ci([[1.0, 2.0]], **kwargs)
+        two_stage_bootstrap_ci([[1.0, 2.0]], **kwargs)
 
 
 def test_bootstrap_memory_estimate_bounds_the_measured_peak():
@@ -117,7 +117,7 @@ def test_bootstrap_memory_estimate_bounds_the_measured_peak():
     runs = [rng.normal(size=n) for n in (12, 7, 12, 3, 9)]
     tracemalloc.start()
     try:
-        stratified_bootstrap_ci(runs, n_resamples=3000, seed=1)
+        two_stage_bootstrap_ci(runs, n_resamples=3000, seed=1)
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
