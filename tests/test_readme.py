@@ -166,7 +166,10 @@ def test_evaluate_then_report_lines_run(tmp_path):
     for command in RUN_TOGETHER:
         run_script(command, tmp_path)
     assert (tmp_path / "runs" / "slew-scp" / "summary.json").is_file()
-    assert sorted(p.suffix for p in (tmp_path / "reports").iterdir()) == [".md", ".png", ".png"]
+    # The report, its main-metric bars, the performance profile and the first episode.
+    assert sorted(p.name for p in (tmp_path / "reports").iterdir()) == [
+        "Slew-v0.md", "Slew-v0_final_time_s.png", "Slew-v0_profile.png",
+        "Slew-v0_trajectory.png"]
 
 
 def named_paths() -> list[str]:
