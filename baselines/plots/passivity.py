@@ -38,11 +38,19 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
               np.degrees(-np.diff(x[..., 3], axis=-1))]
     labels = [r"$r - r_d$ [km]", r"$v$ [m/s]", r"$\omega - \omega_d$ [rad/s]",
               r"$\theta_l - \theta_{l+1}$ [deg]"]
-    for ax, y, label in zip(axes, series, labels):
-        ax.plot(t_sol, y, lw=0.8)
+    n = x.shape[-2] if x.ndim == 3 else 1  # states: (time, satellite, 4)
+    names = [f"satellite {i}" for i in range(n)]
+    links = [f"link {i}-{i + 1}" for i in range(n - 1)]
+    for ax, y, label, lines in zip(axes, series, labels, (names, names, names, links)):
+        for line, name in zip(ax.plot(t_sol, y, lw=0.8), lines):
+            line.set_label(name)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[-1].axhline(np.degrees(params.spacing_desired_rad), color="k", ls=":")
+    columns = min(n, 5)
+    axes[0].legend(fontsize=6, ncol=columns, loc="upper right")
+    axes[-1].axhline(np.degrees(params.spacing_desired_rad), color="k", ls=":",
+                     label=f"desired {np.degrees(params.spacing_desired_rad):g} deg")
+    axes[-1].legend(fontsize=6, ncol=columns, loc="upper right")
     axes[-1].set_xlabel("time [sol]")
     paths.append(out / "areostationary_states.png")
     fig.tight_layout()
@@ -51,11 +59,14 @@ def plot_areostationary(history: dict, out_dir: str | Path) -> list[Path]:
     fig, axes = subplots(2, 1, figsize=(8, 6), sharex=True)
     thrust = np.asarray(history["thrust_N"]) * 1e3
     for ax, j, label in zip(axes, (0, 1), (r"$\tau_r$ [mN]", r"$\tau_\theta$ [mN]")):
-        ax.plot(t_sol, thrust[..., j], lw=0.8)
-        ax.axhline(params.thrust_max_N * 1e3, color="k", ls=":")
+        for line, name in zip(ax.plot(t_sol, thrust[..., j], lw=0.8), names):
+            line.set_label(name)
+        ax.axhline(params.thrust_max_N * 1e3, color="k", ls=":",
+                   label=f"±{params.thrust_max_N * 1e3:g} mN limit")
         ax.axhline(-params.thrust_max_N * 1e3, color="k", ls=":")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6, ncol=min(n + 1, 6), loc="upper right")
     axes[-1].set_xlabel("time [sol]")
     paths.append(out / "areostationary_thrust.png")
     fig.tight_layout()

@@ -222,6 +222,7 @@ def _plot_png(rows: Sequence[Mapping], fits: Mapping[str, SlewModelFit], column:
     ax = figure.add_subplot()
     groups = list(group_rows_by_axis(rows))
     n_grid = sum(label not in PRINCIPAL_AXES for label, _ in groups)
+    fitted = False
     for label, group in groups:
         good = [r for r in group if r["converged"] and math.isfinite(float(r[column]))]
         if not good:
@@ -239,10 +240,16 @@ def _plot_png(rows: Sequence[Mapping], fits: Mapping[str, SlewModelFit], column:
                 model = (fit.time_s if column == "final_time_s" else fit.energy_J)
                 ax.plot(theta_deg, model(np.radians(theta_deg)), linestyle="--",
                         color=line.get_color(), linewidth=1.0, zorder=4)
+                fitted = True
         else:
             ax.plot(angle, value, color="0.55", linewidth=0.6, alpha=0.5, zorder=1)
     if n_grid:
-        ax.plot([], [], color="0.55", linewidth=0.6, label=f"{n_grid} grid axes")
+        ax.plot([], [], color="0.55", linewidth=0.6,
+                label=f"{n_grid} grid {'axis' if n_grid == 1 else 'axes'}")
+    if fitted:
+        form = "a θ^b" if column == "final_time_s" else "c θ + d"
+        ax.plot([], [], color="0.2", linestyle="--", linewidth=1.0,
+                label=f"fitted {form} (Table 3.4 form), θ > {min_angle_deg:g} deg")
     ax.set_xlabel("eigenaxis rotation magnitude θ [deg]")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
