@@ -53,6 +53,7 @@ register_env(EnvEntry(
     summary="minimum-time low-thrust LEO orbit raise with J2 and drag (Sec. 4.2)",
     kind="gymnasium",
     entry_point="sc_envs.envs.orbit_raise.env:OrbitRaiseEnv",
+    vector_entry_point="sc_envs.envs.orbit_raise.vector:OrbitRaiseVectorEnv",
     # 1.5 x the Edelbaum bound of the default 250 -> 550 km task (47.0 h) at 300 s steps;
     # the env truncates other tasks at their own limit (info["time_limit_steps"]).
     max_episode_steps=847,

@@ -1,6 +1,8 @@
 """Low-thrust transfer bounds about the Earth: Edelbaum's delta-v between circular orbits,
 the rocket-equation burn time at full thrust, and the delta-v of removing a small
-eccentricity (thesis Sec. 2.1, 2.3, 4.2). Scalar functions of floats, SI units.
+eccentricity (thesis Sec. 2.1, 2.3, 4.2). Scalar functions of floats, SI units, and their
+``*_batch`` twins on float64 arrays (row for row bit for bit: ``math.cos`` and ``math.exp``
+elementwise).
 
 Used by ``OrbitRaise-v0`` (its time bound t_lb and shaping potential) and by the orbit
 planners (initial guesses, the transfer-time references).
@@ -15,10 +17,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2
+from sc_envs.dynamics.elementwise import math_map
 from sc_envs.spacecraft import LowThrustSmallsat
 
-__all__ = ["ECCENTRICITY_DV_FACTOR", "edelbaum_delta_v", "rocket_burn_time_s"]
+__all__ = ["ECCENTRICITY_DV_FACTOR", "edelbaum_delta_v", "edelbaum_delta_v_batch",
+           "rocket_burn_time_s", "rocket_burn_time_s_batch"]
 
 _MU = MU_EARTH_M3_S2
 
@@ -62,3 +68,36 @@ def rocket_burn_time_s(delta_v_m_s: float, mass_kg: float, vehicle: LowThrustSma
                          f"got {delta_v_m_s!r}, {mass_kg!r}")
     c = G0_M_S2 * vehicle.specific_impulse_s
     return mass_kg * c * (1.0 - math.exp(-delta_v_m_s / c)) / vehicle.thrust_max_N
+
+
+def edelbaum_delta_v_batch(radius0_m, radius1_m, delta_i_rad) -> np.ndarray:
+    """:func:`edelbaum_delta_v` of float64 arrays (broadcast), element for element bit for
+    bit [m/s].
+
+    Raises:
+        ValueError: unless every radius is positive (not NaN) and every delta_i finite.
+    """
+    radius0_m, radius1_m, delta_i_rad = np.broadcast_arrays(
+        *(np.asarray(a, dtype=np.float64) for a in (radius0_m, radius1_m, delta_i_rad)))
+    if not (np.all(radius0_m > 0.0) and np.all(radius1_m > 0.0)
+            and np.all(np.isfinite(delta_i_rad))):
+        raise ValueError("edelbaum_delta_v_batch: radii must be positive and delta_i finite")
+    v0, v1 = np.sqrt(_MU / radius0_m), np.sqrt(_MU / radius1_m)
+    cos_term = math_map(math.cos, 0.5 * math.pi * delta_i_rad)
+    return np.sqrt(np.maximum(v0 * v0 + v1 * v1 - 2.0 * v0 * v1 * cos_term, 0.0))
+
+
+def rocket_burn_time_s_batch(delta_v_m_s, mass_kg, vehicle: LowThrustSmallsat) -> np.ndarray:
+    """:func:`rocket_burn_time_s` of float64 arrays (broadcast), element for element bit for
+    bit [s].
+
+    Raises:
+        ValueError: unless every delta_v >= 0 and every mass is positive and finite.
+    """
+    delta_v_m_s, mass_kg = np.broadcast_arrays(np.asarray(delta_v_m_s, dtype=np.float64),
+                                               np.asarray(mass_kg, dtype=np.float64))
+    if not (np.all(delta_v_m_s >= 0.0) and np.all((mass_kg > 0.0) & (mass_kg < math.inf))):
+        raise ValueError("rocket_burn_time_s_batch: need delta_v >= 0 and positive finite "
+                         "masses")
+    c = G0_M_S2 * vehicle.specific_impulse_s
+    return mass_kg * c * (1.0 - math_map(math.exp, -delta_v_m_s / c)) / vehicle.thrust_max_N

@@ -14,9 +14,15 @@ from the action held constant **in the RTN frame** of the current state over a c
 in a 300 s step), mass flow (2.35). Integration is fixed-step RK4 with ``substeps`` per
 control step. Single-state stepping through the batched numpy kernel ``leo_rhs`` costs
 ~100-300 us per call on our machine (array overhead dominates a 7-element state), so the
-stepper below is a scalar pure-Python evaluation of the same model; ``tests`` check it
-against ``leo_rhs`` (and ``rk4_step`` of it) to 1e-12 relative. ``leo_rhs_rtn`` is the batched
-reference with the same thrust convention, for planners and reference propagation.
+env steps with the scalar pure-Python evaluation of the same model,
+``sc_envs.dynamics.leo_rtn.rtn_rk4_stepper``; ``tests`` check it against ``leo_rhs`` (and
+``rk4_step`` of it) to 1e-12 relative. ``leo_rhs_rtn`` is the batched reference with the
+same thrust convention, for planners and reference propagation.
+
+The ``*_batch`` functions are the batched twins used by ``orbit_raise.vector``: the same
+operations in the same order on (N,) float64 arrays (``math`` functions elementwise, the
+rare burn-to-empty step through the scalar ``transition``), so row i equals the scalar
+function of row i bit for bit.
 
 Propellant: with constant ||T|| over a step, dm/dt is constant, so the burn ends exactly at
 t_burn = (m - m_dry) / |dm/dt|; a step that runs out of propellant is integrated as a burn
@@ -36,14 +42,13 @@ Notation:
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
-from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 
-from sc_envs.constants import G0_M_S2, J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
-from sc_envs.dynamics.atmosphere import HARRIS_PRIESTER_ALTITUDE_M, density_and_derivative
+from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
+from sc_envs.dynamics.elementwise import math_map
+from sc_envs.dynamics.leo_rtn import rtn_rk4_batch_stepper, rtn_rk4_stepper
 from sc_envs.dynamics.orbit_elements import circular_elements_to_rv
 from sc_envs.dynamics.orbit_geometry import from_rtn
 from sc_envs.dynamics.orbital import leo_rhs
@@ -60,11 +65,16 @@ __all__ = [
     "initial_state",
     "leo_rhs_rtn",
     "norm3",
+    "norm3_batch",
     "observation",
+    "observation_batch",
     "orbit_summary",
+    "orbit_summary_batch",
     "rtn_rk4_stepper",
     "step_reward",
+    "step_reward_batch",
     "transition",
+    "transition_batch",
 ]
 
 _MU = MU_EARTH_M3_S2
@@ -101,6 +111,15 @@ def norm3(x: float, y: float, z: float) -> float:
     return scale * math.sqrt(x * x + y * y + z * z)
 
 
+def norm3_batch(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """:func:`norm3` of (N,) float64 arrays, row for row bit for bit."""
+    squared = x * x + y * y + z * z
+    norm = np.sqrt(squared)
+    for i in np.flatnonzero(~((squared >= 1e-290) & (squared <= 1e290))):
+        norm[i] = norm3(float(x[i]), float(y[i]), float(z[i]))
+    return norm
+
+
 class OrbitRaiseState(NamedTuple):
     """Env state: ECI state x = (r, v, m) as a 7-tuple of floats [m, m/s, kg], time [s]."""
 
@@ -127,100 +146,6 @@ def leo_rhs_rtn(x, thrust_rtn_N, vehicle: LowThrustSmallsat, *, j2: bool = True,
     x = np.asarray(x, dtype=np.float64)
     thrust_eci = from_rtn(thrust_rtn_N, x[..., 0:3], x[..., 3:6])
     return leo_rhs(x, thrust_eci, vehicle, j2=j2, drag=drag)
-
-
-@lru_cache(maxsize=1)
-def _density_layers() -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], int]:
-    """Harris-Priester node heights [m], densities [kg/m^3] and layer scale heights [m].
-
-    Read from the public ``density_and_derivative`` (at a node it returns the layer above:
-    H_i = -rho_i / rho'_i), so the scalar lookup below reproduces it exactly.
-    """
-    rho, drho_dh = density_and_derivative(HARRIS_PRIESTER_ALTITUDE_M)
-    return (tuple(map(float, HARRIS_PRIESTER_ALTITUDE_M)), tuple(map(float, rho)),
-            tuple(float(-p / d) for p, d in zip(rho, drho_dh)), len(rho) - 2)
-
-
-@lru_cache(maxsize=32)
-def rtn_rk4_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: bool = True):
-    """Scalar single-state model and RK4 stepper with thrust held in RTN.
-
-    Returns ``(make_accel, step)``:
-      ``make_accel(T_R, T_T, T_N)`` [N] gives ``accel(x, y, z, vx, vy, vz, m) -> (ax, ay,
-      az)`` [m/s^2], the velocity part of (C.121), equal to :func:`leo_rhs_rtn` (the other
-      parts are rdot = v and a constant mdot over a step);
-      ``step(x7, T_R, T_T, T_N, mdot, h, n) -> (x7, r_min, r_max)``: n RK4 steps of h [s]
-      with dm/dt = mdot [kg/s], plus the min/max radius at sub-step ends [m].
-    """
-    mu, r_e, sqrt, exp = _MU, R_EARTH_M, math.sqrt, math.exp
-    k_j2 = 1.5 * J2_EARTH * _MU * R_EARTH_M**2 if j2 else 0.0
-    half_cds = 0.5 * vehicle.drag_coefficient * vehicle.drag_area_m2 if drag else 0.0
-    heights, rho_nodes, scale_heights, last_layer = _density_layers()
-
-    def make_accel(t_r: float, t_t: float, t_n: float):
-        def accel(x, y, z, vx, vy, vz, m):
-            r2 = x * x + y * y + z * z
-            rn = sqrt(r2)
-            g_xy = g_z = -mu / (r2 * rn)
-            if k_j2:  # (2.32): k/r^5 diag(5 z^2/r^2 - [1, 1, 3]) r
-                kr = k_j2 / (r2 * r2 * rn)
-                s = 5.0 * z * z / r2
-                g_xy += kr * (s - 1.0)
-                g_z += kr * (s - 3.0)
-            rv = x * vx + y * vy + z * vz
-            v2 = vx * vx + vy * vy + vz * vz
-            inv_h = 1.0 / sqrt(r2 * v2 - rv * rv)
-            inv_m = 1.0 / m
-            # RTN -> ECI (2.12) without forming the frame: t^ = (r^2 v - (r.v) r)/(|h| |r|).
-            c_r = (t_r - t_t * rv * inv_h) / rn * inv_m
-            c_v = t_t * rn * inv_h * inv_m
-            if half_cds:  # (2.33), the Harris-Priester layer lookup of the atmosphere module
-                h = rn - r_e
-                i = bisect_right(heights, h) - 1
-                i = 0 if i < 0 else (last_layer if i > last_layer else i)
-                rho = rho_nodes[i] * exp(-(h - heights[i]) / scale_heights[i])
-                c_v -= half_cds * rho * inv_m * sqrt(v2)
-            g_xy += c_r
-            ax, ay, az = g_xy * x + c_v * vx, g_xy * y + c_v * vy, (g_z + c_r) * z + c_v * vz
-            if t_n:
-                c_n = t_n * inv_h * inv_m
-                ax += c_n * (y * vz - z * vy)
-                ay += c_n * (z * vx - x * vz)
-                az += c_n * (x * vy - y * vx)
-            return ax, ay, az
-
-        return accel
-
-    def step(state, t_r, t_t, t_n, mdot, h, n):
-        accel = make_accel(t_r, t_t, t_n)
-        x, y, z, vx, vy, vz, m = state
-        hh, h6 = 0.5 * h, h / 6.0
-        r_min = r_max = sqrt(x * x + y * y + z * z)
-        for _ in range(n):
-            a1x, a1y, a1z = accel(x, y, z, vx, vy, vz, m)
-            m2 = m + hh * mdot
-            v2x, v2y, v2z = vx + hh * a1x, vy + hh * a1y, vz + hh * a1z
-            a2x, a2y, a2z = accel(x + hh * vx, y + hh * vy, z + hh * vz, v2x, v2y, v2z, m2)
-            v3x, v3y, v3z = vx + hh * a2x, vy + hh * a2y, vz + hh * a2z
-            a3x, a3y, a3z = accel(x + hh * v2x, y + hh * v2y, z + hh * v2z, v3x, v3y, v3z, m2)
-            m4 = m + h * mdot
-            v4x, v4y, v4z = vx + h * a3x, vy + h * a3y, vz + h * a3z
-            a4x, a4y, a4z = accel(x + h * v3x, y + h * v3y, z + h * v3z, v4x, v4y, v4z, m4)
-            x += h6 * (vx + 2.0 * (v2x + v3x) + v4x)
-            y += h6 * (vy + 2.0 * (v2y + v3y) + v4y)
-            z += h6 * (vz + 2.0 * (v2z + v3z) + v4z)
-            vx += h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
-            vy += h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
-            vz += h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
-            m = m4  # RK4 is exact for the constant mass rate
-            rn = sqrt(x * x + y * y + z * z)
-            if rn < r_min:
-                r_min = rn
-            elif rn > r_max:
-                r_max = rn
-        return (x, y, z, vx, vy, vz, m), r_min, r_max
-
-    return make_accel, step
 
 
 def initial_state(params: OrbitRaiseParams, raan_rad: float, arg_latitude_rad: float
@@ -273,6 +198,40 @@ def transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, float, float],
             StepResult(burn, r_lo - R_EARTH_M, r_hi - R_EARTH_M))
 
 
+def transition_batch(y: np.ndarray, mass_kg: np.ndarray, thrust_rtn_N: np.ndarray,
+                     params: OrbitRaiseParams):
+    """:func:`transition` of N states at once, row for row bit for bit.
+
+    Args:
+        y: (2, 3, N) [r; v] in ECI [m, m/s]; mass_kg: (N,) [kg].
+        thrust_rtn_N: (3, N) thrust (T_R, T_T, T_N) [N], each row's norm at most T_max.
+        params: task parameters (their dynamics part, shared by the rows).
+
+    Returns:
+        (y, mass_kg, burn_time_s, altitude_min_m, altitude_max_m) of the step, new arrays.
+    """
+    step = rtn_rk4_batch_stepper(params.vehicle, params.j2, params.drag)
+    dt, n = params.control_step_s, params.substeps
+    t_r, t_t, t_n = thrust_rtn_N
+    thrust = norm3_batch(t_r, t_t, t_n)
+    if not np.all(thrust <= params.vehicle.thrust_max_N * (1.0 + 1e-12)):
+        raise ValueError(f"transition_batch: thrust_rtn_N must be finite with norms of at "
+                         f"most T_max = {params.vehicle.thrust_max_N:g} N")
+    mdot = -thrust / (G0_M_S2 * params.vehicle.specific_impulse_s)
+    propellant = mass_kg - params.dry_mass_kg
+    burn = np.where(thrust > 0.0, dt, 0.0)
+    y_next, m_next, r_lo, r_hi = step(y, mass_kg, t_r, t_t, t_n, mdot, dt / n, n)
+    low, high = r_lo - R_EARTH_M, r_hi - R_EARTH_M
+    # A step that empties the tank (once per episode at most): the scalar burn-then-coast.
+    for i in np.flatnonzero((thrust != 0.0) & ~(propellant >= -mdot * dt)):
+        state = OrbitRaiseState((*y[:, :, i].ravel().tolist(), float(mass_kg[i])), 0.0)
+        state, result = transition(state, thrust_rtn_N[:, i].tolist(), params)
+        y_next[:, :, i] = np.reshape(state.x[:6], (2, 3))
+        m_next[i] = state.x[6]
+        burn[i], low[i], high[i] = result
+    return y_next, m_next, burn, low, high
+
+
 # --- Orbit summary, observation, reward ---------------------------------------------------
 class OrbitSummary(NamedTuple):
     """Osculating quantities of a state (SI): a [m], e, e_R, e_T [-], v_R, v_T - v_c [m/s],
@@ -320,6 +279,36 @@ def orbit_summary(x: tuple[float, ...]) -> OrbitSummary:
         altitude=rn - R_EARTH_M, radius=rn)
 
 
+def orbit_summary_batch(y: np.ndarray) -> OrbitSummary:
+    """:func:`orbit_summary` of the (2, 3, N) states [r; v], as (N,) arrays, row for row bit
+    for bit (``math.hypot`` and ``math.acos`` elementwise)."""
+    (rx, ry, rz), (vx, vy, vz) = y
+    r2 = rx * rx + ry * ry + rz * rz
+    rn = np.sqrt(r2)
+    v2 = vx * vx + vy * vy + vz * vz
+    rv = rx * vx + ry * vy + rz * vz
+    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
+    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+    inv_a = 2.0 / rn - v2 / _MU
+    with np.errstate(divide="ignore"):
+        a = np.where(inv_a != 0.0, 1.0 / inv_a, math.inf)
+    e_radial = (hn * hn / rn - _MU) / _MU
+    e_tangential = -rv * hn / (_MU * rn)
+    nx, ny = -hy, hx
+    nn = math_map(math.hypot, nx, ny)
+    equatorial = nn < 1e-11 * hn
+    if equatorial.any():
+        nx, ny, nn = (np.where(equatorial, c, w) for c, w in ((1.0, nx), (0.0, ny), (1.0, nn)))
+    cos_u = (nx * rx + ny * ry) / (nn * rn)
+    sin_u = (hx * ny * rz - hy * nx * rz + hz * (nx * ry - ny * rx)) / (hn * nn * rn)
+    return OrbitSummary(
+        a=a, e=math_map(math.hypot, e_radial, e_tangential), e_radial=e_radial,
+        e_tangential=e_tangential, v_radial=rv / rn,
+        v_tangential_error=hn / rn - np.sqrt(_MU / rn),
+        inclination=math_map(math.acos, np.maximum(-1.0, np.minimum(1.0, hz / hn))),
+        cos_u=cos_u, sin_u=sin_u, altitude=rn - R_EARTH_M, radius=rn)
+
+
 def step_reward(potential_before_h: float, potential_after_h: float, *, success: bool,
                 failure: bool, time_after_s: float, params: OrbitRaiseParams) -> float:
     """Reward of one control step [h] (see the env docstring, "Rewards").
@@ -334,6 +323,17 @@ def step_reward(potential_before_h: float, potential_after_h: float, *, success:
             reward -= (params.time_limit_s - time_after_s) / _S_PER_H + params.failure_cost_h
         return reward
     return reward + params.shaping_gamma * potential_after_h
+
+
+def step_reward_batch(potential_before_h, potential_after_h, *, success, failure,
+                      time_after_s, time_limit_s, failure_cost_h, params: OrbitRaiseParams
+                      ) -> np.ndarray:
+    """:func:`step_reward` of (N,) arrays, row for row bit for bit; the time limit [s] and
+    the failure cost [h] per row (reset options may set each episode's task)."""
+    reward = -params.control_step_s / _S_PER_H - potential_before_h
+    penalty = (time_limit_s - time_after_s) / _S_PER_H + failure_cost_h
+    return np.where(failure, reward - penalty,
+                    np.where(success, reward, reward + params.shaping_gamma * potential_after_h))
 
 
 def observation(state: OrbitRaiseState, summary: OrbitSummary, params: OrbitRaiseParams
@@ -357,4 +357,28 @@ def observation(state: OrbitRaiseState, summary: OrbitSummary, params: OrbitRais
         state.time_s / params.time_limit_s,
     ], dtype=np.float32)  # a fresh array every call
     np.minimum(obs, OBSERVATION_HIGH, out=obs)  # two ufuncs: ~10x cheaper than np.clip here
+    return np.maximum(obs, OBSERVATION_LOW, out=obs)
+
+
+def observation_batch(summary: OrbitSummary, mass_kg, time_s, target_semi_major_axis_m,
+                      target_inclination_rad, time_limit_s, params: OrbitRaiseParams
+                      ) -> np.ndarray:
+    """:func:`observation` of (N,) arrays (the targets and time limit per row), float32
+    (N, 11), row for row bit for bit."""
+    band = params.altitude_max_m - params.altitude_min_m
+    with np.errstate(over="ignore"):  # beyond float32: inf, then clipped, as np.array does
+        obs = np.stack([
+            (summary.a - target_semi_major_axis_m) / _A_SCALE_M,
+            summary.e_radial / _E_SCALE,
+            summary.e_tangential / _E_SCALE,
+            2.0 * (summary.altitude - params.altitude_min_m) / band - 1.0,
+            summary.v_radial / _V_SCALE_M_S,
+            summary.v_tangential_error / _V_SCALE_M_S,
+            (summary.inclination - target_inclination_rad) / _I_SCALE_RAD,
+            summary.cos_u,
+            summary.sin_u,
+            (mass_kg - params.dry_mass_kg) / params.vehicle.propellant_mass_kg,
+            time_s / time_limit_s,
+        ], axis=1).astype(np.float32)
+    np.minimum(obs, OBSERVATION_HIGH, out=obs)
     return np.maximum(obs, OBSERVATION_LOW, out=obs)

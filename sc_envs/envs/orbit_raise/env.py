@@ -32,13 +32,13 @@ from sc_envs.envs.orbit_raise.options import ENV_NAME
 from sc_envs.envs.orbit_raise.params import potential_h
 from sc_envs.spacecraft import LowThrustSmallsat
 
-__all__ = ["OrbitRaiseEnv", "OrbitRaiseProblem"]
+__all__ = ["EMPTY_TANK_KG", "NORM_ROUNDING", "OrbitRaiseEnv", "OrbitRaiseProblem"]
 
 _S_PER_H = 3600.0
 #: Remaining propellant below which the tank counts as empty [kg] (rounding margin).
-_EMPTY_TANK_KG = 1e-9
+EMPTY_TANK_KG = 1e-9
 #: Action norms up to this count as 1 in ``info`` (float32 rounding of unit vectors).
-_NORM_ROUNDING = 1.0 + 1e-6
+NORM_ROUNDING = 1.0 + 1e-6
 _AXES = ("R", "T", "N")
 
 
@@ -281,7 +281,7 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
         norm = core.norm3(a_r, a_t, a_n)  # ||action|| / largest if out of bounds, in [1, √3]
         t_max = self.params.vehicle.thrust_max_N / max(norm, 1.0)
         # counted beyond float32 rounding of a unit vector (largest * norm = ||action||)
-        scaled = (largest * norm if out_of_bounds else norm) > _NORM_ROUNDING
+        scaled = (largest * norm if out_of_bounds else norm) > NORM_ROUNDING
         self._counts["n_actions_out_of_bounds"] += out_of_bounds
         self._counts["n_actions_norm_scaled"] += scaled
 
@@ -292,7 +292,7 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
         band_violation_m = max(params.altitude_min_m - result.altitude_min_m,
                                result.altitude_max_m - params.altitude_max_m, 0.0)
         propellant_left = state.x[6] - params.dry_mass_kg
-        exhausted = propellant_left <= _EMPTY_TANK_KG
+        exhausted = propellant_left <= EMPTY_TANK_KG
         goal = (abs(summary.a - params.target_semi_major_axis_m) <= params.semi_major_axis_tol_m
                 and summary.e <= params.eccentricity_tol
                 and abs(summary.inclination - params.target_inclination_rad)

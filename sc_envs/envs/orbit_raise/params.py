@@ -22,12 +22,16 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numpy as np
+
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
 from sc_envs.dynamics.atmosphere import density_and_derivative
 from sc_envs.dynamics.low_thrust import (
     ECCENTRICITY_DV_FACTOR,
     edelbaum_delta_v,
+    edelbaum_delta_v_batch,
     rocket_burn_time_s,
+    rocket_burn_time_s_batch,
 )
 from sc_envs.envs._options import InvalidParameter
 from sc_envs.spacecraft import LowThrustSmallsat
@@ -38,6 +42,7 @@ __all__ = [
     "MAX_TIME_LIMIT_S",
     "OrbitRaiseParams",
     "potential_h",
+    "potential_h_batch",
 ]
 
 _MU = MU_EARTH_M3_S2
@@ -247,3 +252,14 @@ def potential_h(a_m: float, e: float, inclination_rad: float, mass_kg: float,
                           inclination_rad - params.target_inclination_rad)
     dv += ECCENTRICITY_DV_FACTOR * math.sqrt(_MU / params.target_semi_major_axis_m) * e
     return -rocket_burn_time_s(dv, mass_kg, params.vehicle) / _S_PER_H
+
+
+def potential_h_batch(a_m, e, inclination_rad, mass_kg, target_semi_major_axis_m,
+                      target_inclination_rad, vehicle: LowThrustSmallsat):
+    """:func:`potential_h` of (N,) arrays with each row's target (a_des [m], i_des [rad]),
+    row for row bit for bit [h]."""
+    a = np.maximum(a_m, R_EARTH_M)
+    dv = edelbaum_delta_v_batch(a, target_semi_major_axis_m,
+                                inclination_rad - target_inclination_rad)
+    dv += ECCENTRICITY_DV_FACTOR * np.sqrt(_MU / target_semi_major_axis_m) * e
+    return -rocket_burn_time_s_batch(dv, mass_kg, vehicle) / _S_PER_H
