@@ -29,6 +29,7 @@ def math_map(fn: Callable[..., float], *arrays) -> np.ndarray:
         ``fn(a[k], b[k], ...)`` for every index k, in the arrays' shape.
     """
     arrays = [np.asarray(a, dtype=np.float64) for a in arrays]
-    shape = arrays[0].shape
-    values = map(fn, *(a.ravel().tolist() for a in arrays))
-    return np.fromiter(values, np.float64, count=arrays[0].size).reshape(shape)
+    first = arrays[0]
+    values = map(fn, *(a.tolist() if a.ndim == 1 else a.ravel().tolist() for a in arrays))
+    out = np.fromiter(values, np.float64, count=first.size)
+    return out if first.ndim == 1 else out.reshape(first.shape)

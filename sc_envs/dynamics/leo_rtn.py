@@ -132,8 +132,8 @@ def rtn_rk4_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: bool = Tr
 
 
 
-#: (s - 1, s - 3) of the J2 terms (2.32), as a column for (2, N) rows.
-_J2_OFFSETS = np.array([[1.0], [3.0]])
+#: (s - 1, s - 1, s - 3) of the J2 terms (2.32) for x, y, z, as a column for (3, N) rows.
+_J2_OFFSETS = np.array([[1.0], [1.0], [3.0]])
 #: Index orders for the cross product r x v: (y, z, x) and (z, x, y).
 _ROLL_1, _ROLL_2 = [1, 2, 0], [2, 0, 1]
 
@@ -143,13 +143,20 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
     """Batched twin of the ``step`` of :func:`rtn_rk4_stepper`: N states at once, row i
     equal to the scalar ``step`` of row i bit for bit.
 
-    Returns ``step(y, m, t_r, t_t, t_n, mdot, h, n) -> (y, m, r_min, r_max)``:
-      y: (2, 3, N) float64, [r; v] in ECI [m, m/s] (not modified); m: (N,) mass [kg];
-      t_r, t_t, t_n: (N,) thrust in RTN [N]; mdot: (N,) dm/dt [kg/s]; h [s] and n sub-steps
-      shared by the rows; returns the new y and m and the min/max radius at sub-step ends
-      [m] (the start included).
+    Returns ``(accel, step)``:
+      ``accel(y, m, t_r, t_t, t_n) -> a``: (3, N) [m/s^2], the scalar ``accel`` of each row;
+      ``step(y, m, t_r, t_t, t_n, mdot, h, n) -> (y, m, r_min, r_max)``: y (2, 3, N)
+      float64, [r; v] in ECI [m, m/s] (not modified); m: (N,) mass [kg]; t_r, t_t, t_n:
+      (N,) thrust in RTN [N]; mdot: (N,) dm/dt [kg/s]; h [s] and n sub-steps shared by the
+      rows; returns the new y and m and the min/max radius at sub-step ends [m] (the start
+      included).
+
+    Operations are grouped into (k, N) arrays where the scalar form does the same operation
+    on k quantities (e.g. c_r, c_v, c_n are each multiplied by 1/m), never reassociated.
+    One rewrite is exact by IEEE symmetry: (H_i - h) / S_i for -(h - H_i) / S_i (the two
+    differ at most in the sign of a zero, whose exp is 1 either way).
     """
-    mu, r_e = _MU, R_EARTH_M
+    mu, r_e, exp = _MU, R_EARTH_M, math.exp
     k_j2 = 1.5 * J2_EARTH * _MU * R_EARTH_M**2 if j2 else 0.0
     half_cds = 0.5 * vehicle.drag_coefficient * vehicle.drag_area_m2 if drag else 0.0
     heights, rho_nodes, scale_heights, last_layer = harris_priester_layers()
@@ -157,108 +164,119 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
     # heights[1..last_layer] at or below h.
     inner = np.array(heights[1:last_layer + 1])
     layers = np.array([rho_nodes, heights, scale_heights])
+    numerators = np.array([[-mu], [k_j2]])
 
-    def accel(y, inv_m, t_r, t_t, t_n, normal, out):
-        """The scalar ``accel`` on rows: writes (ax, ay, az) into out (3, N)."""
+    def accel(y, inv_m, t_r, t_t, t_n, normal, work, out):
+        """The scalar ``accel`` on rows: writes (ax, ay, az) into out (3, N); leaves
+        (r2, rv, v2, ||r||) in work["s"]."""
+        q, s, w = work
         p, v = y[0], y[1]
-        q = np.empty((3, *p.shape))
-        np.multiply(p, y, out=q[:2])
+        np.multiply(p, y, out=q[:2])  # r*r, r*v
         np.multiply(v, v, out=q[2])
-        s = q[:, 0] + q[:, 1]
-        s += q[:, 2]
-        r2, rv, v2 = s
-        rn = np.sqrt(r2)
-        g = np.divide(-mu, r2 * rn)
-        if k_j2:  # (2.32)
-            kr = r2 * r2
-            kr *= rn
-            np.divide(k_j2, kr, out=kr)
+        np.add(q[:, 0], q[:, 1], out=s[:3])
+        s[:3] += q[:, 2]
+        r2, rv, v2, rn = s
+        np.sqrt(r2, out=rn)
+        if k_j2:  # (2.32): g = -mu/(r2 rn), kr = k/(r2 r2 rn), g + kr (5 z^2/r2 - [1, 3])
+            g_kr = r2 * s[[3, 0]]
+            g_kr[1] *= rn
+            np.divide(numerators, g_kr, out=g_kr)
             s5 = 5.0 * p[2]
             s5 *= p[2]
             s5 /= r2
             gg = s5 - _J2_OFFSETS
-            gg *= kr
-            gg += g  # (g_xy, g_z)
+            gg *= g_kr[1]
+            gg += g_kr[0]  # (g_xy, g_xy, g_z)
         else:
-            gg = np.array([g, g])
+            g = np.divide(-mu, r2 * rn)
+            gg = np.array([g, g, g])
         inv_h = r2 * v2
         inv_h -= rv * rv
         np.sqrt(inv_h, out=inv_h)
         np.divide(1.0, inv_h, out=inv_h)
-        c_r = t_t * rv
-        c_r *= inv_h
-        np.subtract(t_r, c_r, out=c_r)
-        c_r /= rn
-        c_r *= inv_m
-        c_v = t_t * rn
-        c_v *= inv_h
-        c_v *= inv_m
+        np.multiply(t_t, s[1::2], out=w[:2])  # t_t rv, t_t rn
+        if normal is not None:
+            w[2] = t_n
+        w *= inv_h
+        np.subtract(t_r, w[0], out=w[0])
+        w[0] /= rn
+        w *= inv_m  # (c_r, c_v, c_n)
         if half_cds:  # (2.33)
             altitude = rn - r_e
-            rho_i, h_i, scale_i = np.take(layers, np.searchsorted(inner, altitude, "right"),
-                                          axis=1)
-            arg = altitude - h_i
-            np.negative(arg, out=arg)
+            rho_i, h_i, scale_i = layers.take(inner.searchsorted(altitude, "right"), axis=1)
+            arg = h_i - altitude
             arg /= scale_i
-            drag_term = half_cds * (rho_i * math_map(math.exp, arg))
+            drag_term = rho_i * math_map(exp, arg)
+            drag_term *= half_cds
             drag_term *= inv_m
             drag_term *= np.sqrt(v2)
-            c_v -= drag_term
-        gg += c_r
-        np.multiply(gg[0], p[:2], out=out[:2])
-        np.multiply(gg[1], p[2], out=out[2])
-        out += c_v * v
+            w[1] -= drag_term
+        gg += w[0]
+        np.multiply(gg, p, out=out)
+        out += w[1] * v
         if normal is not None:
-            c_n = t_n * inv_h
-            c_n *= inv_m
             y1, y2 = y[:, _ROLL_1], y[:, _ROLL_2]
             cross = y1[0] * y2[1]
             cross -= y2[0] * y1[1]
-            cross *= c_n
+            cross *= w[2]
             if normal is True:
                 out += cross
             else:  # rows with t_n == 0 skip the term, as the scalar form does
                 np.add(out, cross, out=out, where=normal)
 
-    def step(y, m, t_r, t_t, t_n, mdot, h, n):
+    def normal_rows(t_n):
+        """True (every row has normal thrust), None (none has) or the rows' mask."""
         nonzero = t_n != 0.0
-        normal = True if nonzero.all() else (nonzero if nonzero.any() else None)
+        return True if nonzero.all() else (nonzero if nonzero.any() else None)
+
+    def workspace(rows):
+        return np.empty((3, 3, *rows)), np.empty((4, *rows)), np.empty((3, *rows))
+
+    def accel_rows(y, m, t_r, t_t, t_n):
+        out = np.empty(y.shape[1:])
+        accel(y, 1.0 / m, t_r, t_t, t_n, normal_rows(t_n), workspace(y.shape[2:]), out)
+        return out
+
+    def step(y, m, t_r, t_t, t_n, mdot, h, n):
+        normal = normal_rows(t_n)
         hh, h6 = 0.5 * h, h / 6.0
-        z1, z2, z3, z4 = (np.empty((3, *y.shape[1:])) for _ in range(4))
+        dm_half, dm_full = hh * mdot, h * mdot
+        rows = y.shape[2:]
+        z1, z2, z3, z4 = (np.empty((3, 3, *rows)) for _ in range(4))
+        work = workspace(rows)
+        rn = work[1][3]
         z1[:2] = y
-        pos = z1[0]
-        squares = pos * pos
-        r_min = squares[0] + squares[1]
-        r_min += squares[2]
-        np.sqrt(r_min, out=r_min)
-        r_max = r_min.copy()
         inv_m = 1.0 / m
+        r_min = r_max = None
         for _ in range(n):
-            accel(z1[:2], inv_m, t_r, t_t, t_n, normal, z1[2])
-            m2 = m + hh * mdot
-            inv_m2 = 1.0 / m2
-            for stage, prev, c, inv in ((z2, z1, hh, inv_m2), (z3, z2, hh, inv_m2)):
-                np.multiply(prev[1:], c, out=stage[:2])
+            accel(z1[:2], inv_m, t_r, t_t, t_n, normal, work, z1[2])
+            if r_min is None:  # the radius of the start, then of each sub-step's end
+                r_min, r_max = rn.copy(), rn.copy()
+            else:
+                np.minimum(r_min, rn, out=r_min)
+                np.maximum(r_max, rn, out=r_max)
+            inv_m2 = 1.0 / (m + dm_half)
+            for stage, prev in ((z2, z1), (z3, z2)):
+                np.multiply(prev[1:], hh, out=stage[:2])
                 stage[:2] += z1[:2]
-                accel(stage[:2], inv, t_r, t_t, t_n, normal, stage[2])
-            m4 = m + h * mdot
-            inv_m = 1.0 / m4
+                accel(stage[:2], inv_m2, t_r, t_t, t_n, normal, work, stage[2])
+            m = m + dm_full  # RK4 is exact for the constant mass rate
+            inv_m = 1.0 / m
             np.multiply(z3[1:], h, out=z4[:2])
             z4[:2] += z1[:2]
-            accel(z4[:2], inv_m, t_r, t_t, t_n, normal, z4[2])
+            accel(z4[:2], inv_m, t_r, t_t, t_n, normal, work, z4[2])
             total = z2[1:] + z3[1:]
             total *= 2.0
             total += z1[1:]
             total += z4[1:]
             total *= h6
             z1[:2] += total
-            m = m4  # RK4 is exact for the constant mass rate
-            np.multiply(pos, pos, out=squares)
-            rn = squares[0] + squares[1]
-            rn += squares[2]
-            np.sqrt(rn, out=rn)
-            np.minimum(r_min, rn, out=r_min)
-            np.maximum(r_max, rn, out=r_max)
+        squares = z1[0] * z1[0]
+        rn = squares[0] + squares[1]
+        rn += squares[2]
+        np.sqrt(rn, out=rn)
+        np.minimum(r_min, rn, out=r_min)
+        np.maximum(r_max, rn, out=r_max)
         return z1[:2].copy(), m, r_min, r_max
 
-    return step
+    return accel_rows, step

@@ -77,8 +77,8 @@ def edelbaum_delta_v_batch(radius0_m, radius1_m, delta_i_rad) -> np.ndarray:
     Raises:
         ValueError: unless every radius is positive (not NaN) and every delta_i finite.
     """
-    radius0_m, radius1_m, delta_i_rad = np.broadcast_arrays(
-        *(np.asarray(a, dtype=np.float64) for a in (radius0_m, radius1_m, delta_i_rad)))
+    radius0_m, radius1_m, delta_i_rad = (np.asarray(a, dtype=np.float64)
+                                         for a in (radius0_m, radius1_m, delta_i_rad))
     if not (np.all(radius0_m > 0.0) and np.all(radius1_m > 0.0)
             and np.all(np.isfinite(delta_i_rad))):
         raise ValueError("edelbaum_delta_v_batch: radii must be positive and delta_i finite")
@@ -94,8 +94,7 @@ def rocket_burn_time_s_batch(delta_v_m_s, mass_kg, vehicle: LowThrustSmallsat) -
     Raises:
         ValueError: unless every delta_v >= 0 and every mass is positive and finite.
     """
-    delta_v_m_s, mass_kg = np.broadcast_arrays(np.asarray(delta_v_m_s, dtype=np.float64),
-                                               np.asarray(mass_kg, dtype=np.float64))
+    delta_v_m_s, mass_kg = (np.asarray(a, dtype=np.float64) for a in (delta_v_m_s, mass_kg))
     if not (np.all(delta_v_m_s >= 0.0) and np.all((mass_kg > 0.0) & (mass_kg < math.inf))):
         raise ValueError("rocket_burn_time_s_batch: need delta_v >= 0 and positive finite "
                          "masses")

@@ -210,7 +210,7 @@ def transition_batch(y: np.ndarray, mass_kg: np.ndarray, thrust_rtn_N: np.ndarra
     Returns:
         (y, mass_kg, burn_time_s, altitude_min_m, altitude_max_m) of the step, new arrays.
     """
-    step = rtn_rk4_batch_stepper(params.vehicle, params.j2, params.drag)
+    _, step = rtn_rk4_batch_stepper(params.vehicle, params.j2, params.drag)
     dt, n = params.control_step_s, params.substeps
     t_r, t_t, t_n = thrust_rtn_N
     thrust = norm3_batch(t_r, t_t, t_n)
