@@ -113,7 +113,8 @@ def norm3(x: float, y: float, z: float) -> float:
 
 def norm3_batch(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
     """:func:`norm3` of (N,) float64 arrays, row for row bit for bit."""
-    squared = x * x + y * y + z * z
+    with np.errstate(over="ignore"):  # rows out of the plain range are redone below
+        squared = x * x + y * y + z * z
     norm = np.sqrt(squared)
     for i in np.flatnonzero(~((squared >= 1e-290) & (squared <= 1e290))):
         norm[i] = norm3(float(x[i]), float(y[i]), float(z[i]))
