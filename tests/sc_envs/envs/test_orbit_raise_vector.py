@@ -128,15 +128,15 @@ def test_reset_options_seed_lists_and_the_burn_to_empty_step():
 
 def test_registry_entry_and_errors():
     assert sc_envs.ENVS[ENV_ID].vector_entry_point.endswith(":OrbitRaiseVectorEnv")
-    with pytest.raises(ValueError, match="OrbitRaise-v0.*unknown"):
+    with pytest.raises(ValueError, match=r"OrbitRaise-v0.*unknown"):
         OrbitRaiseVectorEnv(2, bogus=1)
-    with pytest.raises(ValueError, match="OrbitRaise-v0.*'target_altitude_km'"):
+    with pytest.raises(ValueError, match=r"OrbitRaise-v0.*'target_altitude_km'"):
         OrbitRaiseVectorEnv(2, target_altitude_km=5000.0)
     env = OrbitRaiseVectorEnv(2)
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros((2, 3)))
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="OrbitRaise-v0.*'initial_altitude_km'"):
+    with pytest.raises(ValueError, match=r"OrbitRaise-v0.*'initial_altitude_km'"):
         env.reset(options={"initial_altitude_km": 100.0})
     with pytest.raises(ValueError, match=r"OrbitRaise-v0.*\(0, 2\)"):
         env.step(np.array([[0.0, 0.0, np.inf], [0.0, 0.0, 0.0]]))
