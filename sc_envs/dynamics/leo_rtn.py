@@ -171,16 +171,16 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
         (r2, rv, v2, ||r||) in work["s"]."""
         q, s, w = work
         p, v = y[0], y[1]
-        np.multiply(p, y, out=q[:2])  # r*r, r*v
-        np.multiply(v, v, out=q[2])
-        np.add(q[:, 0], q[:, 1], out=s[:3])
+        np.multiply(p, y, q[:2])  # r*r, r*v
+        np.multiply(v, v, q[2])
+        np.add(q[:, 0], q[:, 1], s[:3])
         s[:3] += q[:, 2]
         r2, rv, v2, rn = s
-        np.sqrt(r2, out=rn)
+        np.sqrt(r2, rn)
         if k_j2:  # (2.32): g = -mu/(r2 rn), kr = k/(r2 r2 rn), g + kr (5 z^2/r2 - [1, 3])
             g_kr = r2 * s[[3, 0]]
             g_kr[1] *= rn
-            np.divide(numerators, g_kr, out=g_kr)
+            np.divide(numerators, g_kr, g_kr)
             s5 = 5.0 * p[2]
             s5 *= p[2]
             s5 /= r2
@@ -192,13 +192,13 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
             gg = np.array([g, g, g])
         inv_h = r2 * v2
         inv_h -= rv * rv
-        np.sqrt(inv_h, out=inv_h)
-        np.divide(1.0, inv_h, out=inv_h)
-        np.multiply(t_t, s[1::2], out=w[:2])  # t_t rv, t_t rn
+        np.sqrt(inv_h, inv_h)
+        np.divide(1.0, inv_h, inv_h)
+        np.multiply(t_t, s[1::2], w[:2])  # t_t rv, t_t rn
         if normal is not None:
             w[2] = t_n
         w *= inv_h
-        np.subtract(t_r, w[0], out=w[0])
+        np.subtract(t_r, w[0], w[0])
         w[0] /= rn
         w *= inv_m  # (c_r, c_v, c_n)
         if half_cds:  # (2.33)
@@ -212,7 +212,7 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
             drag_term *= np.sqrt(v2)
             w[1] -= drag_term
         gg += w[0]
-        np.multiply(gg, p, out=out)
+        np.multiply(gg, p, out)
         out += w[1] * v
         if normal is not None:
             y1, y2 = y[:, _ROLL_1], y[:, _ROLL_2]
@@ -257,12 +257,12 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
                 np.maximum(r_max, rn, out=r_max)
             inv_m2 = 1.0 / (m + dm_half)
             for stage, prev in ((z2, z1), (z3, z2)):
-                np.multiply(prev[1:], hh, out=stage[:2])
+                np.multiply(prev[1:], hh, stage[:2])
                 stage[:2] += z1[:2]
                 accel(stage[:2], inv_m2, t_r, t_t, t_n, normal, work, stage[2])
             m = m + dm_full  # RK4 is exact for the constant mass rate
             inv_m = 1.0 / m
-            np.multiply(z3[1:], h, out=z4[:2])
+            np.multiply(z3[1:], h, z4[:2])
             z4[:2] += z1[:2]
             accel(z4[:2], inv_m, t_r, t_t, t_n, normal, work, z4[2])
             total = z2[1:] + z3[1:]
@@ -274,7 +274,7 @@ def rtn_rk4_batch_stepper(vehicle: LowThrustSmallsat, j2: bool = True, drag: boo
         squares = z1[0] * z1[0]
         rn = squares[0] + squares[1]
         rn += squares[2]
-        np.sqrt(rn, out=rn)
+        np.sqrt(rn, rn)
         np.minimum(r_min, rn, out=r_min)
         np.maximum(r_max, rn, out=r_max)
         return z1[:2].copy(), m, r_min, r_max
