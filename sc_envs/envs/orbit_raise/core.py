@@ -251,15 +251,19 @@ class OrbitSummary(NamedTuple):
     radius: float
 
 
+def _moments(rx, ry, rz, vx, vy, vz, sqrt):
+    """||r||, v^2, r.v, h = r x v and ||h|| of a state, floats or arrays alike (one operation
+    order for the scalar and the batched summary)."""
+    rn = sqrt(rx * rx + ry * ry + rz * rz)
+    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
+    return (rn, vx * vx + vy * vy + vz * vz, rx * vx + ry * vy + rz * vz, (hx, hy, hz),
+            sqrt(hx * hx + hy * hy + hz * hz))
+
+
 def orbit_summary(x: tuple[float, ...]) -> OrbitSummary:
     """Osculating elements of the ECI state x (2.9)-(2.20), (2.27), (2.30); scalar floats."""
     rx, ry, rz, vx, vy, vz = x[:6]
-    r2 = rx * rx + ry * ry + rz * rz
-    rn = math.sqrt(r2)
-    v2 = vx * vx + vy * vy + vz * vz
-    rv = rx * vx + ry * vy + rz * vz
-    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
-    hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+    rn, v2, rv, (hx, hy, hz), hn = _moments(rx, ry, rz, vx, vy, vz, math.sqrt)
     inv_a = 2.0 / rn - v2 / _MU
     a = 1.0 / inv_a if inv_a else math.inf  # a parabolic state has no finite a
     # e = ((v^2 - mu/r) r - (r.v) v) / mu (2.19); components along r^ and t^.
@@ -284,12 +288,7 @@ def orbit_summary_batch(y: np.ndarray) -> OrbitSummary:
     """:func:`orbit_summary` of the (2, 3, N) states [r; v], as (N,) arrays, row for row bit
     for bit (``math.hypot`` and ``math.acos`` elementwise)."""
     (rx, ry, rz), (vx, vy, vz) = y
-    r2 = rx * rx + ry * ry + rz * rz
-    rn = np.sqrt(r2)
-    v2 = vx * vx + vy * vy + vz * vz
-    rv = rx * vx + ry * vy + rz * vz
-    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
-    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+    rn, v2, rv, (hx, hy, hz), hn = _moments(rx, ry, rz, vx, vy, vz, np.sqrt)
     inv_a = 2.0 / rn - v2 / _MU
     with np.errstate(divide="ignore"):
         a = np.where(inv_a != 0.0, 1.0 / inv_a, math.inf)
