@@ -36,8 +36,8 @@ __all__ = ["OrbitRaiseVectorEnv"]
 _S_PER_H = 3600.0
 #: math.degrees(x) is x * (180 / pi) with this constant.
 _RAD_TO_DEG = 180.0 / math.pi
-#: Memory per sub-environment, measured (tracemalloc peak over reset and steps at 4096
-#: copies: 2.4 KiB), with margin [bytes].
+#: Memory per sub-environment, measured (tracemalloc peak over reset and steps at 1024 and
+#: 4096 copies: 2.2-2.4 KiB), with margin [bytes].
 _BYTES_PER_ENV = 8192
 #: What a sub-environment's info holds: nothing (a masked reset left it), its reset info,
 #: a step's info, or a step's info with the episode's final keys.
