@@ -11,10 +11,15 @@ failed computation; the dispatcher turns them into exit codes 2 and 1).
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import contextlib
+import ctypes
+import os
+import sys
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
-__all__ = ["Command", "add_json_flag", "add_solver_flag"]
+__all__ = ["Command", "add_json_flag", "add_result_flags", "add_solver_flag", "solver_logs"]
 
 
 @dataclass(frozen=True)
@@ -28,6 +33,7 @@ class Command:
         run: its handler, ``(args) -> exit code``.
         group: the command it is a choice of ("solve", "simulate"), None for a top-level one.
         description: its ``--help`` text (default: ``help``).
+        summary: its line in ``sc-baselines --help`` (default: ``help``, cut to one line).
     """
 
     name: str
@@ -36,11 +42,48 @@ class Command:
     run: Callable[[argparse.Namespace], int]
     group: str | None = None
     description: str | None = None
+    summary: str | None = None
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     """``--json``: print the command's record as one strict-JSON object on stdout."""
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def add_result_flags(parser: argparse.ArgumentParser, plots_help: str) -> None:
+    """The flags every ``solve`` / ``simulate`` command shares: ``--json``, ``--out FILE``
+    (the full record, trajectory included, strict JSON written atomically), ``--plots DIR``
+    (``plots_help`` says which figures) and ``--verbose`` (the solver's log on stderr)."""
+    add_json_flag(parser)
+    parser.add_argument("--out", type=Path, default=None, metavar="FILE",
+                        help="write the full result, trajectory included, to FILE as strict "
+                        "JSON (atomically)")
+    parser.add_argument("--plots", type=Path, default=None, metavar="DIR", help=plots_help)
+    parser.add_argument("--verbose", action="store_true",
+                        help="print the PTR iterations and the conic solver's own log on "
+                        "stderr (stdout keeps the result)")
+
+
+@contextlib.contextmanager
+def solver_logs(args: argparse.Namespace) -> Iterator[bool]:
+    """Yield whether ``--verbose`` was given; while it runs with ``--verbose``, file
+    descriptor 1 points at stderr, so that what QOCO (C ``printf``) and Clarabel (Rust
+    ``println``) print goes to stderr and stdout keeps only the result (one JSON object
+    with ``--json``). C's stdio buffer is flushed before stdout is given back."""
+    if not getattr(args, "verbose", False):
+        yield False
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield True
+    finally:
+        sys.stdout.flush()
+        with contextlib.suppress(OSError, AttributeError, TypeError):
+            ctypes.CDLL(None).fflush(None)
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def add_solver_flag(parser: argparse.ArgumentParser, default: str | None,

@@ -29,11 +29,14 @@ Exit codes, the same for every subcommand (``baselines.common.errors``):
   (set ``SC_BASELINES_DEBUG=1`` to let it propagate with its traceback);
 - 2: a usage error: argparse's (``sc-baselines <command>: error: ...``) or a
   ``UsageError`` raised by the handler before any work (``sc-baselines: error: <command>:
-  ...``); a bare ``sc-baselines`` (or ``solve``/``simulate`` without a problem) names the
-  choices;
+  ...``); ``solve``/``simulate`` without a problem names the choices; a bare
+  ``sc-baselines`` prints the help (the list of commands) on stdout and that one line on
+  stderr, and exits 2 as argparse does for a missing required argument (a script that calls
+  it bare learns that nothing ran);
 - 130: interrupted (Ctrl-C).
 
-Each is one line on stderr. A negative number after a flag (``--axis -1,0,0``,
+``sc-baselines --version`` prints the package version. Each error is one line on stderr.
+A negative number after a flag (``--axis -1,0,0``,
 ``--angle -30``) is read as the flag's value, not as an unknown option.
 """
 
@@ -43,7 +46,9 @@ import argparse
 import importlib
 import os
 import re
+import shutil
 import sys
+import textwrap
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -56,9 +61,10 @@ from baselines.common.errors import (
     UsageError,
     one_line,
 )
+from sc_envs import __version__
 
 __all__ = ["COMMAND_MODULES", "DEBUG_ENV", "GROUPS", "Parser", "attach_negative_values",
-           "build_parser", "main"]
+           "build_parser", "command_listing", "main"]
 
 PROG = "sc-baselines"
 #: Set to 1 to let an exception escaping a handler propagate with its traceback.
@@ -143,15 +149,52 @@ def _add_command(subparsers, command: Command) -> None:
     p.set_defaults(handler=command.run, command_name=p.prog[len(PROG) + 1:])
 
 
+def _one_line(text: str, width: int) -> str:
+    """``text`` on one line of at most ``width`` characters: whole if it fits, else cut
+    before its first clause that does not ("; ", ": ", " ("), else at a word."""
+    text = " ".join(text.split())
+    if len(text) <= width:
+        return text
+    cuts = [i for sep in ("; ", ": ", " (") for i in [text.find(sep)] if width // 2 <= i <= width]
+    if cuts:
+        return text[:max(cuts)]
+    return textwrap.shorten(text, width, placeholder=" ...")
+
+
+def command_listing(entries: list[tuple[str, str]], width: int | None = None) -> str:
+    """The ``commands:`` block of ``sc-baselines --help``: one line per (name, summary)."""
+    width = width or max(60, min(shutil.get_terminal_size((100, 24)).columns, 120))
+    column = max(len(name) for name, _ in entries) + 4
+    lines = [f"  {name:<{column - 2}}{_one_line(text, width - column)}"
+             for name, text in entries]
+    return "commands (sc-baselines COMMAND --help for its flags):\n" + "\n".join(lines)
+
+
+class _ListingFormatter(argparse.RawDescriptionHelpFormatter):
+    """The top-level help: the commands are listed once, in the epilog, one line each."""
+
+    def _iter_indented_subactions(self, action):
+        return iter(())
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full ``sc-baselines`` argument parser (imports every module of
     ``COMMAND_MODULES``)."""
-    parser = Parser(prog=PROG, description="Classical baselines for the sc-envs benchmark. "
-                    "Exit codes: 0 done, 1 the computation failed, 2 usage error.")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    parser = Parser(prog=PROG, formatter_class=_ListingFormatter, description=textwrap.fill(
+        "Classical baselines for the sc-envs benchmark: the thesis' optimal control problems, "
+        "closed-loop simulations, evaluation of any policy on the environments, the benchmark "
+        "suite and its reports. Exit codes: 0 done, 1 the computation failed, 2 usage error.",
+        88))
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}",
+                        help="print the sc-envs version and exit")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser,
+                                     help="one of the commands listed below")
     groups: dict[str, tuple] = {}  # group name -> (its parser, its subparsers)
+    listing: list[tuple[str, str]] = []
     for module in COMMAND_MODULES:
         for command in importlib.import_module(module).COMMANDS:
+            listing.append((f"{command.group or ''} {command.name}".strip(),
+                            command.summary or command.help))
             if command.group is None:
                 _add_command(commands, command)
                 continue
@@ -161,7 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
                 groups[command.group] = p, p.add_subparsers(
                     dest=spec.dest, metavar=spec.metavar, parser_class=Parser)
             _add_command(groups[command.group][1], command)
+    parser.epilog = command_listing(listing)
     for name, (p, choices) in groups.items():
+        choices.help = f"one of: {', '.join(choices.choices)}"
         p.set_defaults(handler=_choose(GROUPS[name].metavar, list(choices.choices),
                                        p.format_usage()), command_name=name)
     parser.set_defaults(handler=_choose("COMMAND", list(commands.choices),
@@ -187,7 +232,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sc-baselines`` console script; returns the exit code (see the
     module docstring) instead of raising, argparse's own exits included."""
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2), already printed
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     except KeyboardInterrupt:
@@ -198,6 +244,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         return _unexpected("startup: ", exc)
     where = f"{args.command_name}: " if args.command_name else ""
+    if args.command is None:  # bare ``sc-baselines``: the help, then the usage error
+        print(parser.format_help(), end="", flush=True)
     try:
         code = args.handler(args)
     except KeyboardInterrupt:

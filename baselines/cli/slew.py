@@ -1,5 +1,13 @@
 """``sc-baselines solve slew``: the Minimum-Time Slew OCP of thesis Sec. 3.2 from the shell.
 
+    sc-baselines solve slew --axis X,Y,Z --angle DEG [--nodes K] [--omega-max RAD_S]
+                            [--power-max W] [--energy-max J] [--bounds continuous|nodes]
+                            [--solver qoco|clarabel] [--max-iterations N] [--json]
+                            [--out FILE] [--plots DIR] [--verbose]
+
+``--out FILE`` writes the record and the trajectory (node times, states, inputs and the
+open-loop propagated states) as strict JSON, atomically.
+
 Exit codes (``baselines.common.errors``): 0 converged (in the sense of
 ``baselines.ocp.slew.solve``: PTR's test, the open-loop defect and every bound in continuous
 time); 1 not converged or a solver failure, with one line on stderr and ``status``/``message``
@@ -14,12 +22,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
+from pathlib import Path
 
-from baselines.cli.command import Command, add_json_flag, add_solver_flag
+from baselines.cli.command import Command, add_result_flags, add_solver_flag
+from baselines.cli.outcome import check_outputs, number_text, solve_and_finish, trajectory_record
 from baselines.common.argtypes import finite_float, int_at_least, positive_float, vector3
 from baselines.common.errors import UsageError
-from baselines.common.jsonio import dumps, finite_or_none
+from baselines.common.jsonio import finite_or_none
 
 __all__ = ["COMMANDS", "DEFAULT_MAX_ITERATIONS", "add_solve_slew_arguments", "run_solve_slew"]
 
@@ -53,7 +62,8 @@ def add_solve_slew_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-iterations", type=int_at_least(1), default=DEFAULT_MAX_ITERATIONS,
                    metavar="N", help=f"N_max of the PTR algorithm (default "
                    f"{DEFAULT_MAX_ITERATIONS}, baselines.ocp.slew.solve.SLEW_SETTINGS)")
-    add_json_flag(p)
+    add_result_flags(p, "write the solution figures (attitude, rates, wheel momenta and "
+                     "torques, ADCS power and energy; PNG) into DIR")
 
 
 def _preflight(args: argparse.Namespace):
@@ -111,64 +121,85 @@ def _record(args: argparse.Namespace, result, settings) -> dict:
     }
 
 
-def _print_text(args: argparse.Namespace, result, record: dict) -> None:
+def _text(args: argparse.Namespace, result, record: dict) -> list[str]:
     scp = result.scp
     axis = ", ".join(f"{a:.4f}" for a in result.axis)
-    print(f"Minimum-time slew of {result.angle_deg:g} deg about [{axis}] (K={args.nodes}, "
-          f"{record['solver']})")
-    print(f"  status          {scp.status}: {scp.message}")
-    print(f"  final time      {result.final_time_s:.6g} s "
-          f"(eigenaxis manoeuvre {result.eigenaxis_time_s:.6g} s)")
-    print(f"  ADCS energy     {result.energy_J:.4g} J, peak power {result.peak_power_W:.4g} W "
-          f"(continuous time; nodes {result.energy_nodes_J:.4g} J, "
-          f"{result.peak_power_nodes_W:.4g} W)")
-    print(f"  peak rate       {result.peak_rate_rad_s:.4g} rad/s, wheel momentum "
-          f"{result.peak_momentum_Nms:.4g} N m s; bounds hold between nodes: "
-          f"{result.bounds_hold_between_nodes}")
-    print(f"  max defect      {scp.max_defect:.2e} (quaternion error, open-loop solve_ivp; "
-          f"{result.relative_defect:.2e} of the rotation)")
-    print(f"  time            solve {record['solve_time_s']:.3f} s, compile "
-          f"{scp.compile_s:.3f} s, defect check {scp.defect_s:.3f} s")
+    return [
+        f"Minimum-time slew of {result.angle_deg:g} deg about [{axis}] (K={args.nodes}, "
+        f"{record['solver']})",
+        f"  status          {scp.status}: {scp.message}",
+        f"  final time      {number_text(result.final_time_s, '.6g', ' s')} "
+        f"(eigenaxis manoeuvre {number_text(result.eigenaxis_time_s, '.6g', ' s')})",
+        f"  ADCS energy     {number_text(result.energy_J, '.4g', ' J')}, peak power "
+        f"{number_text(result.peak_power_W, '.4g', ' W')} (continuous time; nodes "
+        f"{number_text(result.energy_nodes_J, '.4g', ' J')}, "
+        f"{number_text(result.peak_power_nodes_W, '.4g', ' W')})",
+        f"  peak rate       {number_text(result.peak_rate_rad_s, '.4g', ' rad/s')}, wheel "
+        f"momentum {number_text(result.peak_momentum_Nms, '.4g', ' N m s')}; bounds hold "
+        f"between nodes: {result.bounds_hold_between_nodes}",
+        f"  max defect      {number_text(scp.max_defect, '.2e')} (quaternion error, open-loop "
+        f"solve_ivp; {number_text(result.relative_defect, '.2e')} of the rotation)",
+        f"  time            solve {record['solve_time_s']:.3f} s, compile "
+        f"{scp.compile_s:.3f} s, defect check {scp.defect_s:.3f} s",
+    ]
+
+
+def _trajectory(result) -> dict | None:
+    scp = result.scp
+    return trajectory_record(
+        scp.t, scp.x, scp.u, "x = [q (4, scalar last, body to inertial), omega (3) [rad/s], "
+        "rho_r wheel momenta [N m s]]", "u = tau_r wheel torques [N m]",
+        x_propagated=getattr(scp, "x_propagated", None))
+
+
+def _figures(result, directory) -> list:
+    """The ``solve pointing`` solution figures (attitude, rates, wheel momenta and torques,
+    ADCS power and energy), with the target attitude as the one circled attitude."""
+    import numpy as np
+
+    from baselines.plots.pointing import plot_solution
+    from sc_envs.scenarios.pointing_schedule import NodeTargets
+    from sc_envs.spacecraft import AgileImager
+
+    scp = result.scp
+    half = np.radians(result.angle_deg) / 2.0
+    q_desired = np.zeros((scp.t.size, 4))
+    q_desired[-1] = [*(np.sin(half) * np.asarray(result.axis, float)), np.cos(half)]
+    mask = np.zeros(scp.t.size, bool)
+    mask[-1] = True
+    targets = NodeTargets(q_desired, mask, np.zeros((scp.t.size, 3)), np.zeros_like(mask))
+    Path(directory).mkdir(parents=True, exist_ok=True)
+    return plot_solution(scp.t, scp.x, scp.u, targets, AgileImager(), directory)
 
 
 def run_solve_slew(args: argparse.Namespace) -> int:
     """Run ``solve slew``; exit 0 converged, 1 not (one stderr line), 2 usage error."""
     axis, angle = _preflight(args)
+    check_outputs(args)
     from baselines.ocp.slew.solve import slew_settings, solve_min_time_slew
 
     settings = slew_settings(power_or_energy_bound=args.power_max is not None
                              or args.energy_max is not None)
-    settings = dataclasses.replace(settings, max_iterations=args.max_iterations)
+    settings = dataclasses.replace(settings, max_iterations=args.max_iterations,
+                                   verbose=args.verbose)
     if args.solver is not None and args.solver.upper() != settings.solver:
         settings = dataclasses.replace(settings, solver=args.solver.upper(),
                                        fallback_solver=settings.solver)
-    try:
-        result = solve_min_time_slew(axis, angle, nodes=args.nodes,
-                                     omega_max_rad_s=args.omega_max,
-                                     power_max_W=args.power_max, energy_max_J=args.energy_max,
-                                     settings=settings,
-                                     continuous_bounds=args.bounds == "continuous")
-    except Exception as exc:  # a failure inside the solve is a failed computation, not usage
-        message = " ".join(f"{type(exc).__name__}: {exc}".split())
-        if args.json:
-            print(dumps({"problem": "slew", "converged": False, "status": "error",
-                         "message": message}))
-        print(f"sc-baselines: solve slew: error: {message}", file=sys.stderr)
-        return 1
-    record = _record(args, result, settings)
-    if args.json:
-        print(dumps(record))
-    else:
-        _print_text(args, result, record)
-    if not result.converged:
-        print(f"sc-baselines: solve slew: {result.status}: "
-              f"{' '.join(result.scp.message.split())}", file=sys.stderr)
-        return 1
-    return 0
+    fields = {"axis_input": list(args.axis), "angle_input_deg": args.angle,
+              "nodes": args.nodes}
+    return solve_and_finish(
+        args, "sc-baselines solve slew", "slew", lambda: solve_min_time_slew(
+            axis, angle, nodes=args.nodes, omega_max_rad_s=args.omega_max,
+            power_max_W=args.power_max, energy_max_J=args.energy_max, settings=settings,
+            continuous_bounds=args.bounds == "continuous"),
+        lambda result: _record(args, result, settings), fields, lambda result, record: _text(
+            args, result, record), figures=_figures,
+        can_draw=lambda result: result.scp.x is not None, trajectory=_trajectory)
 
 
 COMMANDS = (
     Command("slew", "Minimum-Time Slew OCP (thesis Sec. 3.2): rest-to-rest from the identity "
             "attitude to an Euler axis-angle target, Table 3.1 vehicle",
-            add_solve_slew_arguments, run_solve_slew, group="solve"),
+            add_solve_slew_arguments, run_solve_slew, group="solve",
+            summary="Minimum-Time Slew OCP (thesis Sec. 3.2), rest to rest about an Euler axis"),
 )

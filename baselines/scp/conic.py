@@ -110,7 +110,7 @@ def _raw_status(solution: Any) -> tuple[str, int | None]:
 
 
 def _attempt(problem: cp.Problem, solver: str, options: dict[str, Any],
-             compiled: set[str]) -> tuple[SolveAttempt, float]:
+             compiled: set[str], verbose: bool = False) -> tuple[SolveAttempt, float]:
     """Solve once with ``solver``; returns the attempt and the compile time it took."""
     t0 = time.perf_counter()
     try:
@@ -124,7 +124,7 @@ def _attempt(problem: cp.Problem, solver: str, options: dict[str, Any],
         # warm_start off: cvxpy's QOCO path would reuse the solver object and only overwrite
         # its matrix values, which gave wrong solutions once parameter values changed between
         # instances of one shape (cvxpy 1.9.3, QOCO 0.3.2).
-        solution = chain.solve_via_data(problem, data, False, False, dict(options))
+        solution = chain.solve_via_data(problem, data, False, verbose, dict(options))
     except Exception as exc:  # a solver crash is a failed attempt, not a crashed PTR run
         return (SolveAttempt(solver, cp.SOLVER_ERROR, type(exc).__name__, None,
                              time.perf_counter() - t0, f"{type(exc).__name__}: {exc}"),
@@ -161,7 +161,7 @@ def _has_primal(problem: cp.Problem) -> bool:
 
 def solve_with_fallback(problem: cp.Problem, solver: str, options: dict[str, Any],
                         fallback: str | None, fallback_options: dict[str, Any],
-                        compiled: set[str]) -> SubproblemSolve:
+                        compiled: set[str], verbose: bool = False) -> SubproblemSolve:
     """Solve ``problem`` with the policy of the module docstring.
 
     Args:
@@ -170,6 +170,7 @@ def solve_with_fallback(problem: cp.Problem, solver: str, options: dict[str, Any
         options, fallback_options: each solver's options (e.g. from ``default_options``).
         compiled: names of the solvers this problem was already compiled for (updated), so
             the first call's compile time can be told apart.
+        verbose: let each solver print its own log (cvxpy's ``verbose``).
     """
     plan = [(solver, options)]
     if fallback and fallback != solver:
@@ -178,7 +179,7 @@ def solve_with_fallback(problem: cp.Problem, solver: str, options: dict[str, Any
     compile_s = solve_s = 0.0
     usable: tuple[int, dict] | None = None
     for name, opts in plan:
-        attempt, c_s = _attempt(problem, name, opts, compiled)
+        attempt, c_s = _attempt(problem, name, opts, compiled, verbose)
         attempts.append(attempt)
         compile_s += c_s
         solve_s += attempt.seconds

@@ -20,6 +20,7 @@ Notation (shapes):
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -89,6 +90,8 @@ class PTRSettings:
         compute_defect: propagate the final input open loop with solve_ivp (``max_defect``),
             through ``problem.defect_dynamics`` if the problem has it, else ``dynamics``.
         defect_rtol: relative tolerance of that propagation.
+        verbose: print one line per PTR iteration (J_obj, J_vc, J_tr, t_f, the subproblem's
+            status) on stderr, and let the conic solvers print their own logs.
     """
 
     max_iterations: int = 20
@@ -107,6 +110,7 @@ class PTRSettings:
     trust_region_max_factor: float = 1e3
     compute_defect: bool = True
     defect_rtol: float = 1e-10
+    verbose: bool = False
 
     def __post_init__(self) -> None:
         if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
@@ -300,7 +304,7 @@ def _solve_ptr(problem: SCPProblem, settings: PTRSettings) -> SCPResult:
         sub.set_weights(settings.w_vc, trust.weight)
         problem.update(sub.handles, ref)
         outcome = solve_with_fallback(sub.problem, solver, options, fallback, fallback_options,
-                                      sub.compiled_for)
+                                      sub.compiled_for, verbose=settings.verbose)
         compile_s += outcome.compile_s
         if not outcome.ok:
             status = outcome.status if outcome.status in ("infeasible", "unbounded") else \
@@ -327,6 +331,10 @@ def _solve_ptr(problem: SCPProblem, settings: PTRSettings) -> SCPResult:
         history.append(IterationRecord(iteration, j_obj, j_vc, j_tr, new.t_f,
                                        outcome.describe(), discretize_s, outcome.solve_s,
                                        w_used, trust.last_ratio))
+        if settings.verbose:
+            print(f"PTR iteration {iteration}: J_obj={j_obj:.6g} J_vc={j_vc:.2e} "
+                  f"J_tr={j_tr:.2e} t_f={new.t_f:.6g} s w_tr={w_used:.3g} "
+                  f"subproblem {outcome.describe()}", file=sys.stderr, flush=True)
         ref, merit_ref = new, merit_new
         if converged:
             status = "converged"
