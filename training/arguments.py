@@ -8,6 +8,7 @@ Light on imports: torch is imported only by the functions that need it.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -18,14 +19,17 @@ from typing import Any
 from baselines.common.argtypes import finite_float, int_in
 from baselines.common.errors import UsageError
 
-__all__ = ["MAX_SEED", "MAX_STEPS", "json_object", "resolve_device", "seed", "step_count",
-           "torch_threads"]
+__all__ = ["MAX_SEED", "MAX_STEPS", "TENSORBOARD_MISSING", "check_tensorboard", "json_object",
+           "resolve_device", "seed", "step_count", "torch_threads"]
 
 #: Seeds are used as ``seed + k`` for the envs and ``seed + 10000`` for the eval env, and
 #: numpy's legacy global seeding takes values below 2**32: the bound keeps all of them valid.
 MAX_SEED = 2**31 - 1
 #: Step counts are compared with float progress fractions: keep them exact in a float64.
 MAX_STEPS = 2**53
+#: Why ``--tensorboard-log`` (or the ``tensorboard_log`` hyperparameter) cannot be used.
+TENSORBOARD_MISSING = ("TensorBoard logging needs the tensorboard package, which is not "
+                       "installed: pip install 'sc-envs[train]' (or pip install tensorboard)")
 _DEVICE = re.compile(r"^(auto|cpu|mps|cuda)(?::(\d+))?$")
 
 
@@ -125,6 +129,12 @@ def resolve_device(text: str) -> str:
         raise UsageError(f"--device {text}: this machine has {count} CUDA device(s), "
                          f"cuda:0 to cuda:{count - 1}")
     return f"cuda:{number}"
+
+
+def check_tensorboard(name: str) -> None:
+    """``UsageError`` naming the flag or key ``name`` if tensorboard cannot be imported."""
+    if importlib.util.find_spec("tensorboard") is None:
+        raise UsageError(f"{name}: {TENSORBOARD_MISSING}")
 
 
 def torch_threads(value: int) -> int:

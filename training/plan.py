@@ -9,6 +9,7 @@ first in ``training.train``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -60,6 +61,9 @@ class RunPlan:
         checkpoint: the checkpoint to resume from (None: a new run); ``resume_state``: its
             training state (None for a new run or a checkpoint written without one).
         overwrite: clear the previous run in ``out_dir`` before writing.
+        tensorboard_log: the directory of the TensorBoard events (``training.logs``), or
+            None for none; the CSV progress log is always written.
+        progress_interval_s: seconds between progress lines when stdout is not a terminal.
     """
 
     env_id: str
@@ -88,6 +92,8 @@ class RunPlan:
     checkpoint: Checkpoint | None = None
     resume_state: dict[str, Any] | None = None
     overwrite: bool = False
+    tensorboard_log: Path | None = None
+    progress_interval_s: float = 60.0
 
     def __post_init__(self) -> None:
         if self.algo not in TRAINING_ALGORITHMS:
@@ -107,6 +113,10 @@ class RunPlan:
                     or (high is not None and value > high):
                 raise UsageError(f"{name} must be an integer in [{low}, {high or 'inf'}], "
                                  f"got {value!r}")
+        if not (isinstance(self.progress_interval_s, (int, float))
+                and math.isfinite(self.progress_interval_s) and self.progress_interval_s > 0):
+            raise UsageError(f"progress_interval_s must be a positive number of seconds, "
+                             f"got {self.progress_interval_s!r}")
         if self.checkpoint is None and self.resume_state is not None:
             raise UsageError("a training state needs the checkpoint it belongs to")
         if self.checkpoint is not None and self.checkpoint.num_timesteps > self.total_timesteps:

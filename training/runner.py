@@ -7,6 +7,10 @@ kwargs, an algorithm that cannot handle the env's spaces, a buffer larger than t
 raises ``UsageError`` before any file is written; anything that goes wrong while training
 (divergence, an env error) raises ``ComputationFailed`` with the step count reached, is
 recorded in config.yml, and names the checkpoint a ``--resume`` would continue from.
+
+While it trains the run reports through ``training.logs``: SB3's logger (CSV progress log,
+TensorBoard events if asked) set on the model, a note when the step count will be rounded
+up to whole rollouts, and a progress bar on a terminal or progress lines in a log file.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from stable_baselines3.common.callbacks import CallbackList
 from baselines.common.checkpoints import MODEL_FILE, VECNORMALIZE_FILE
 from baselines.common.errors import ComputationFailed, UsageError, one_line
 from baselines.common.preflight import check_memory
-from training import envs
+from training import envs, logs
 from training.callbacks import (
     AtomicCheckpointCallback,
     SaveVecNormalizeCallback,
@@ -94,6 +98,9 @@ def _callbacks(plan: RunPlan, model, eval_venv):
         companions.append(evaluation)
     if plan.progress and sys.stdout.isatty() and sys.stderr.isatty():
         companions.append(TqdmProgressCallback())
+    elif plan.progress and not sys.stdout.isatty():
+        total = logs.rounded_total(model, model.num_timesteps, plan.total_timesteps)
+        companions.append(logs.ProgressLineCallback(total, plan.progress_interval_s))
     checkpoints = AtomicCheckpointCallback(save_freq=plan.checkpoint_freq,
                                            save_path=str(plan.checkpoint_dir),
                                            resume_state=plan.resume_state,
@@ -127,10 +134,16 @@ def run_plan(plan: RunPlan) -> RunResult:
         write_config(out_dir, plan, run_record(plan, start, str(model.device)))
         write_versions(out_dir)
         append_command(out_dir, plan.argv, new_run=plan.checkpoint is None)
+        # SB3's logger, set before learn: without it SB3 makes its own (and an empty
+        # SB3-<timestamp> directory in the temporary directory).
+        model.set_logger(logs.run_logger(out_dir, start, plan.tensorboard_log, plan.verbose))
         callbacks = _callbacks(plan, model, eval_venv)
     except BaseException:
         _close(venv, eval_venv)
         raise
+    notice = logs.rounding_notice(model, start, plan.total_timesteps)
+    if notice is not None:
+        print(notice, flush=True)
 
     try:
         remaining = plan.total_timesteps - start
@@ -156,6 +169,7 @@ def run_plan(plan: RunPlan) -> RunResult:
         raise ComputationFailed(message) from exc
     finally:
         _close(venv, eval_venv)
+        model.logger.close()
     finish_run(out_dir, "done", model.num_timesteps)
     return RunResult(model_path=model_path, start_timesteps=start,
                      num_timesteps=model.num_timesteps)

@@ -21,7 +21,14 @@ per (re)start with the torch device actually used and how it ended), ``command.t
 command line per (re)start), ``versions.json``, ``model.zip`` and ``vecnormalize.pkl``
 (final), ``evaluations.npz``, ``best_model.zip`` and ``best_vecnormalize.pkl`` (EvalCallback
 on an env seeded ``seed + 10000``), and ``checkpoints/`` (model, VecNormalize statistics,
-replay buffer and training state; see ``baselines.common.checkpoints``).
+replay buffer and training state; see ``baselines.common.checkpoints``), and SB3's progress
+log ``progress.csv`` (``training.logs``; with ``--tensorboard-log DIR`` also TensorBoard
+events in ``DIR/<name of --out>``, as the ``tensorboard_log`` hyperparameter key does).
+
+SB3 trains in whole rollouts (PPO: ``n_steps`` x envs): a ``--timesteps`` that is not a
+multiple ends above it, and a one-line note says where before training starts. On a
+terminal a progress bar shows the steps; otherwise (a batch job's log) a progress line is
+printed every ``--progress-interval`` seconds.
 
 ``--resume`` continues the run in ``--out`` from its newest complete checkpoint until
 ``--timesteps`` in total; the run's saved configuration is reused (conflicting
@@ -55,7 +62,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from baselines.common.argtypes import int_at_least
+from baselines.common.argtypes import int_at_least, positive_float
 from baselines.common.checkpoints import (
     CHECKPOINT_DIR,
     MODEL_FILE,
@@ -88,16 +95,21 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(prog=PROG,
-                            description="Train an SB3 agent on an env made with gymnasium.make.")
+    parser = _OneLineParser(prog=PROG, description="Train a stable-baselines3 agent on an env "
+                            "made with gymnasium.make (or a multi-agent env of the registry, "
+                            "with parameter sharing). Exit codes: 0 done, 1 training failed, "
+                            "2 usage error, 130 interrupted.")
     parser.add_argument("--env", required=True, help="env id, e.g. sc_envs/Slew-v0")
-    parser.add_argument("--algo", required=True, choices=TRAINING_ALGORITHMS)
+    parser.add_argument("--algo", required=True, choices=TRAINING_ALGORITHMS,
+                        help="the SB3 algorithm: " + ", ".join(TRAINING_ALGORITHMS))
     parser.add_argument("--timesteps", type=arguments.step_count(1), default=None,
-                        help="total env steps, e.g. 1e6 (default: the entry's n_timesteps)")
-    parser.add_argument("--seed", type=arguments.seed, default=None,
+                        metavar="N", help="total env steps, e.g. 1e6 (default: the entry's "
+                        "n_timesteps); rounded up to whole rollouts, with a note")
+    parser.add_argument("--seed", type=arguments.seed, default=None, metavar="S",
                         help=f"random seed in [0, {arguments.MAX_SEED}] (default 0)")
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--hyperparams", type=Path, default=None,
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR",
+                        help="the run directory (config, models, checkpoints, logs)")
+    parser.add_argument("--hyperparams", type=Path, default=None, metavar="FILE.yml",
                         help="YAML file (default training/hyperparams/<algo>.yml)")
     restart = parser.add_mutually_exclusive_group()
     restart.add_argument("--resume", action="store_true",
@@ -105,25 +117,38 @@ def build_parser() -> argparse.ArgumentParser:
     restart.add_argument("--overwrite", action="store_true",
                          help="delete the run in --out (only a training run's files) and "
                               "start over")
-    parser.add_argument("--n-envs", type=int_at_least(1), default=None,
+    parser.add_argument("--n-envs", type=int_at_least(1), default=None, metavar="N",
                         help="parallel envs (default: the entry's n_envs)")
     parser.add_argument("--vec-env", choices=VEC_ENVS, default="dummy",
                         help="DummyVecEnv (default) or SubprocVecEnv")
     parser.add_argument("--eval-freq", type=arguments.step_count(0), default=10_000,
-                        help="evaluate every F env steps (0: no evaluation)")
-    parser.add_argument("--eval-episodes", type=int_at_least(1), default=5)
+                        metavar="F", help="evaluate every F env steps (default 10000; 0: no "
+                        "evaluation)")
+    parser.add_argument("--eval-episodes", type=int_at_least(1), default=5, metavar="E",
+                        help="episodes per evaluation (per agent, multi-agent; default 5)")
     parser.add_argument("--checkpoint-freq", type=arguments.step_count(1), default=50_000,
-                        help="checkpoint every C env steps")
+                        metavar="C", help="checkpoint every C env steps (default 50000)")
     parser.add_argument("--env-kwargs", type=arguments.json_object, default=None,
+                        metavar="JSON",
                         help='JSON object of env arguments, e.g. \'{"n_satellites": 4}\'')
     parser.add_argument("--eval-env-kwargs", type=arguments.json_object, default=None,
+                        metavar="JSON",
                         help="JSON object of the eval env's arguments (default: --env-kwargs)")
     parser.add_argument("--device", default="auto",
                         help="torch device: auto (default), cpu, cuda, cuda:N or mps")
-    parser.add_argument("--torch-threads", type=int_at_least(1), default=1,
+    parser.add_argument("--torch-threads", type=int_at_least(1), default=1, metavar="N",
                         help="torch CPU threads (small MLPs run fastest on one)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--verbose", type=int, default=0, choices=(0, 1, 2))
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar and no progress lines")
+    parser.add_argument("--progress-interval", type=positive_float, default=60.0,
+                        metavar="S", help="seconds between progress lines when stdout is not "
+                        "a terminal (default 60)")
+    parser.add_argument("--tensorboard-log", type=Path, default=None, metavar="DIR",
+                        help="also write TensorBoard events into DIR/<name of --out> (needs "
+                        "the tensorboard package, in the train extra)")
+    parser.add_argument("--verbose", type=int, default=0, choices=(0, 1, 2),
+                        help="SB3's verbosity: 0 quiet (default), 1 its progress table on "
+                        "stdout and evaluation results, 2 debug messages")
     return parser
 
 
@@ -144,6 +169,7 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
     except HyperparamsError as exc:
         raise UsageError(str(exc)) from None
 
+    tensorboard_log = _tensorboard_log(args.tensorboard_log, hyperparams)
     seed = 0 if args.seed is None else args.seed
     env_kwargs = dict(args.env_kwargs or {})
     if previous is not None:
@@ -176,7 +202,24 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
                    requested_device=args.device, device=device,
                    torch_threads=args.torch_threads, progress=not args.no_progress,
                    verbose=args.verbose, previous_config=previous, checkpoint=checkpoint,
-                   resume_state=resume_state, overwrite=overwrite)
+                   resume_state=resume_state, overwrite=overwrite,
+                   tensorboard_log=tensorboard_log, progress_interval_s=args.progress_interval)
+
+
+def _tensorboard_log(flag: Path | None, hyperparams: Hyperparams) -> Path | None:
+    """The TensorBoard directory: ``--tensorboard-log``, else the entry's ``tensorboard_log``
+    key (taken out of the algorithm's arguments: the script sets SB3's logger itself);
+    ``UsageError`` if it is not a usable directory or tensorboard is not installed."""
+    key = hyperparams.algo_kwargs.pop("tensorboard_log", None)
+    if flag is None and key is None:
+        return None
+    name = "--tensorboard-log" if flag is not None else "hyperparameter tensorboard_log"
+    if flag is None and not isinstance(key, str):
+        raise UsageError(f"{name} must be a directory name, got {key!r}")
+    path = Path(flag if flag is not None else key)
+    check_output_dir(path, name)
+    arguments.check_tensorboard(name)
+    return path
 
 
 def _resume_point(out: Path, hyperparams: Hyperparams, algo: str):

@@ -6,14 +6,16 @@ the same flags. The exit codes follow ``baselines.cli.outcome``: 2 for a mistake
 fix (a ``UsageError``, raised before any work: flag values, the altitude band, output paths, a
 discretisation that cannot fit in memory), 1 for a computation that failed or did not
 converge (one stderr line; ``status`` and ``message`` in the record), 0 otherwise.
-``--json`` prints one strict-JSON object (SI units in the key names); ``--out FILE`` also
-writes it atomically; ``--plots DIR`` writes the figures.
+``--json`` prints one strict-JSON object (SI units in the key names); ``--out FILE`` writes
+it with the trajectory (node times, states, thrust) atomically; ``--plots DIR`` writes the
+figures; ``--verbose`` prints the PTR iterations and the solver's log on stderr.
 
     sc-baselines solve orbit-raise --h0-km 250 --h1-km 550 --inc-deg 28.5 [--perturbed]
                                    [--band-km 200,700] [--nodes K] [--plots DIR]
-                                   [--out FILE] [--json]
+                                   [--out FILE] [--json] [--verbose]
     sc-baselines solve leo-phasing --n 4 [--altitude-km 600] [--band-km 300,900]
                                    [--nodes K] [--plots DIR] [--out FILE] [--json]
+                                   [--verbose]
 
 ``--h1-km`` below ``--h0-km`` is a lowering (thrust against the velocity).
 """
@@ -24,8 +26,8 @@ import argparse
 import re
 import sys
 
-from baselines.cli.command import Command, add_json_flag
-from baselines.cli.outcome import check_outputs, number_text, solve_and_finish
+from baselines.cli.command import Command, add_result_flags
+from baselines.cli.outcome import check_outputs, number_text, solve_and_finish, trajectory_record
 from baselines.common.argtypes import finite_float, finite_numbers
 from baselines.common.errors import EXIT_USAGE, UsageError, one_line
 from sc_envs.constants import R_EARTH_M
@@ -56,22 +58,30 @@ def _common(parser: argparse.ArgumentParser) -> None:
                         help="temporal nodes K >= 3 (default: from the revolutions flown)")
     parser.add_argument("--max-iterations", type=int, default=None, metavar="N",
                         help="N_max >= 1 of each PTR solve (default 40)")
-    parser.add_argument("--plots", default=None, metavar="DIR", help="write the figures to DIR")
-    parser.add_argument("--out", default=None, metavar="FILE", help="also write the JSON to FILE")
-    add_json_flag(parser)
+    add_result_flags(parser, "write the figures (PNG) into DIR")
 
 
-def _settings(args):
-    """PTR settings from --nodes/--max-iterations, validated (``UsageError``)."""
+def _settings(args, default):
+    """PTR settings: ``default`` (the problem's) with --max-iterations and --verbose,
+    validated (``UsageError``); None when no flag changes them."""
     from baselines.ocp.orbit.orbit_raise import with_settings
 
     if args.nodes is not None and args.nodes < 3:
         raise UsageError(f"--nodes must be an integer >= 3, got {args.nodes}")
-    if args.max_iterations is None:
-        return None
-    if args.max_iterations < 1:
-        raise UsageError(f"--max-iterations must be an integer >= 1, got {args.max_iterations}")
-    return with_settings(None, max_iterations=args.max_iterations)
+    changes = {"verbose": True} if getattr(args, "verbose", False) else {}
+    if args.max_iterations is not None:
+        if args.max_iterations < 1:
+            raise UsageError(f"--max-iterations must be an integer >= 1, "
+                             f"got {args.max_iterations}")
+        changes["max_iterations"] = args.max_iterations
+    return with_settings(default, **changes) if changes else None
+
+
+def _trajectory(result, blocks: str) -> dict | None:
+    """The ``--out`` trajectory of an orbit solve: ``blocks`` names the satellites."""
+    scp = result.scp
+    return trajectory_record(scp.t, scp.x, scp.u, f"x = {blocks}[r (3) ECI [m], v (3) ECI "
+                             "[m/s], m [kg]]", f"u = {blocks}[T (3) ECI thrust [N]]")
 
 
 # ----------------------------------------------------------------------------- orbit raise
@@ -163,10 +173,11 @@ def orbit_raise_record(result) -> dict:
 
 
 def run_solve_orbit_raise(args: argparse.Namespace) -> int:
+    from baselines.ocp.orbit.blocks import ORBIT_PTR_SETTINGS
     from baselines.scp.ptr_memory import check_ptr_memory
 
     transfer = _transfer(args)
-    settings = _settings(args)
+    settings = _settings(args, ORBIT_PTR_SETTINGS)
     check_outputs(args)
     nodes = _orbit_raise_nodes(transfer, args.nodes)
     check_ptr_memory(nodes, 7, 3, _ORBIT_ENTRIES_PER_NODE,
@@ -183,7 +194,8 @@ def run_solve_orbit_raise(args: argparse.Namespace) -> int:
             transfer, result, record),
         figures=lambda result, directory: _orbit_raise_figures(result, directory,
                                                                args.perturbed),
-        can_draw=lambda result: result.check is not None)
+        can_draw=lambda result: result.check is not None,
+        trajectory=lambda result: _trajectory(result, ""))
 
 
 def _orbit_raise_figures(result, directory, perturbed: bool) -> list:
@@ -266,6 +278,7 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
         default_phasing_nodes,
         solve_leo_phasing,
     )
+    from baselines.ocp.orbit.leo_phasing_problems import PHASING_PTR_SETTINGS
     from baselines.ocp.orbit.transfer import validate_band_km
 
     if args.n < 2:
@@ -277,7 +290,7 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
     if not band[0] < args.altitude_km < band[1]:
         raise UsageError(f"--altitude-km must lie strictly inside --band-km ({band[0]:g}, "
                          f"{band[1]:g}), got {args.altitude_km:g}")
-    settings = _settings(args)
+    settings = _settings(args, PHASING_PTR_SETTINGS)
     check_outputs(args)
     nodes = args.nodes or default_phasing_nodes(args.n, args.altitude_km)
     _check_phasing_memory(args.n, nodes, args.method)
@@ -289,7 +302,8 @@ def run_solve_leo_phasing(args: argparse.Namespace) -> int:
                                   settings=settings, band_km=band, method=args.method),
         leo_phasing_record, fields, lambda result, record: _leo_phasing_text(
             args, result, record),
-        figures=_leo_phasing_figures, can_draw=lambda result: result.check is not None)
+        figures=_leo_phasing_figures, can_draw=lambda result: result.check is not None,
+        trajectory=lambda result: _trajectory(result, f"{args.n} blocks of "))
 
 
 def _leo_phasing_figures(result, directory) -> list:

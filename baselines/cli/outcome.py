@@ -33,8 +33,8 @@ from baselines.common.jsonio import dumps, finite_or_none, write_json
 from baselines.common.preflight import check_output_dir, check_output_file
 
 __all__ = ["MAX_LINE", "ComputationError", "check_outputs", "cli_message", "compute",
-           "failure_record",
-           "finish", "number_text", "solve_and_finish", "trajectory_record", "write_figures"]
+           "failure_record", "finish", "number_text", "solve_and_finish", "trajectory_record",
+           "write_figures", "write_out"]
 
 #: Longest stderr line [characters] (a message joining N satellites' reasons can be long).
 MAX_LINE = 600
@@ -122,6 +122,21 @@ def write_figures(make: Callable[[], list], record: dict, key: str = "plots") ->
     return None
 
 
+def write_out(args: argparse.Namespace, record: dict, trajectory: dict | None = None
+              ) -> str | None:
+    """Write ``--out`` if given (strict JSON, atomically): ``record``, with ``trajectory``
+    under ``"trajectory"``. Returns None, or the reason it could not be written (the path
+    was checked before the work, but the disk can still fail)."""
+    if getattr(args, "out", None) is None:
+        return None
+    try:
+        write_json(args.out, record if trajectory is None else
+                   {**record, "trajectory": trajectory})
+    except OSError as exc:
+        return one_line(f"--out: cannot write {str(args.out)!r}: {exc}", MAX_LINE)
+    return None
+
+
 def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
            error: str | None = None, trajectory: dict | None = None) -> int:
     """Write ``--out`` (strict JSON, atomically: the record, with ``trajectory`` under
@@ -134,13 +149,10 @@ def finish(args: argparse.Namespace, prog: str, record: dict, lines: list[str],
                                                   f"{record.get('message')}"]
     if error:
         reasons.append(error)
-    if getattr(args, "out", None) is not None:
-        try:
-            write_json(args.out, record if trajectory is None else
-                       {**record, "trajectory": trajectory})
-        except OSError as exc:  # checked before the work; the disk can still fail
-            record = {**record, "out_error": one_line(exc, MAX_LINE)}
-            reasons.append(f"--out: cannot write {str(args.out)!r}: {exc}")
+    out_error = write_out(args, record, trajectory)
+    if out_error:
+        record = {**record, "out_error": out_error}
+        reasons.append(out_error)
     if getattr(args, "json", False):
         print(dumps(record))
     elif lines:

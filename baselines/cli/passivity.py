@@ -5,6 +5,10 @@ Exit codes (baselines.common.errors): 0 every spacing reached the tolerance and 
 or plotting): one line on stderr and ``status``/``message`` in the JSON; 2 a usage error
 (bad flag values, a size that cannot fit in memory, an unusable ``--plots`` directory),
 raised before any work starts.
+
+``--out FILE`` writes the record and the history (every 10th control step: times, the
+satellites' states [r, v, omega, theta], spacing errors, thrust, storage function) as strict
+JSON, atomically; ``--verbose`` logs that history on stderr, about 20 lines over the run.
 """
 
 from __future__ import annotations
@@ -12,11 +16,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from baselines.cli.command import Command, add_json_flag
+from baselines.cli.command import Command, add_result_flags
+from baselines.cli.outcome import write_out
 from baselines.common.argtypes import int_at_least, positive_float
 from baselines.common.errors import EXIT_FAILED, EXIT_OK, UsageError
 from baselines.common.jsonio import dumps
-from baselines.common.preflight import check_memory, check_output_dir
+from baselines.common.preflight import check_memory, check_output_dir, check_output_file
 
 __all__ = ["COMMANDS", "add_simulate_areostationary_arguments", "run_simulate_areostationary"]
 
@@ -44,9 +49,7 @@ def add_simulate_areostationary_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--control-step-s", type=positive_float, default=600.0, metavar="S",
                    help="integration (and hold) step [s] (default 600)")
     p.add_argument("--no-moons", action="store_true", help="omit Phobos and Deimos")
-    p.add_argument("--plots", type=str, default=None, metavar="DIR",
-                   help="write figures like thesis Figs. 6.4-6.6 into DIR")
-    add_json_flag(p)
+    add_result_flags(p, "write figures like thesis Figs. 6.4-6.6 into DIR")
 
 
 def _preflight(args: argparse.Namespace):
@@ -69,10 +72,41 @@ def _preflight(args: argparse.Namespace):
                  f"{params.n_steps} control steps of {params.control_step_s:g} s")
     if args.plots is not None:
         check_output_dir(args.plots, "--plots")
+    if getattr(args, "out", None) is not None:
+        check_output_file(args.out, "--out")
     return params
 
 
-def _fail(record: dict, args: argparse.Namespace) -> int:
+def _trajectory(history: dict) -> dict:
+    """The ``"trajectory"`` of the ``--out`` file: the history's arrays (SI)."""
+    return {"t_s": history["t_s"], "states": history["states"],
+            "states_layout": "[step][satellite] = [r [m], v [m/s], omega [rad/s], theta [rad]]",
+            "spacing_err_rad": history["spacing_err_rad"], "thrust_N": history["thrust_N"],
+            "thrust_layout": "[step][satellite] = [radial, tangential] [N]",
+            "storage": history["storage"], "moon_phases_rad": history["moon_phases_rad"]}
+
+
+def _log(history: dict, lines: int = 20) -> None:
+    """``--verbose``: about ``lines`` samples of the history on stderr."""
+    import numpy as np
+
+    from sc_envs.constants import SOL_S
+
+    t, err = np.asarray(history["t_s"]), np.asarray(history["spacing_err_rad"])
+    thrust = np.abs(np.asarray(history["thrust_N"]))
+    for k in np.unique(np.linspace(0, t.size - 1, min(lines, t.size)).astype(int)):
+        print(f"t = {t[k] / SOL_S:8.2f} sol: max spacing error "
+              f"{np.degrees(np.abs(err[k]).max()):8.4f} deg, storage "
+              f"{float(np.asarray(history['storage'])[k]):.4g}, peak thrust "
+              f"{thrust[k].max() * 1e3:.2f} mN", file=sys.stderr, flush=True)
+
+
+def _fail(record: dict, args: argparse.Namespace, history: dict | None = None) -> int:
+    """Write ``--out`` (the failure record, with the history if there is one), print the
+    record with ``--json`` and one stderr line; exit 1."""
+    out_error = write_out(args, record, None if history is None else _trajectory(history))
+    if out_error:
+        record = {**record, "out_error": out_error}
     if args.json:
         print(dumps(record))
     print(f"{_COMMAND}: {record['status']}: {' '.join(record['message'].split())}",
@@ -102,6 +136,8 @@ def run_simulate_areostationary(args: argparse.Namespace) -> int:
         return _fail({**settings, "status": "error",
                       "message": f"simulation failed: {type(exc).__name__}: {exc}"}, args)
     history = result.pop("history")
+    if args.verbose:
+        _log(history)
     record = {**settings, **result, "gain_rule": args.gains, "plots": []}
     if args.plots:
         try:
@@ -109,11 +145,18 @@ def run_simulate_areostationary(args: argparse.Namespace) -> int:
         except (OSError, ValueError, RuntimeError) as exc:
             record.update(status="error", message=f"writing the plots into {args.plots!r} "
                           f"failed: {type(exc).__name__}: {exc}")
-            return _fail(record, args)
+            return _fail(record, args, history)
     if record["status"] != "converged":
         if not args.json:
             _print_summary(record, args)
-        return _fail(record, args)
+        return _fail(record, args, history)
+    out_error = write_out(args, record, _trajectory(history))
+    if out_error:
+        record.update(status="error", message=out_error, out_error=out_error)
+        if args.json:
+            print(dumps(record))
+        print(f"{_COMMAND}: error: {out_error}", file=sys.stderr)
+        return EXIT_FAILED
     if args.json:
         print(dumps(record))
     else:
@@ -147,5 +190,6 @@ COMMANDS = (
             "constellation (thesis Ch. 6): the controller (6.10), (6.14), (6.34)-(6.36) with "
             "Phobos and Deimos perturbations, from the Sec. 6.5 initial conditions",
             add_simulate_areostationary_arguments, run_simulate_areostationary,
-            group="simulate"),
+            group="simulate", summary="passivity-based phasing of an areostationary "
+            "constellation (thesis Ch. 6)"),
 )

@@ -4,9 +4,15 @@
                    [--initial-rates slerp|zero] [--formulation penalty|constraint]
                    [--gamma G] [--rho R] [--gamma-on attitude|rate] [--power-max W]
                    [--energy-max J] [--omega-max RAD_S] [--solver qoco|clarabel]
-                   [--save-reference FILE.npz] [--plots DIR] [--json]
+                   [--save-reference FILE.npz] [--plots DIR] [--json] [--out FILE]
+                   [--verbose]
     simulate pointing --tracker lqr|open-loop [--inertia nominal|thesis-mismatch]
-                   [--reference FILE.npz] [--nodes K] [--plots DIR] [--json]
+                   [--reference FILE.npz] [--nodes K] [--plots DIR] [--json] [--out FILE]
+                   [--verbose]
+
+``--out FILE`` writes the record with the trajectory (``solve``: the plan; ``simulate``: the
+reference and the simulated states and torques) as strict JSON, atomically; ``--verbose``
+prints the PTR iterations and the solver's log of the (reference) solve on stderr.
 
 ``--random-task SEED`` solves the task ``MultiTargetPointing-v0`` with ``task="random"`` draws
 at ``reset(seed=SEED)`` (``baselines.ocp.pointing.task.random_pointing_task``).
@@ -26,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.cli.command import Command, add_json_flag, add_solver_flag
+from baselines.cli.command import Command, add_result_flags, add_solver_flag, solver_logs
+from baselines.cli.outcome import cli_message, trajectory_record, write_out
 from baselines.common.argtypes import int_at_least, int_in, nonnegative_float, positive_float
 from baselines.common.errors import ComputationFailed, UsageError
 from baselines.common.jsonio import atomic_path, dumps, finite_or_none
@@ -69,6 +76,10 @@ POINTING_TVLQR_WEIGHTS = TVLQRWeights(attitude_error_scale_rad=0.01,
                                       rate_error_scale_rad_s=0.003)
 
 
+#: What the rows of a trajectory in an ``--out`` file hold.
+_X_LAYOUT = ("x = [q (4, scalar last, body to inertial), omega (3) [rad/s], rho_r wheel "
+             "momenta [N m s]]")
+_U_LAYOUT = "u = tau_r wheel torques [N m]"
 #: Nodes of the pointing window (one a second over 10 min, the env's and the thesis' grid).
 _MAX_NODES = 601
 
@@ -87,9 +98,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    help="body rates of the initial guess: slerp (default: the slerp's own "
                    "rates, a kinematically consistent guess, 2-3 PTR iterations) or zero "
                    "(the thesis' guess, 3-6 iterations)")
-    p.add_argument("--plots", type=Path, default=None, metavar="DIR",
-                   help="write the figures (PNG) into DIR")
-    add_json_flag(p)
+    add_result_flags(p, "write the figures (PNG) into DIR")
 
 
 def add_solve_pointing_arguments(p: argparse.ArgumentParser) -> None:
@@ -166,6 +175,8 @@ def _check_outputs(args) -> None:
         check_output_dir(args.plots, "--plots")
     if getattr(args, "save_reference", None) is not None:
         check_output_file(args.save_reference, "--save-reference")
+    if getattr(args, "out", None) is not None:
+        check_output_file(args.out, "--out")
 
 
 def _instance(args):
@@ -204,7 +215,8 @@ def _solve(args):
     task, scenario, schedule = _instance(args)
     settings = dataclasses.replace(
         POINTING_SETTINGS, solver=getattr(args, "solver", "qoco").upper(),
-        max_iterations=getattr(args, "max_iterations", POINTING_SETTINGS.max_iterations))
+        max_iterations=getattr(args, "max_iterations", POINTING_SETTINGS.max_iterations),
+        verbose=bool(getattr(args, "verbose", False)))
     options = {k: getattr(args, k, d) for k, d in (
         ("formulation", "penalty"), ("gamma", 1e5), ("rho", 1.0), ("gamma_on", "attitude"))}
     options.update(eps_q=getattr(args, "eps_q", 0.01),
@@ -213,7 +225,8 @@ def _solve(args):
                    energy_max_J=getattr(args, "energy_max", None),
                    omega_max_rad_s=getattr(args, "omega_max", None),
                    initial_rates=args.initial_rates, settings=settings)
-    result = solve_pointing(task=task, **options)
+    with solver_logs(args):
+        result = solve_pointing(task=task, **options)
     return dataclasses.replace(result, scenario=scenario, schedule=schedule), settings
 
 
@@ -232,7 +245,8 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
             print(dumps({"problem": "pointing", "scenario": _scenario_name(args),
                          "converged": False, "status": scp.status, "message": scp.message,
                          "iterations": scp.iterations}))
-        raise ComputationFailed(f"solve pointing: no trajectory ({scp.status}: {scp.message})")
+        raise ComputationFailed(f"solve pointing: no trajectory ({scp.status}: "
+                                f"{cli_message(scp.message)})")
     vehicle_max = {"max_wheel_momentum_Nms": float(np.max(np.abs(scp.x[:, 7:]))),
                    "max_wheel_torque_Nm": float(np.max(np.abs(scp.u)))}
     record = {
@@ -289,6 +303,8 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
         plots.plot_schedule(result.scenario, result.schedule, args.plots / "schedule.png")
         plots.plot_convergence(scp, settings, args.plots / "convergence.png")
         plots.plot_solution(scp.t, scp.x, scp.u, result.task.targets, AgileImager(), args.plots)
+    out_error = write_out(args, record, trajectory_record(
+        scp.t, scp.x, scp.u, _X_LAYOUT, _U_LAYOUT, x_propagated=scp.x_propagated))
     if args.json:
         print(dumps(record))
     else:
@@ -305,7 +321,10 @@ def run_solve_pointing(args: argparse.Namespace) -> int:
         print(f"  time          solve {scp.solve_s:.2f} s, compile {scp.compile_s:.2f} s, "
               f"defect check {scp.defect_s:.2f} s")
     if not scp.converged:
-        raise ComputationFailed(f"solve pointing: not converged ({scp.status}: {scp.message})")
+        raise ComputationFailed(f"solve pointing: not converged ({scp.status}: "
+                                f"{cli_message(scp.message)})")
+    if out_error:
+        raise ComputationFailed(f"solve pointing: {out_error}")
     return 0
 
 
@@ -364,6 +383,9 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
         runs = {("LQR" if k == "lqr" else "open loop"): runs[k] for k in ("open-loop", "lqr")}
         plots.plot_tracking(t, x, runs, targets, args.plots)
         record["comparison"] = {other: _metrics(sim_other)}
+    out_error = write_out(args, record, trajectory_record(
+        t, sim["x"], sim["u"], _X_LAYOUT, _U_LAYOUT + " (delivered)", x_reference=x,
+        u_reference=u, u_feedback=sim.get("u_feedback")))
     if args.json:
         print(dumps(record))
     else:
@@ -377,6 +399,8 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
             else:
                 print(f"  {key:14s} {record[key]:.4g} (thesis {thesis})")
         print(f"  ADCS energy    {sim['energy_J']:.1f} J")
+    if out_error:
+        raise ComputationFailed(f"simulate pointing: {out_error}")
     return 0
 
 

@@ -2,7 +2,10 @@
 
     sc-baselines solve sail [--char-accel-mm-s2 1.0] [--nodes 80] [--target-phase-deg DEG]
                             [--optimise-phase] [--solver qoco|clarabel] [--max-iterations N]
-                            [--plots DIR] [--out FILE.json] [--json]
+                            [--plots DIR] [--out FILE.json] [--json] [--verbose]
+
+``--out`` writes the record with the trajectory (node times, states, cone and clock angles);
+``--verbose`` prints the PTR iterations and the solver's log on stderr.
 
 ``add_solve_sail_arguments`` adds the options to a subcommand parser and ``run_solve_sail``
 runs it (``COMMANDS``). Exit codes (``baselines.cli.outcome``): 2 for a mistake the user can
@@ -14,10 +17,9 @@ in memory), 1 for a solve that failed or did not converge (one stderr line, ``st
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from baselines.cli.command import Command, add_json_flag, add_solver_flag
-from baselines.cli.outcome import check_outputs, number_text, solve_and_finish
+from baselines.cli.command import Command, add_result_flags, add_solver_flag
+from baselines.cli.outcome import check_outputs, number_text, solve_and_finish, trajectory_record
 from baselines.common.argtypes import finite_float
 from baselines.common.errors import UsageError
 from baselines.common.jsonio import finite_or_none
@@ -49,11 +51,7 @@ def add_solve_sail_arguments(parser: argparse.ArgumentParser) -> argparse.Argume
     add_solver_flag(parser, "qoco")
     parser.add_argument("--max-iterations", type=int, default=100, metavar="N",
                         help="N_max >= 1 of the first PTR stage (default 100)")
-    parser.add_argument("--plots", type=Path, default=None, metavar="DIR",
-                        help="write Figs. 4.10-4.18 analogues (PNG) into DIR")
-    parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
-                        help="also write the JSON record to FILE.json (atomically)")
-    add_json_flag(parser)
+    add_result_flags(parser, "write Figs. 4.10-4.18 analogues (PNG) into DIR")
     return parser
 
 
@@ -154,7 +152,7 @@ def run_solve_sail(args: argparse.Namespace) -> int:
     from baselines.ocp.sail.solve import SAIL_PTR_SETTINGS, solve_sail_rendezvous
 
     settings = dataclasses.replace(SAIL_PTR_SETTINGS, max_iterations=args.max_iterations,
-                                   solver=args.solver.upper())
+                                   solver=args.solver.upper(), verbose=args.verbose)
     fields = {"char_accel_m_s2": args.char_accel_mm_s2 * 1e-3, "nodes": args.nodes,
               "solver": args.solver, "target_radius_au": args.target_radius_au,
               "target_inclination_deg": args.target_inclination_deg}
@@ -168,7 +166,13 @@ def run_solve_sail(args: argparse.Namespace) -> int:
         lambda result: sail_record(result, args.nodes, args.solver), fields,
         lambda result, record: _text(args, result, record), figures=_figures,
         can_draw=lambda result: result.scp.x is not None, figures_key="figures",
-        merge_fields=False)
+        merge_fields=False, trajectory=_trajectory)
+
+
+def _trajectory(result) -> dict | None:
+    scp = result.scp
+    return trajectory_record(scp.t, scp.x, scp.u, "x = [r (3) SCI [m], v (3) SCI [m/s]]",
+                             "u = [alpha cone angle, beta clock angle] [rad]")
 
 
 def _figures(result, directory) -> list:
