@@ -109,6 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"random seed in [0, {arguments.MAX_SEED}] (default 0)")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR",
                         help="the run directory (config, models, checkpoints, logs)")
+    parser.add_argument("--tensorboard-log", type=Path, default=None, metavar="DIR",
+                        help="also write TensorBoard events into DIR/<name of --out> (needs "
+                        "the tensorboard package, in the train extra)")
     parser.add_argument("--hyperparams", type=Path, default=None, metavar="FILE.yml",
                         help="YAML file (default training/hyperparams/<algo>.yml)")
     restart = parser.add_mutually_exclusive_group()
@@ -143,9 +146,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--progress-interval", type=positive_float, default=60.0,
                         metavar="S", help="seconds between progress lines when stdout is not "
                         "a terminal (default 60)")
-    parser.add_argument("--tensorboard-log", type=Path, default=None, metavar="DIR",
-                        help="also write TensorBoard events into DIR/<name of --out> (needs "
-                        "the tensorboard package, in the train extra)")
     parser.add_argument("--verbose", type=int, default=0, choices=(0, 1, 2),
                         help="SB3's verbosity: 0 quiet (default), 1 its progress table on "
                         "stdout and evaluation results, 2 debug messages")

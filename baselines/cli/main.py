@@ -1,12 +1,19 @@
 """The ``sc-baselines`` command: the dispatcher of the commands of ``baselines.cli``.
 
+    sc-baselines --version
     sc-baselines solve slew --axis 1,1,1 --angle 60 [--nodes 30] [--omega-max 0.05]
                             [--power-max W] [--energy-max J] [--bounds continuous|nodes]
-                            [--solver qoco|clarabel] [--max-iterations 100] [--json]
-    sc-baselines solve pointing [--random-task SEED] [--initial-rates slerp|zero] [--json]
-    sc-baselines solve orbit-raise --h0-km 250 --h1-km 550 [--band-km LOW,HIGH] [--json]
+                            [--solver qoco|clarabel] [--max-iterations 100]
+    sc-baselines solve pointing [--random-task SEED] [--initial-rates slerp|zero]
+    sc-baselines solve orbit-raise --h0-km 250 --h1-km 550 [--band-km LOW,HIGH]
     sc-baselines simulate areostationary --n 10 --sols 355 --seed 0 [--gains scaled|thesis]
-                                         [--plots DIR] [--json]
+
+Every ``solve`` and ``simulate`` command also takes the result flags
+(``baselines.cli.command.add_result_flags``): ``--json`` (the record as one strict-JSON
+object on stdout), ``--out FILE`` (the record with the trajectory, strict JSON, written
+atomically), ``--plots DIR`` (the figures) and ``--verbose`` (the PTR iterations and the
+conic solver's log on stderr).
+
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR [--jobs J]
                           [--strict] [--force]
     sc-baselines bench [--quick] [--suite FILE.yaml] [--out DIR] [--resume|--force] [--strict]
@@ -204,7 +211,9 @@ def build_parser() -> argparse.ArgumentParser:
                 groups[command.group] = p, p.add_subparsers(
                     dest=spec.dest, metavar=spec.metavar, parser_class=Parser)
             _add_command(groups[command.group][1], command)
-    parser.epilog = command_listing(listing)
+    order = [*GROUPS, ""]  # solve's problems, simulate's scenarios, then the commands
+    parser.epilog = command_listing(sorted(listing, key=lambda row: order.index(
+        row[0].split()[0] if row[0].split()[0] in GROUPS else "")))
     for name, (p, choices) in groups.items():
         choices.help = f"one of: {', '.join(choices.choices)}"
         p.set_defaults(handler=_choose(GROUPS[name].metavar, list(choices.choices),

@@ -330,10 +330,12 @@ COMMANDS = (
     Command("orbit-raise", "minimum-time low-thrust orbit raise or lowering and "
             "circularization (thesis Sec. 4.2), with or without J2 and drag, in a "
             "configurable altitude band", add_solve_orbit_raise_arguments,
-            run_solve_orbit_raise, group="solve"),
+            run_solve_orbit_raise, group="solve",
+            summary="minimum-time low-thrust orbit raise or lowering (thesis Sec. 4.2)"),
     Command("leo-phasing", "minimum-time phasing of N satellites to equal spacing on a 600 km "
             "circular orbit (thesis Sec. 5.2)", add_solve_leo_phasing_arguments,
-            run_solve_leo_phasing, group="solve"),
+            run_solve_leo_phasing, group="solve",
+            summary="minimum-time phasing of N satellites on a circular LEO (thesis Sec. 5.2)"),
 )
 
 

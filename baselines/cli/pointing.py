@@ -407,8 +407,10 @@ def run_simulate_pointing(args: argparse.Namespace) -> int:
 COMMANDS = (
     Command("pointing", "Minimum-Effort Multi-Target Pointing OCP (thesis Sec. 3.3) on the "
             "default Earth-observation pass, K = 601", add_solve_pointing_arguments,
-            run_solve_pointing, group="solve"),
+            run_solve_pointing, group="solve",
+            summary="Minimum-Effort Multi-Target Pointing OCP (thesis Sec. 3.3)"),
     Command("pointing", "track the planned pointing trajectory with TVLQR or open loop, "
             "optionally with the thesis' inertia mismatch (3.33)",
-            add_simulate_pointing_arguments, run_simulate_pointing, group="simulate"),
+            add_simulate_pointing_arguments, run_simulate_pointing, group="simulate",
+            summary="track the pointing plan with TVLQR or open loop (thesis Sec. 3.3)"),
 )
