@@ -53,7 +53,8 @@ def run_report_command(args) -> int:
 
 COMMANDS = (
     Command("report", "comparison reports from evaluate/bench outputs: per-env tables with "
-            "IQM and 95 % stratified-bootstrap intervals, ratios to the best reference "
-            "policy, learning curves", add_report_arguments, run_report_command,
+            "IQM and 95 % two-stage bootstrap intervals, ratios to the best reference "
+            "policy, performance profiles, probability of improvement, learning curves",
+            add_report_arguments, run_report_command,
             summary="comparison reports of evaluate/bench outputs, with learning curves"),
 )
