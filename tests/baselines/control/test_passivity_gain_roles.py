@@ -71,44 +71,6 @@ def test_plant_defaults_are_the_thesis_sec_6_5_values():
     assert params.n_satellites == 10
 
 
-@pytest.mark.parametrize("scale", [None, 1.1, 10.0])
-def test_radial_loop_has_the_poles_of_6_19_from_k_r_and_k_v(scale):
-    """The Sec. 6.5 deployment (r_i(0) = r_d - 200 ± 100 m) under the default gains (scale
-    None), and with k_r and k_v scaled together (same damping ratio, other frequency): the
-    radial errors of both satellites follow x_{k+1} = Φ x_k with Φ fitted by least squares,
-    whose poles are those of (6.19) with 1/m, s² + (k_v/m) s + k_r/m = 0.
-
-    Measured at the defaults: fitted against RK4's R(A h) to 5e-13 (frequency) and 3.5e-11
-    (decay rate), compared at 1e-10 and 1e-9; against the continuous poles, frequency -1.1e-5
-    and decay rate +1.0e-3 (RK4's numerical damping at ω_n h = 0.19, (ω_n h)^6/144 per step),
-    compared at 1e-4 and 3e-3."""
-    gains = None if scale is None else PassivityGains(k_r=THESIS_GAINS.k_r * scale,
-                                                       k_v=THESIS_GAINS.k_v * scale)
-    result = simulate_areostationary(n=2, sols=8.0, moons=False, gains=gains,
-                                     history_stride=1)
-    assert max(result["max_thrust_per_axis_N"][0], 0.0) < THRUST_MAX_N  # radial never clipped
-    step = result["control_step_s"]
-    states = result["history"]["states"]
-    x = np.stack([states[..., 0] - RADIUS_DESIRED_M, states[..., 1]], axis=-1)  # (K, N, 2)
-    assert np.abs(x[0, :, 0]).min() > 50.0  # a radial error to decay
-    before, after = np.concatenate(x[:-1]), np.concatenate(x[1:])
-    phi = np.linalg.lstsq(before, after, rcond=None)[0].T
-    fitted = _sorted(np.log(np.linalg.eigvals(phi).astype(complex)) / step)
-
-    k_r = THESIS_SEC_6_6["k_r"] * (scale or 1.0)
-    k_v = THESIS_SEC_6_6["k_v"] * (scale or 1.0)
-    radial = np.array([[0.0, 1.0], [-k_r / MASS_KG, -k_v / MASS_KG]])
-    np.testing.assert_allclose(fitted.imag, _sorted(_rk4_poles(radial, step)).imag, rtol=1e-10)
-    np.testing.assert_allclose(fitted.real, _sorted(_rk4_poles(radial, step)).real, rtol=1e-9)
-    if scale is not None:  # RK4's own error grows as (ω_n h)^4: compared with R(A h) only
-        return
-    natural_frequency = math.sqrt(k_r / MASS_KG)
-    damping_ratio = k_v / (2.0 * math.sqrt(k_r * MASS_KG))  # 1.58e-3 at the thesis' gains
-    assert np.abs(fitted).mean() == pytest.approx(natural_frequency, rel=1e-4)
-    assert -fitted.real.mean() / np.abs(fitted).mean() == pytest.approx(damping_ratio,
-                                                                         rel=3e-3)
-
-
 def _two_satellite_params() -> AreostationaryParams:
     return AreostationaryParams(n_satellites=2, moons=False)
 
@@ -136,6 +98,61 @@ def _step_columns(params, gains, rows, n_steps):
 
 
 STEPPERS = {"floats": _step_floats, "columns": _step_columns}
+
+
+def _radial_history_simulated(gains):
+    """``simulate_areostationary`` from the Sec. 6.5 deployment (r_i(0) = r_d - 200 ± 100 m),
+    N = 2 (its float path), moons off: the states at every step (K + 1, N, 4)."""
+    result = simulate_areostationary(n=2, sols=8.0, moons=False, gains=gains,
+                                     history_stride=1)
+    assert result["max_thrust_per_axis_N"][0] < THRUST_MAX_N  # the radial axis never clipped
+    return result["history"]["states"]
+
+
+def _radial_history_columns(gains):
+    """The column-form closed loop (``simulate_areostationary``'s path for long chains) from
+    radial errors of -200 m and +150 m at the desired rate and spacing, 8 sols."""
+    params = AreostationaryParams(n_satellites=2, moons=False)
+    rows = [[RADIUS_DESIRED_M - 200.0, 0.0, params.omega_desired_rad_s, math.pi],
+            [RADIUS_DESIRED_M + 150.0, 0.0, params.omega_desired_rad_s, 0.0]]
+    return _step_columns(params, gains, rows, int(8.0 * SOL_S / params.control_step_s))
+
+
+@pytest.mark.parametrize("path", ["simulated", "columns"])
+@pytest.mark.parametrize("scale", [None, 1.1, 10.0])
+def test_radial_loop_has_the_poles_of_6_19_from_k_r_and_k_v(path, scale):
+    """The radial errors under the default gains (scale None), and with k_r and k_v scaled
+    together (same damping ratio, other frequency), of both satellites follow x_{k+1} = Φ x_k
+    with Φ fitted by least squares, whose poles are those of (6.19) with 1/m,
+    s² + (k_v/m) s + k_r/m = 0.
+
+    Measured at the defaults: fitted against RK4's R(A h) to 5e-13 (frequency) and 3.5e-11
+    (decay rate), compared at 1e-10 and 1e-9; against the continuous poles, frequency -1.1e-5
+    and decay rate +1.0e-3 (RK4's numerical damping at ω_n h = 0.19, (ω_n h)^6/144 per step),
+    compared at 1e-4 and 3e-3."""
+    gains = THESIS_GAINS if scale is None else PassivityGains(k_r=THESIS_GAINS.k_r * scale,
+                                                               k_v=THESIS_GAINS.k_v * scale)
+    history = _radial_history_simulated if path == "simulated" else _radial_history_columns
+    states = history(None if path == "simulated" and scale is None else gains)
+    step = AreostationaryParams().control_step_s
+    x = np.stack([states[..., 0] - RADIUS_DESIRED_M, states[..., 1]], axis=-1)  # (K, N, 2)
+    assert np.abs(x[0, :, 0]).min() > 50.0  # a radial error to decay
+    before, after = np.concatenate(x[:-1]), np.concatenate(x[1:])
+    phi = np.linalg.lstsq(before, after, rcond=None)[0].T
+    fitted = _sorted(np.log(np.linalg.eigvals(phi).astype(complex)) / step)
+
+    k_r = THESIS_SEC_6_6["k_r"] * (scale or 1.0)
+    k_v = THESIS_SEC_6_6["k_v"] * (scale or 1.0)
+    radial = np.array([[0.0, 1.0], [-k_r / MASS_KG, -k_v / MASS_KG]])
+    np.testing.assert_allclose(fitted.imag, _sorted(_rk4_poles(radial, step)).imag, rtol=1e-10)
+    np.testing.assert_allclose(fitted.real, _sorted(_rk4_poles(radial, step)).real, rtol=1e-9)
+    if scale is not None:  # RK4's own error grows as (ω_n h)^4: compared with R(A h) only
+        return
+    natural_frequency = math.sqrt(k_r / MASS_KG)
+    damping_ratio = k_v / (2.0 * math.sqrt(k_r * MASS_KG))  # 1.58e-3 at the thesis' gains
+    assert np.abs(fitted).mean() == pytest.approx(natural_frequency, rel=1e-4)
+    assert -fitted.real.mean() / np.abs(fitted).mean() == pytest.approx(damping_ratio,
+                                                                         rel=3e-3)
 
 
 @pytest.mark.parametrize("stepper", sorted(STEPPERS))
