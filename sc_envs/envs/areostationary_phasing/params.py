@@ -53,6 +53,9 @@ _MAX_STATE_BOUND = 1.0e30
 #: Largest delta-v weight [rad sol per m/s]; beyond it the spacing term is lost in round-off.
 _MAX_DELTA_V_WEIGHT = 1.0e6
 
+#: An episode longer than this many control steps is refused (1e8 steps of the default 600 s
+#: is 1.9 million years; the bound keeps the step count an exact, finite integer).
+MAX_EPISODE_STEPS = 1e8
 _POSITIVE = ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_band_m",
              "radius_scale_m", "radial_speed_scale_m_s", "rate_scale_rad_s", "state_bound",
              "mu_m3_s2", "radius_desired_m", "r0_mean_m")
@@ -167,6 +170,10 @@ class AreostationaryParams:
             if value is not None and not (_is_number(value) and math.isfinite(value)
                                           and abs(value) <= MAX_ABS_ANGLE_RAD):
                 fail(field_name, f"be None or a finite angle within ±{MAX_ABS_ANGLE_RAD:g} rad")
+        steps = self.episode_sols * SOL_S / self.control_step_s
+        if not 1e-9 < steps <= MAX_EPISODE_STEPS:  # n_steps = ceil(steps - 1e-9) in [1, max]
+            fail("episode_sols", f"cover between one and {MAX_EPISODE_STEPS:g} control steps "
+                 f"of control_step_s = {self.control_step_s:g} s (got {steps:.4g})")
         if self.state_bound > _MAX_STATE_BOUND:
             fail("state_bound", f"be at most {_MAX_STATE_BOUND:g}")
         if self.delta_v_weight_per_m_s > _MAX_DELTA_V_WEIGHT:
