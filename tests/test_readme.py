@@ -48,7 +48,9 @@ RUN_TOGETHER = (
     "--out runs/slew-scp",
     "sc-baselines report --runs runs/ --out reports/",
 )
-NOT_RUN = {"python -m pytest -n 2": "the suite itself"}
+NOT_RUN = {"python -m pytest -n 2": "the suite itself",
+           "mkdocs build --strict": "the site: .ci/run builds it, tests/test_docs.py checks it",
+           "python -m sc_envs": "tests/test_package.py runs it"}
 
 
 def fenced_blocks(language: str) -> list[str]:
