@@ -17,8 +17,8 @@ import yaml
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")  # optional: the `train` extra
+pytest.importorskip("torch")  # optional: the `train` extra
 
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -66,8 +66,6 @@ def _run(argv):
 # --- single-agent runs --------------------------------------------------------------------------
 @pytest.mark.parametrize("env_id", ["Pendulum-v1", "sc_envs/Slew-v0"])
 def test_ppo_run_saves_loadable_model_and_run_files(env_id, tmp_path):
-    if env_id.startswith("sc_envs/"):
-        pytest.importorskip("sc_envs.envs.slew.env")
     hyperparams = _write_yaml(tmp_path / "ppo.yml", TINY_PPO)
     out = tmp_path / "run"
     argv = _argv(env_id, "ppo", out, hyperparams, 2048, "--eval-freq", "1024",
@@ -315,7 +313,6 @@ def test_adapter_rejects_agents_ending_apart_and_unshared_spaces():
 
 
 def test_multi_agent_training_on_areostationary_phasing(tmp_path):
-    pytest.importorskip("sc_envs.areostationary_phasing_v0")
     from sc_envs import areostationary_phasing_v0
 
     table = {"default": {**TINY_PPO["default"], "n_envs": 1}}

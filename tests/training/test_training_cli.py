@@ -16,8 +16,8 @@ import pytest
 import yaml
 from gymnasium import spaces
 
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")  # optional: the `train` extra
+pytest.importorskip("torch")  # optional: the `train` extra
 
 import torch
 from stable_baselines3 import PPO

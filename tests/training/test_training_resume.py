@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 import yaml
 
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")  # optional: the `train` extra
+pytest.importorskip("torch")  # optional: the `train` extra
 
 import torch
 from stable_baselines3 import PPO, SAC, TD3
@@ -170,7 +170,6 @@ def test_env_state_moves_into_a_fresh_vec_env(kind):
     SubprocVecEnv (whose workers take seconds to start) the state goes back into the same
     envs after they have run on."""
     if kind == "multi-agent":
-        pytest.importorskip("sc_envs.areostationary_phasing_v0")
         env_id, kwargs, multi = "areostationary_phasing_v0", {"n_satellites": 3,
                                                               "episode_sols": 0.05}, True
     else:

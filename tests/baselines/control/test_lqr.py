@@ -81,24 +81,33 @@ def test_reference_is_agile_and_feasible(reference):
 
 @pytest.mark.parametrize("loop", ["open", "lqr"])
 def test_nominal_tracking_reproduces_reference(reference, simulations, loop):
-    """Without mismatch, open and closed loop follow the exact reference to integration error."""
+    """Without mismatch, open and closed loop follow the exact reference to integration error.
+
+    Measured (open / LQR): |x - x̄| 1.5e-12 / 9.5e-13, q_e^max 1.9e-12 / 1.3e-12, ω_e^max
+    1.9e-16 / 1.4e-13 rad/s, feedback torque 0 / 4.6e-14 N m. These are rounding-level sums
+    over 300 steps, so the bounds leave a factor of ~5-10 for another CPU's last bits.
+    """
     _, x_ref, u_ref = reference
     sim = simulations["nominal", loop]
-    assert np.abs(sim["x"] - x_ref).max() < 1e-8
-    assert sim["q_err_max"] < 1e-8 and sim["omega_err_max"] < 1e-9
-    assert np.abs(sim["u_feedback"]).max() < 1e-8
-    assert np.allclose(sim["u"][:-1], u_ref[:-1], rtol=0, atol=1e-8)
+    assert np.abs(sim["x"] - x_ref).max() < 1e-11
+    assert sim["q_err_max"] < 1e-11 and sim["omega_err_max"] < 1e-12
+    assert np.abs(sim["u_feedback"]).max() < 5e-13
+    assert np.allclose(sim["u"][:-1], u_ref[:-1], rtol=0, atol=5e-13)
 
 
 def test_thesis_mismatch_lqr_beats_open_loop(simulations):
-    """With the inertia J~ of (3.33), LQR cuts q_e^max by >= 5x and keeps it <= 0.1.
+    """With the inertia J~ of (3.33), LQR cuts q_e^max by >= 5x (the thesis' acceptance).
 
-    Measured on this 300 s reference: open loop q_e^max 0.645, q_e^avg 0.339,
-    ω_e^max 0.0314 rad/s; LQR 0.0043, 0.0020, 0.00091 rad/s (energy 103 J -> 193 J).
+    Measured on this 300 s reference: open loop q_e^max 0.6454, q_e^avg 0.3395,
+    ω_e^max 0.0314 rad/s; LQR 0.004348, 0.001951, 0.000912 rad/s (energy 103 J -> 193 J),
+    a ratio of 148. Fixed-step simulations: pinned at rel 1e-3, far above last-bit effects.
     """
     open_loop, lqr = simulations["mismatch", "open"], simulations["mismatch", "lqr"]
-    assert open_loop["q_err_max"] > 0.3
-    assert lqr["q_err_max"] <= 0.1
+    assert open_loop["q_err_max"] == pytest.approx(0.6454, rel=1e-3)
+    assert open_loop["q_err_avg"] == pytest.approx(0.3395, rel=1e-3)
+    assert lqr["q_err_max"] == pytest.approx(0.004348, rel=1e-3)
+    assert lqr["q_err_avg"] == pytest.approx(0.001951, rel=1e-3)
+    assert lqr["omega_err_max"] == pytest.approx(0.0009116, rel=1e-3)
     assert open_loop["q_err_max"] >= 5 * lqr["q_err_max"]
     for key in ("q_err_avg", "omega_err_max", "omega_err_avg"):
         assert lqr[key] < open_loop[key]
@@ -106,7 +115,8 @@ def test_thesis_mismatch_lqr_beats_open_loop(simulations):
     # Same feedforward, so the open-loop energy is the nominal reference's energy.
     nominal = simulations["nominal", "open"]
     assert open_loop["energy_J"] == pytest.approx(nominal["energy_J"], rel=1e-12)
-    assert lqr["energy_J"] > open_loop["energy_J"] > 0
+    assert open_loop["energy_J"] == pytest.approx(103.36, rel=1e-4)
+    assert lqr["energy_J"] == pytest.approx(192.76, rel=1e-3)
 
 
 def test_initial_attitude_error_decays_in_closed_loop_only(reference):
@@ -122,10 +132,12 @@ def test_initial_attitude_error_decays_in_closed_loop_only(reference):
         angles[name] = attitude_error_angle_rad(x_h[:, :4], sim["x"][:, :4])
         assert np.abs(sim["u"]).max() <= VEHICLE.wheel_torque_max_Nm
     assert angles["open"][0] == pytest.approx(error_rad, rel=1e-12)
-    # Open loop: the body history is the reference's, so q = p ⊗ q̄ and the error angle stays.
-    assert np.allclose(angles["open"], error_rad, rtol=1e-6)
-    assert angles["lqr"][60:].max() < 0.05 * error_rad
-    assert angles["lqr"][-1] < 1e-3 * error_rad
+    # Open loop: the body history is the reference's, so q = p ⊗ q̄ and the error angle stays
+    # (measured: within 9.5e-10 of it). LQR: measured 1.7e-10 of it after 60 s and 6.8e-12
+    # at 120 s; the bounds leave a factor of ~6-10 (the last is 2e-13 rad, near rounding).
+    assert np.allclose(angles["open"], error_rad, rtol=1e-8)
+    assert angles["lqr"][60:].max() < 1e-9 * error_rad
+    assert angles["lqr"][-1] < 5e-11 * error_rad
 
 
 def test_simulator_external_torque_matches_exact_propagation(reference):
@@ -140,8 +152,9 @@ def test_simulator_external_torque_matches_exact_propagation(reference):
         sol = propagate(make_gyrostat_rhs(VEHICLE, torque_ext), x, (t_s[k], t_s[k + 1]),
                         _foh(t_s, u_ref, k), rtol=1e-12, atol=1e-14)
         x = sol.y[:, -1]
-    assert np.abs(sim["x"][-1] - x).max() < 1e-10
-    assert sim["q_err_max"] > 1e-4  # the disturbance does move the body off the reference
+    assert np.abs(sim["x"][-1] - x).max() < 5e-12  # measured 7.7e-13
+    # the disturbance does move the body off the reference: measured 0.012442
+    assert sim["q_err_max"] == pytest.approx(0.012442, rel=1e-4)
 
 
 def test_simulator_stops_wheels_at_momentum_limit():
@@ -157,8 +170,10 @@ def test_simulator_stops_wheels_at_momentum_limit():
     assert sim["u"][-1, 0] == 0.0
 
 
-@pytest.mark.parametrize("dt", [0.5, 1.0, 3.0])
-def test_zoh_discretisation_matches_expm_for_lti_reference(dt):
+# RK4 at 20 substeps against expm, measured: 8.7e-15, 2.7e-13 and 6.6e-11 (global error
+# ~h^4); the bounds are ~1.5-6x those (the smallest is rounding).
+@pytest.mark.parametrize("dt, atol", [(0.5, 5e-14), (1.0, 1e-12), (3.0, 1e-10)])
+def test_zoh_discretisation_matches_expm_for_lti_reference(dt, atol):
     """Steady spin about z with wheel momentum along z: Â, B̂ are constant (an equilibrium)."""
     spin, wheel = 0.05, 0.2
     x_ref = np.tile(np.r_[0, 0, 0, 1, 0, 0, spin, np.full(4, wheel)], (4, 1))
@@ -171,9 +186,8 @@ def test_zoh_discretisation_matches_expm_for_lti_reference(dt):
         block = np.zeros((14, 14))
         block[:10, :10], block[:10, 10:] = A_hat, B_hat
         exact = scipy.linalg.expm(block * h)
-        # RK4 at 20 substeps: global error ~1e-10 at a 3 s interval (|Â| h ~ 0.01).
-        assert np.allclose(A_d[k], exact[:10, :10], rtol=0, atol=1e-10)
-        assert np.allclose(B_d[k], exact[:10, 10:], rtol=0, atol=1e-10)
+        assert np.allclose(A_d[k], exact[:10, :10], rtol=0, atol=atol)
+        assert np.allclose(B_d[k], exact[:10, 10:], rtol=0, atol=atol)
 
 
 def test_error_jacobians_match_thesis_blocks():
@@ -213,8 +227,10 @@ def test_linear_model_is_second_order_accurate(reference):
         x_pert_end = _propagate_interval(compose_error_state(x_ref[k], dx), t_s, u_ref, k, du)
         dx_nonlinear = error_state(x_pert_end, x_end)
         residuals.append(np.linalg.norm(dx_nonlinear - (A_d[0] @ dx + B_d[0] @ du)))
-        assert residuals[-1] < 1e-2 * np.linalg.norm(dx_nonlinear)
-    assert residuals[0] / residuals[1] == pytest.approx(100.0, rel=0.1)
+        # measured 6.2e-5 and 6.2e-6 of |δx|, i.e. 0.0062 ε: bound 0.02 ε
+        assert residuals[-1] < 0.02 * eps * np.linalg.norm(dx_nonlinear)
+    # measured 99.987: the O(ε³) term shifts it by ~ε; rel 1e-3 leaves a factor of 7
+    assert residuals[0] / residuals[1] == pytest.approx(100.0, rel=1e-3)
 
 
 def _random_lti(seed, n=5, m=2):
@@ -233,8 +249,10 @@ def test_riccati_converges_to_dare(seed):
                              np.tile(Q, (horizon + 1, 1, 1)), R)
     P_inf = scipy.linalg.solve_discrete_are(A, B, Q, R)
     K_inf = np.linalg.solve(R + B.T @ P_inf @ B, B.T @ P_inf @ A)
-    assert np.allclose(P[0], P_inf, rtol=1e-9, atol=1e-9 * np.abs(P_inf).max())
-    assert np.allclose(gains[0], K_inf, rtol=1e-9, atol=1e-9 * np.abs(K_inf).max())
+    # measured: at most 6.1e-14 of max|P| and 3.0e-14 of max|K| (seed 2), rounding after 400
+    # steps; 5e-13 leaves a factor of 8
+    assert np.allclose(P[0], P_inf, rtol=5e-13, atol=5e-13 * np.abs(P_inf).max())
+    assert np.allclose(gains[0], K_inf, rtol=5e-13, atol=5e-13 * np.abs(K_inf).max())
 
 
 @pytest.mark.parametrize("seed", [0, 4])

@@ -182,7 +182,6 @@ def test_an_episode_error_is_recorded_and_the_evaluation_goes_on(tmp_path, monke
 
 
 def test_multi_agent_episode_uses_one_policy_per_agent():
-    pytest.importorskip("sc_envs.areostationary_phasing_v0")
     from baselines.policies.passivity import PassivityTeam
     from sc_envs import areostationary_phasing_v0
 
@@ -281,7 +280,7 @@ def test_non_planning_policies_have_no_plan_record(tmp_path):
 
 
 def test_a_model_of_another_env_or_device_is_refused_up_front(tmp_path):
-    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("stable_baselines3")  # optional: the `train` extra
     import gymnasium as gym
     from stable_baselines3 import PPO
 

@@ -409,7 +409,7 @@ def test_cli_runs_grid_principal_axes_and_fit(tmp_path, monkeypatch, capsys):
 # --- the real solver ------------------------------------------------------------------------
 
 def test_real_solver_rows_match_principal_axis_bang_bang_time(tmp_path):
-    slew = pytest.importorskip("baselines.ocp.slew.solve")
+    from baselines.ocp.slew import solve as slew
     from sc_envs.spacecraft import AgileImager
 
     instances = [i for i in principal_axis_grid(6) if i.instance_id in ("x-angle002",

@@ -48,11 +48,9 @@ def test_registry_lists_the_applicable_policies_per_env():
 def test_pointing_and_phasing_policies_follow_their_envs():
     from baselines.policies import env_available
 
+    assert env_available("sc_envs/MultiTargetPointing-v0")
     pointing = available_policies("sc_envs/MultiTargetPointing-v0")
-    if env_available("sc_envs/MultiTargetPointing-v0"):
-        assert {"scp-lqr", "scp-openloop", "eigenaxis-pd", "zero", "sb3:PATH"} <= set(pointing)
-    else:  # not registered (yet): nothing applies, and evaluate says so in one line
-        assert pointing == []
+    assert {"scp-lqr", "scp-openloop", "eigenaxis-pd", "zero", "sb3:PATH"} <= set(pointing)
     assert set(available_policies("areostationary_phasing_v0")) == {"passivity", "random",
                                                                     "zero", "sb3:PATH"}
     with pytest.raises(ValueError, match="no model file"):  # shared policy: a model path
@@ -173,7 +171,7 @@ def test_eigenaxis_pd_completes_slews_within_tolerance(seed):
 
 
 def test_eigenaxis_pd_tracks_the_upcoming_pointing_targets():
-    pointing = pytest.importorskip("sc_envs.envs.multi_target_pointing.env")
+    from sc_envs.envs.multi_target_pointing import env as pointing
     from baselines.policies.heuristics import ZeroPolicy
 
     def final_info(policy):
@@ -236,7 +234,6 @@ def test_tangential_thrust_raises_the_orbit_near_the_edelbaum_time():
 
 @pytest.mark.slow
 def test_scp_tracked_orbit_raise_succeeds_within_five_percent_of_its_plan():
-    pytest.importorskip("baselines.ocp.orbit.orbit_raise")
     # A 500 -> 550 km raise (7.3 h, K = 112): the default 250 -> 550 km plan takes ~2 min.
     env = gym.make(ORBIT, initial_altitude_km=500.0, target_altitude_km=550.0)
     policy = make_policy("scp-lqr", ORBIT)
@@ -272,7 +269,7 @@ def test_random_is_seeded_by_reset_and_zero_is_zero(env_id):
 # ---- stable-baselines3 -----------------------------------------------------------------
 
 def test_sb3_policy_detects_the_algorithm_and_applies_vecnormalize(tmp_path):
-    sb3 = pytest.importorskip("stable_baselines3")
+    sb3 = pytest.importorskip("stable_baselines3")  # optional: the `train` extra
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from baselines.policies.sb3 import detect_algorithm

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-sb3 = pytest.importorskip("stable_baselines3")
+sb3 = pytest.importorskip("stable_baselines3")  # optional: the `train` extra
 
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
 
@@ -117,7 +117,7 @@ def test_a_file_that_is_no_model_or_no_statistics_is_refused_in_one_line(tmp_pat
 
 
 def test_sb3_contrib_models_load_when_it_is_installed(tmp_path):
-    contrib = pytest.importorskip("sb3_contrib")
+    contrib = pytest.importorskip("sb3_contrib")  # optional, in no extra: pip install sb3-contrib
     for algorithm, kwargs in (("TRPO", {"n_steps": 64, "batch_size": 64}),
                               ("TQC", OFF_POLICY)):
         model = _new(algorithm, gym.make(SLEW), of=contrib, **kwargs)
