@@ -39,9 +39,11 @@ def test_json_output_has_the_contract_keys(capsys):
     record = _strict(out)
     assert REQUIRED_KEYS <= set(record)
     assert record["converged"] is True and record["status"] == "converged"
-    assert 1 <= record["iterations"] <= 100
-    assert 15.0 < record["final_time_s"] < 25.0  # 18.89 s measured
-    assert record["max_defect"] < 1e-4
+    assert 3 <= record["iterations"] <= 8  # 5 measured, with QOCO and with Clarabel
+    # measured 18.893101 s (QOCO and Clarabel agree to 4e-9); rel 1e-4 leaves room for an SCP
+    # path that stops on a different iterate (SLEW_SETTINGS: within 1.2e-5 of the best t_f)
+    assert record["final_time_s"] == pytest.approx(18.893101, rel=1e-4)
+    assert record["max_defect"] < 1e-9  # measured 5.4e-11 (solve_ivp of the final input)
     assert record["solve_time_s"] > 0 and record["compile_time_s"] >= 0
 
 
@@ -52,11 +54,21 @@ def test_default_iteration_limit_is_the_solver_default():
     assert DEFAULT_MAX_ITERATIONS == SLEW_SETTINGS.max_iterations
 
 
-def test_text_output_names_the_final_time(capsys):
-    code, out, _ = _run(["solve", "slew", "--axis", "0,0,1", "--angle", "30",
-                         "--solver", "clarabel"], capsys)
+def test_text_output_prints_the_json_record_line_by_line(capsys):
+    argv = ["solve", "slew", "--axis", "0,0,1", "--angle", "30", "--solver", "clarabel"]
+    code, out, _ = _run(argv, capsys)
     assert code == 0
-    assert "final time" in out and "converged" in out
+    code_json, out_json, _ = _run([*argv, "--json"], capsys)
+    record = _strict(out_json)
+    assert code_json == 0 and record["status"] == "converged"
+    lines = out.splitlines()
+    assert lines[:3] == [
+        "Minimum-time slew of 30 deg about [0.0000, 0.0000, 1.0000] (K=30, clarabel)",
+        f"  status          converged: {record['message']}",
+        f"  final time      {record['final_time_s']:.6g} s (eigenaxis manoeuvre "
+        f"{record['eigenaxis_time_s']:.6g} s)",
+    ]
+    assert [line.split()[0] for line in lines[3:]] == ["ADCS", "peak", "max", "time"]
 
 
 @pytest.mark.parametrize("argv", [

@@ -71,7 +71,19 @@ def test_short_run_is_not_converged_exit_1_and_text_mode(capsys, tmp_path):
     code, out, err = _run(["--n", "3", "--sols", "1", "--plots", str(tmp_path / "figs")],
                           capsys)
     assert code == 1 and "not_converged" in err and "\n" not in err
-    assert "peak applied thrust" in out and "status" in out
+    lines = out.splitlines()
+    assert lines[1:7] == [
+        "  status                   not_converged: the spacings did not reach 0.5 deg of 120 "
+        "deg in 1.00 sols (final max error 120 deg)",
+        "  time to 0.5 deg spacing  never",
+        "  final spacing error      120.355 deg (max)",  # 120.35466 measured
+        "  peak commanded thrust    28.7 mN radial, 105.2 mN tangential",
+        "  peak applied thrust      28.7 mN radial, 100.0 mN tangential (bound 100 mN per axis)",
+        "  delta-v                  2-6 m/s per satellite",
+    ]
+    assert lines[7:] == [f"  wrote {tmp_path / 'figs' / name}" for name in (
+        "areostationary_states.png", "areostationary_thrust.png",
+        "areostationary_snapshots.png")]
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
         "areostationary_snapshots.png", "areostationary_states.png",
         "areostationary_thrust.png"]

@@ -141,7 +141,8 @@ def test_cli_runs_and_reports(tmp_path, capsys):
                               "--seed", "3", "--out", str(tmp_path / "o"),
                               "--env-kwargs", '{"target_angle_deg": 10}'])
     assert run_evaluate_command(args) == 0
-    assert "success rate 0.00" in capsys.readouterr().out
+    assert capsys.readouterr().out == ("zero on sc_envs/Slew-v0: 1 episodes, success rate 0.00, "
+                                       f"return -120 ± 0, errors 0 -> {tmp_path / 'o'}\n")
     row = read_rows(tmp_path / "o" / "episodes.csv")[0]
     assert row["termination"] == "truncated" and row["length"] == "240"
     assert float(row["return"]) == -120.0
@@ -175,7 +176,8 @@ def test_an_episode_error_is_recorded_and_the_evaluation_goes_on(tmp_path, monke
     code = main(["evaluate", "--env", SLEW, "--policy", "zero", "--episodes", "2",
                  "--out", str(tmp_path / "cli")])
     out, err = capsys.readouterr()
-    assert code == 1 and "errors 1" in out
+    assert code == 1 and out == ("zero on sc_envs/Slew-v0: 2 episodes, success rate 0.00, "
+                                 f"return -60.5 ± 84, errors 1 -> {tmp_path / 'cli'}\n")
     assert err == (f"sc-baselines: error: evaluate: {summary['message']} -> "
                    f"{tmp_path / 'cli'}\n")
     assert json.loads((tmp_path / "cli" / "summary.json").read_text())["n_errors"] == 1
@@ -228,7 +230,9 @@ def test_a_failed_plan_is_counted_and_strict_makes_it_exit_1(tmp_path, monkeypat
     assert main([*argv, "--out", str(tmp_path / "lenient")]) == 0
     out, err = capsys.readouterr()
     assert err == ""
-    assert "errors 0, failed plans 1 (solver_error: 1) ->" in out
+    assert out == ("scp-lqr on sc_envs/MultiTargetPointing-v0: 1 episodes, success rate 0.00, "
+                   "return -97.74 ± 0, errors 0, failed plans 1 (solver_error: 1) -> "
+                   f"{tmp_path / 'lenient'}\n")
     summary = json.loads((tmp_path / "lenient" / "summary.json").read_text())
     assert (summary["n_errors"], summary["n_failed_plans"]) == (0, 1)
     assert summary["failed_plan_statuses"] == {"solver_error": 1}

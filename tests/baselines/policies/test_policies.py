@@ -171,8 +171,8 @@ def test_eigenaxis_pd_completes_slews_within_tolerance(seed):
 
 
 def test_eigenaxis_pd_tracks_the_upcoming_pointing_targets():
-    from sc_envs.envs.multi_target_pointing import env as pointing
     from baselines.policies.heuristics import ZeroPolicy
+    from sc_envs.envs.multi_target_pointing import env as pointing
 
     def final_info(policy):
         env = gym.wrappers.TimeLimit(pointing.MultiTargetPointingEnv(), 600)
