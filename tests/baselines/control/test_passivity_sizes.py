@@ -56,19 +56,25 @@ def test_other_constellation_sizes_reach_the_spacing_within_355_sols(n):
 def test_thesis_case_n_10_keeps_its_time_with_the_thesis_gains(seed):
     """Sec. 6.6: every spacing within 0.5 deg of 36 deg in 303.06 sols in the thesis; 308.5
     sols here (seeds 0 and 1; 10 seeds in results/benchmarks/bench_areostationary.json) with
-    the gains the rule returns at N = 10, which are the thesis' own."""
+    the gains the rule returns at N = 10, which are the thesis' own.
+
+    Measured: 308.505 (seed 0) and 308.444 sols (seed 1), pinned at 0.02 sol (three 600 s
+    control steps: a last-bit change can move the crossing by a step). Against the thesis'
+    303.06 (+1.8 %, another integrator and moon ephemeris) the stated tolerance is 3 %."""
     assert gains_for_constellation(10) is THESIS_GAINS
     result = simulate_areostationary(10, 355.0, seed, history_stride=1000)
     assert result["gains"]["k_c_initial"] == 1e11 and result["gains"]["k_c_final"] == 1e9
     assert result["status"] == "converged"
-    assert result["time_to_tolerance_sols"] == pytest.approx(308.5, abs=1.0)
+    measured = {0: 308.505, 1: 308.444}[seed]
+    assert result["time_to_tolerance_sols"] == pytest.approx(measured, abs=0.02)
     assert result["time_to_tolerance_sols"] == pytest.approx(303.06, rel=0.03)
     assert max(result["max_thrust_applied_per_axis_N"]) <= 0.1
     assert result["final_spacing_err_deg_max"] < 0.5
     assert result["max_thrust_per_axis_N"][0] < 0.1  # the radial command stays inside
-    # seed 0's initial rate error commands ~105 mN tangentially at t = 0 (m k_ω Δω), clipped
-    expected_tangential = {0: 0.1053, 1: 0.0844}[seed]
-    assert result["max_thrust_per_axis_N"][1] == pytest.approx(expected_tangential, abs=0.002)
+    # seed 0's initial rate error commands ~105 mN tangentially at t = 0 (m k_ω Δω), clipped;
+    # measured 0.105282 and 0.084389 N (the t = 0 command of the seeded initial state)
+    expected_tangential = {0: 0.105282, 1: 0.084389}[seed]
+    assert result["max_thrust_per_axis_N"][1] == pytest.approx(expected_tangential, rel=1e-4)
 
 
 def test_thesis_gains_at_n_7_diverge_and_are_reported():

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import shutil
 from dataclasses import replace
 
@@ -204,7 +205,10 @@ def test_failing_evaluations_exit_1_naming_the_runs(tmp_path, capsys, monkeypatc
     assert code == 1
     assert err.count("\n") == 1
     assert "1 of 3 runs failed: Slew-v0/zero had 2 errored episode(s)" in err
-    assert "2 errored episode(s), 0 failed plan(s)" in stdout
+    summary = re.compile(r"bench: 2 ran, 0 resumed, 1 unavailable, 0 failed in \d+\.\d s; "
+                         r"2 errored episode\(s\), 0 failed plan\(s\) -> "
+                         + re.escape(str(out / "REPORT.md")))
+    assert summary.fullmatch(stdout.splitlines()[-1]), stdout
     record = json.loads((out / "bench.json").read_text())  # written all the same
     zero = next(r for e in record["entries"] for r in e["runs"] if r["policy"] == "zero")
     assert (zero["status"], zero["n_errors"]) == ("ran", 2)

@@ -53,16 +53,25 @@ def _assert_within_bounds(x, u):
     assert np.max(np.abs(u)) <= VEHICLE.wheel_torque_max_Nm * (1 + 1e-6)
 
 
+def _assert_schedule_met(r):
+    """Table 3.5's acceptance (q_e^max <= 0.01, q_e^avg <= 0.002) and what is measured:
+    q_e^max 6.7e-9 (K = 61), 5.5e-9 (K = 61, zero-rate guess), 2.0e-9 (K = 601); these sit
+    at the solver's tolerance and move with the iteration path, so the bound is 3e-8."""
+    assert r.metrics["q_err_max"] <= 0.01 and r.metrics["q_err_avg"] <= 0.002
+    assert r.metrics["q_err_max"] < 3e-8 and r.metrics["q_err_avg"] < 3e-8
+
+
 def test_short_window_meets_the_acceptance(short_solution):
     r = short_solution
     assert r.converged, r.scp.message
     assert int(r.task.targets.q_mask.sum()) == 20
-    assert r.metrics["q_err_max"] <= 0.01 and r.metrics["q_err_avg"] <= 0.002
+    _assert_schedule_met(r)
     _assert_within_bounds(r.x, r.u)
-    assert r.scp.max_defect <= 1e-3
+    assert r.scp.max_defect <= 3e-5  # measured 7.6e-6 (4.7e-6 and 7.4e-6 at K = 601)
     # Zero-rate targets 2 s apart cannot all be met while the pointing moves 8 km a step:
     # the rate error is what the attitude penalty trades away (Table 3.5: nonzero too).
-    assert 1e-3 < r.metrics["omega_err_max"] < 0.05
+    # Measured 0.005826 (0.005855 from the zero-rate guess).
+    assert r.metrics["omega_err_max"] == pytest.approx(0.005826, rel=0.03)
 
 
 def test_initial_guess_is_slerp_through_the_aligned_targets(scenario):
@@ -104,9 +113,9 @@ def test_slerp_rate_guess_converges_to_the_same_plan(short_solution):
     thesis = solve_pointing(nodes=SHORT, initial_rates="zero")
     assert thesis.converged, thesis.scp.message
     assert short_solution.scp.iterations <= thesis.scp.iterations
-    assert thesis.metrics["q_err_max"] <= 0.01 and thesis.metrics["q_err_avg"] <= 0.002
-    assert short_solution.metrics["omega_err_avg"] == pytest.approx(
-        thesis.metrics["omega_err_avg"], rel=0.05)
+    _assert_schedule_met(thesis)
+    assert short_solution.metrics["omega_err_avg"] == pytest.approx(  # 2.3e-4 apart
+        thesis.metrics["omega_err_avg"], rel=1e-3)
 
 
 def test_task_alignment_flips_hemisphere_and_keeps_metrics(scenario, short_solution):
@@ -127,17 +136,18 @@ def test_explicit_targets_reuse_the_compiled_subproblem(short_solution):
     again = solve_pointing(targets=task.targets, x_initial=task.x_initial, t_f_s=task.t_f_s)
     assert again.converged and again.schedule is None
     assert again.scp.compile_s == 0.0  # same shape: the cached DPP problem is reused
-    np.testing.assert_allclose(again.x, short_solution.x, atol=1e-8)
+    np.testing.assert_allclose(again.x, short_solution.x, atol=1e-12)  # measured equal
 
 
 def test_literal_rate_weighting_misses_table_3_5():
     """γ on the rate term (literal (3.14)) keeps the body near rest between observations:
     q_e^max 0.028 at K = 61 (measured; 0.042 at K = 121), far above the thesis' 0.0079
-    (see the module docstring of ``baselines.ocp.pointing.solve``)."""
+    (see the module docstring of ``baselines.ocp.pointing.solve``). Measured 0.02845, pinned
+    at 3 % (a converged SCP plan); the rate error, 2.8e-13 at the solver's tolerance, < 1e-11."""
     r = solve_pointing(nodes=SHORT, gamma_on="rate")
     assert r.converged
-    assert r.metrics["q_err_max"] > 0.01
-    assert r.metrics["omega_err_max"] < 1e-4
+    assert r.metrics["q_err_max"] == pytest.approx(0.02845, rel=0.03)
+    assert r.metrics["omega_err_max"] < 1e-11
 
 
 def test_constraint_formulation_meets_its_tolerances():
@@ -249,9 +259,10 @@ def default_solution_thesis_guess():
 def _assert_table_3_5(r):
     assert r.converged, r.scp.message
     assert r.task.nodes == 601 and r.task.t_f_s == 600.0
-    assert r.metrics["q_err_max"] <= 0.01 and r.metrics["q_err_avg"] <= 0.002
+    _assert_schedule_met(r)
     _assert_within_bounds(r.x, r.u)
-    assert r.scp.max_defect <= 1e-3  # open loop, nominal inertia, solve_ivp rtol 1e-10
+    # open loop, nominal inertia, solve_ivp rtol 1e-10: measured 4.7e-6 and 7.4e-6
+    assert r.scp.max_defect <= 3e-5
 
 
 @pytest.mark.slow
@@ -272,14 +283,20 @@ def test_default_scenario_meets_table_3_5_from_the_thesis_zero_rate_guess(
 
 @pytest.mark.slow
 def test_tvlqr_beats_open_loop_with_the_thesis_mismatch(default_solution):
-    """Table 3.6 analog (thesis: open loop 0.5947, LQR 0.0653)."""
+    """Table 3.6 analog (thesis: open loop 0.5947, LQR 0.0653).
+
+    Measured: LQR q_e^max 0.06329, open loop 0.4759. The reference is a converged SCP plan
+    that can shift with its convergence tolerance, so the pins are at 3 %; against the
+    thesis' LQR 0.0653 (3 % above what is measured here) the stated tolerance is 10 %."""
     r = default_solution
     true = vehicle_with_inertia(VEHICLE, "thesis-mismatch")
     gains = design_tvlqr(r.t, r.x, r.u, VEHICLE, POINTING_TVLQR_WEIGHTS,
                          observation_mask=r.task.targets.q_mask)
     closed = simulate_tracking(r.t, r.x, r.u, true, gains)
     open_loop = simulate_tracking(r.t, r.x, r.u, true)
-    assert closed["q_err_max"] <= 0.1
+    assert closed["q_err_max"] == pytest.approx(0.06329, rel=0.03)
+    assert open_loop["q_err_max"] == pytest.approx(0.4759, rel=0.03)
+    assert closed["q_err_max"] == pytest.approx(0.0653, rel=0.1)
     assert closed["q_err_max"] * 5 <= open_loop["q_err_max"]
 
 

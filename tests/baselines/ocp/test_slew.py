@@ -93,31 +93,42 @@ def test_principal_axis_slew_matches_closed_form(axis_index, angle_deg):
     """K = 30 leaves a node-spacing bias of +0.02 % (the bang-bang switch falls inside an FOH
     interval); z at 170° is momentum-limited (bang-coast-bang), +0.1 % with the momentum
     bound held between the nodes. The plan's torques are feasible in continuous time, so it
-    cannot beat the optimum."""
+    cannot beat the optimum.
+
+    Measured biases: +1.980e-4 to +1.983e-4 in every case but z at 170° (+9.88e-4); the
+    bounds leave 5e-5 above them, four times the shift a converged SCP t_f can show between
+    iterates (SLEW_SETTINGS). Relative defects measured <= 1.7e-6."""
     result = solve_min_time_slew(np.eye(3)[axis_index], angle_deg, nodes=30)
     assert result.converged, result.scp.message
     exact = principal_axis_min_time_s(VEHICLE, axis_index, np.deg2rad(angle_deg))
-    assert -1e-6 < result.final_time_s / exact - 1.0 < 2e-3
-    assert result.relative_defect < 1e-4 and result.bounds_hold_between_nodes
+    bias_max = 1.04e-3 if (axis_index, angle_deg) == (2, 170.0) else 2.5e-4
+    assert -1e-6 < result.final_time_s / exact - 1.0 < bias_max
+    assert result.relative_defect < 1e-5 and result.bounds_hold_between_nodes
 
 
 def _check_slew_solution(result, axis, angle_deg):
+    """Measured over the three axes of the 60° test: 5-6 iterations, max defect 5.4e-11 to
+    1.6e-8 (it grows with the last step, which varies 300x between axes: bound 1e-6),
+    propagated terminal error 1.1e-10 to 3.2e-8 rad (bound 2e-7), and rounding-level
+    terminal conditions (1e-14 rad, 3e-11, 1e-15 rad/s: bounds 1e-12, 2e-10, 1e-13)."""
     scp = result.scp
     assert scp.converged and scp.iterations <= 20, scp.message
-    assert scp.max_defect < 1e-4
+    assert scp.max_defect < 1e-6
     x, u = scp.x, scp.u
     q_target = axis_angle_to_quat(axis, np.deg2rad(angle_deg))
-    assert attitude_error_angle_rad(q_target, x[-1, :4]) < 1e-6            # (3.12)
-    assert attitude_error_angle_rad(q_target, scp.x_propagated[-1, :4]) < 2e-4
-    assert np.allclose(x[0], np.r_[0, 0, 0, 1, np.zeros(7)], atol=1e-8)     # (3.11)
-    assert np.max(np.abs(x[-1, 4:7])) < 1e-8                                # ω(t_f) = 0
+    assert attitude_error_angle_rad(q_target, x[-1, :4]) < 1e-12           # (3.12)
+    assert attitude_error_angle_rad(q_target, scp.x_propagated[-1, :4]) < 2e-7
+    assert np.allclose(x[0], np.r_[0, 0, 0, 1, np.zeros(7)], atol=2e-10)    # (3.11)
+    assert np.max(np.abs(x[-1, 4:7])) < 1e-13                               # ω(t_f) = 0
     assert np.max(np.abs(x[:, 7:])) <= RHO_MAX * (1 + 1e-6)                 # (3.9)
     assert np.max(np.abs(u)) <= TAU_MAX * (1 + 1e-6)                        # (3.10)
     # The plan's quaternions satisfy the linearised kinematics; their norm is off by the
-    # second-order error of the last step (J_tr <= ε_tr with w_tr = 0.003: up to ~1e-5).
+    # second-order error of the last step (J_tr <= ε_tr with w_tr = 0.003: up to ~1e-5, the
+    # bound kept because the last step depends on the iteration path; measured <= 1.1e-8).
     assert np.max(np.abs(np.linalg.norm(x[:, :4], axis=1) - 1)) < 3e-5
-    # Torque saturation: a minimum-time slew uses the wheels at their limits (Fig. 3.6).
-    assert np.mean(np.abs(u) > 0.99 * TAU_MAX) > 0.5
+    # Torque saturation: a minimum-time slew uses the wheels at their limits (Fig. 3.6);
+    # measured 97-98 % of the node torques within 1 % of the limit.
+    assert np.mean(np.abs(u) > 0.99 * TAU_MAX) > 0.9
 
 
 @pytest.mark.parametrize("axis", [np.ones(3) / np.sqrt(3), *RANDOM_AXES],
@@ -143,7 +154,7 @@ def test_control_regularisation_changes_final_time_by_less_than_0p1_percent():
         result = solve_ptr(problem, settings)
         assert result.converged, result.message
         times.append(result.t_f)
-    assert abs(times[1] / times[0] - 1) < 1e-3
+    assert abs(times[1] / times[0] - 1) < 1e-6  # measured 1.3e-9
 
 
 @pytest.mark.parametrize("omega_max", [0.02, 0.05])
@@ -164,7 +175,8 @@ def test_clarabel_agrees_with_qoco():
     qoco = solve_min_time_slew(axis, 60.0, solver="QOCO")
     clarabel = solve_min_time_slew(axis, 60.0, solver="CLARABEL")
     assert qoco.converged and clarabel.converged
-    assert clarabel.final_time_s == pytest.approx(qoco.final_time_s, rel=1e-5)
+    # measured 9.5e-11 apart (3.5e-9 on the 111 axis); 1e-6 allows another last iterate
+    assert clarabel.final_time_s == pytest.approx(qoco.final_time_s, rel=1e-6)
 
 
 @pytest.mark.parametrize("kwargs", [dict(axis=[0, 0, 0], angle_deg=30.0),
@@ -209,8 +221,10 @@ def test_half_turn_converges(axis):
     result = solve_min_time_slew(axis, 180.0)
     assert result.converged and result.scp.iterations <= 20, result.scp.message
     q_target = axis_angle_to_quat(axis, np.pi)
-    assert attitude_error_angle_rad(q_target, result.scp.x[-1, :4]) < 1e-6
-    assert result.scp.max_defect < 1e-4
+    # measured (z, 111): terminal error 7.7e-14 / 2.0e-14 rad (rounding: bound 1e-12),
+    # defect 7.7e-11 / 3.1e-8 (bound 1e-6, as for the 60° slews)
+    assert attitude_error_angle_rad(q_target, result.scp.x[-1, :4]) < 1e-12
+    assert result.scp.max_defect < 1e-6
     assert result.final_time_s <= eigenaxis_time_s(VEHICLE, axis, np.pi) * 1.001
 
 
@@ -220,7 +234,8 @@ def test_large_non_principal_slew_that_two_cycled_converges_in_one_attempt():
     axis, angle = (-0.43242071, 0.13080281, -0.89213393), 139.95613492563217
     single = solve_min_time_slew(axis, angle)
     assert single.converged and single.iterations <= 20, single.scp.message
-    assert single.relative_defect < 1e-4 and single.bounds_hold_between_nodes
+    # measured: 9 iterations, relative defect 1.75e-7
+    assert single.relative_defect < 1e-6 and single.bounds_hold_between_nodes
     # A minimum-time slew is never slower than the fastest eigenaxis manoeuvre.
     assert single.final_time_s <= single.eigenaxis_time_s
 

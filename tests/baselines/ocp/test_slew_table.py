@@ -396,7 +396,10 @@ def test_cli_runs_grid_principal_axes_and_fit(tmp_path, monkeypatch, capsys):
     assert slew_table.run_slew_table_command(_parse(*argv)) == 0
     _assert_rows_match_fake(read_slew_csv(out), slew_grid(3, 6) + principal_axis_grid(6),
                             nodes=12)
-    assert "36 solved" in capsys.readouterr().out
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == (f"slew table {out}: 36 solved, 0 already done, 0 not converged "
+                        "(0 errors), 36 instances")
+    assert all(line.startswith(f"wrote {fit_dir}") for line in lines[1:]) and len(lines) > 1
     fits = json.loads((fit_dir / "slew_models.json").read_text())["axes"]
     assert abs(fits["y"]["a_s"] - A_X) < 1e-9
     with pytest.raises(ValueError, match="already exists"):
