@@ -46,8 +46,11 @@ def test_region_grid_is_8_km_square(default_pass):
     east = np.linalg.norm(np.diff(points, axis=2), axis=-1)
     north = np.linalg.norm(np.diff(points, axis=1), axis=-1)
     # Chords of 8 km arcs, and the east spacing shrinks with cos(latitude) off the centre row.
-    np.testing.assert_allclose(north, 8e3, rtol=1e-3)
-    np.testing.assert_allclose(east[:, 5], 8e3, rtol=1e-3)
+    # Measured against the chord 2 R sin(4 km / R) (8 km - 0.52 mm): north 1.4e-13 (rounding),
+    # the centre row 1.5e-8; all of east within 3.0e-3 of 8 km.
+    chord = 2.0 * R_EARTH_M * np.sin(4e3 / R_EARTH_M)
+    np.testing.assert_allclose(north, chord, rtol=1e-12)
+    np.testing.assert_allclose(east[:, 5], chord, rtol=1e-7)
     np.testing.assert_allclose(east, 8e3, rtol=5e-3)
 
 
@@ -69,7 +72,8 @@ def test_propagated_states_satisfy_the_j2_model(default_pass):
     altitude = np.linalg.norm(default_pass.r_eci_m, axis=-1) - R_EARTH_M
     assert np.all(np.abs(altitude - 710e3) < 20e3)
     speeds = np.linalg.norm(default_pass.v_eci_m_s, axis=-1)
-    np.testing.assert_allclose(speeds, np.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + 710e3)), rtol=5e-3)
+    # measured within 3.4e-4 of the circular speed (J2's short-period terms)
+    np.testing.assert_allclose(speeds, np.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + 710e3)), rtol=1e-3)
 
 
 def test_off_nadir_and_elevation_geometry():

@@ -175,7 +175,8 @@ def test_rotor_torques_are_internal_and_external_torque_drives_momentum():
         # dh_I/dt = R(q) τ_ext: the wheels only redistribute momentum inside the body.
         expected = 0.0 if ext is None else np.einsum(
             "nij,nj->ni", quat_to_rotation_matrix(x[:, :4]), ext)
-        np.testing.assert_allclose(h_rate, expected, atol=1e-9)
+        # central difference, O(dt²): measured 6.9e-11
+        np.testing.assert_allclose(h_rate, expected, atol=3e-10)
 
 
 @pytest.mark.parametrize("n_substeps, bound_rad", [(1, 5e-4), (4, 1.5e-6)])

@@ -287,8 +287,9 @@ def test_j2_raan_drift_sun_synchronous_orbit():
     rate = np.polyfit(t, raan, 1)[0]  # the linear fit averages the short-period terms
     mean_motion = np.sqrt(MU_EARTH_M3_S2 / a_m**3)
     expected = -1.5 * mean_motion * J2_EARTH * (R_EARTH_M / a_m) ** 2 * np.cos(inc)
-    # Measured: +1.0223 deg/day vs +1.0179 deg/day predicted (0.44 %).
-    assert rate == pytest.approx(expected, rel=0.02)
+    # Measured: +1.0223 deg/day vs +1.0179 deg/day predicted (0.44 %: the osculating
+    # elements' short-period J2 terms the fit does not fully average); bound 1 %.
+    assert rate == pytest.approx(expected, rel=0.01)
     assert np.degrees(expected) * 86400 == pytest.approx(0.9856, abs=0.05)  # sun-synchronous
 
 
@@ -303,7 +304,7 @@ def test_drag_decreases_energy_monotonically_300km():
     r, v, m = sol.y[0:3].T, sol.y[3:6].T, sol.y[6]
     power = np.einsum("ij,ij->i", v, drag_accel(r, v, m, CD, AREA))
     work = np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t))
-    assert energy[-1] - energy[0] == pytest.approx(work, rel=1e-4)
+    assert energy[-1] - energy[0] == pytest.approx(work, rel=1e-6)  # measured 1.5e-7
 
 
 def test_constant_thrust_mass_drop():
@@ -318,5 +319,6 @@ def test_constant_thrust_mass_drop():
     x = x0
     for _ in range(int(duration / 300.0)):
         x = step(x, thrust)
-    # 720 RK4 steps on a 100 kg mass: round-off ~1e-14 kg a step, nothing else.
-    assert x0[6] - x[6] == pytest.approx(expected, abs=1e-10)
+    # 720 RK4 steps on a 100 kg mass: round-off ~1e-14 kg a step, nothing else (measured
+    # 4.5e-12 kg; at most 7e-12 if every step rounds the same way).
+    assert x0[6] - x[6] == pytest.approx(expected, abs=2e-11)

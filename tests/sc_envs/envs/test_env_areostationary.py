@@ -170,7 +170,7 @@ def test_episode_end_truncates_all_agents_and_reports_metrics():
     np.testing.assert_allclose(info["max_thrust_N"], [0.05, 0.1])
     assert info["delta_v_m_s"] == pytest.approx(0.15 * steps * 600.0 / 100.0)
     assert info["time_to_tolerance_sols"] is None and info["is_success"] is False
-    assert info["final_spacing_err_deg_max"] == pytest.approx(90.0, abs=1.0)
+    assert info["final_spacing_err_deg_max"] == pytest.approx(90.0, abs=0.25)  # 89.93 measured
     with pytest.raises(RuntimeError):
         env.step({})
 
