@@ -135,7 +135,7 @@ def test_initial_attitude_error_decays_in_closed_loop_only(reference):
     # Open loop: the body history is the reference's, so q = p ⊗ q̄ and the error angle stays
     # (measured: within 9.5e-10 of it). LQR: measured 1.7e-10 of it after 60 s and 6.8e-12
     # at 120 s; the bounds leave a factor of ~6-10 (the last is 2e-13 rad, near rounding).
-    assert np.allclose(angles["open"], error_rad, rtol=1e-8)
+    assert np.allclose(angles["open"], error_rad, rtol=5e-9, atol=0)
     assert angles["lqr"][60:].max() < 1e-9 * error_rad
     assert angles["lqr"][-1] < 5e-11 * error_rad
 

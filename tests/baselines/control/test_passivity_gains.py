@@ -91,7 +91,8 @@ def test_rule_keeps_the_initial_thrust_and_the_floor_decay_time_of_n_10(n):
 
     assert floor_decay_time_s(n) == pytest.approx(floor_decay_time_s(10), rel=1e-12)
     # about 254 sols at the floor, after the ~54-sol decay of (6.35): the 308 sols at N = 10
-    assert floor_decay_time_s(10) / SOL_S == pytest.approx(254.0, rel=0.01)
+    # (a closed form: 254.0538 computed, pinned at 1e-6)
+    assert floor_decay_time_s(10) / SOL_S == pytest.approx(254.0538, rel=1e-6)
 
 
 def test_rule_refuses_bad_sizes_and_bases_that_break_6_20():

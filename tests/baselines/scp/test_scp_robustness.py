@@ -32,8 +32,9 @@ def test_fallback_takes_over_when_the_primary_stops_and_the_message_names_both()
     assert "QOCO user_limit (QOCO_MAX_ITER) after 1 iterations" in text
     assert "CLARABEL optimal" in text
     # The optimum of min Σx s.t. ||x|| <= 1, x_0 >= 1/2: x = (1/2, -sqrt(3/8), -sqrt(3/8)).
+    # Clarabel at a 1e-8 gap: measured 2.7e-9 off
     np.testing.assert_allclose(problem.variables()[0].value,
-                               [0.5, -math.sqrt(3 / 8), -math.sqrt(3 / 8)], atol=1e-6)
+                               [0.5, -math.sqrt(3 / 8), -math.sqrt(3 / 8)], atol=1e-8)
 
 
 def test_an_infeasible_subproblem_is_reported_as_infeasible_by_clarabel():
@@ -64,7 +65,7 @@ def test_objective_scale_does_not_move_the_optimum(scale):
     2 sqrt(d) is found at any scale."""
     result = solve_ptr(DoubleIntegrator(4.0), PTRSettings(w_tr=1e-2, objective_scale=scale))
     assert result.converged, result.message
-    assert result.t_f == pytest.approx(4.0, rel=5e-3)
+    assert result.t_f == pytest.approx(4.0, rel=1e-3)  # measured 2.0e-4 above, both scales
 
 
 @pytest.mark.parametrize(("field", "value"), [("objective_scale", 0.0),
