@@ -7,7 +7,11 @@ import argparse
 import json
 import math
 import os
+import re
+import shutil
 import stat
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -76,8 +80,14 @@ def test_versions_record_a_missing_distribution_as_none():
     assert found == {"python": found["python"], "numpy": np.__version__,
                      "no-such-distribution-of-sc-envs": None}
     assert set(versions()) >= {"python", "sc-envs", "numpy", "gymnasium", "pettingzoo"}
-    revision = git_revision()
-    assert revision is None or len(revision) == 40
+    # the checkout's HEAD, read here with git itself (None only where git or the checkout is
+    # missing, as for an installed copy)
+    head = (subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent,
+                           capture_output=True, text=True, check=False)
+            if shutil.which("git") else None)
+    expected = head.stdout.strip() if head is not None and head.returncode == 0 else None
+    assert git_revision() == expected
+    assert expected is None or re.fullmatch(r"[0-9a-f]{40}", expected)
 
 
 def test_atomic_write_replaces_or_leaves_the_old_file(tmp_path):

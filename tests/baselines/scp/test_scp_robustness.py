@@ -48,7 +48,8 @@ def test_without_fallback_an_iteration_limit_is_a_solver_error_with_its_reason()
     x = cp.Variable(3)  # an iterate far from feasible after one iteration is not "usable"
     problem = cp.Problem(cp.Minimize(cp.sum(x)), [cp.norm(x, 2) <= 1.0, x[0] >= 0.5])
     outcome = solve_with_fallback(problem, "QOCO", {"max_iters": 1}, None, {}, set())
-    assert outcome.status in ("solver_error", "usable")
+    # QOCO's first iterate (-0.25, -1, -1) violates x_0 >= 1/2 by 0.75 (USABLE_VIOLATION 1e-6)
+    assert outcome.status == "solver_error"
     assert "QOCO_MAX_ITER" in outcome.describe()
 
 
