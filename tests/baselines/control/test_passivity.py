@@ -52,7 +52,8 @@ def test_coordination_gain_is_6_35_and_its_derivative_6_36():
     step = 100.0
     fd = (coordination_gain(t + step, THESIS_GAINS)[0]
           - coordination_gain(t - step, THESIS_GAINS)[0]) / (2 * step)
-    np.testing.assert_allclose(k_c_dot, fd, rtol=1e-6, atol=1e-9 * abs(k_c_dot[0]))
+    # central difference over ±100 s: measured 1.5e-9 relative
+    np.testing.assert_allclose(k_c_dot, fd, rtol=5e-9, atol=1e-9 * abs(k_c_dot[0]))
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
