@@ -128,7 +128,9 @@ def _check_streams(argv, code, out, err, expected_code, fragment) -> None:
     assert "Traceback" not in err and "Traceback" not in out
     assert len(lines) == (0 if expected_code == 0 else 1), err
     assert fragment in err, err
-    if out.strip() and "--json" in argv:
+    if expected_code == 2:  # refused before any work: nothing on stdout
+        assert out == "", out
+    elif "--json" in argv:  # a finished computation prints its record, failed or not
         record = _strict_json(out)
         assert record["converged"] is (expected_code == 0)
         assert isinstance(record["status"], str) and isinstance(record["message"], str)
