@@ -165,7 +165,8 @@ def _acceptance(result, h1_km: float) -> None:
     check = result.check
     assert result.converged, result.scp.message
     assert check.altitude_min_m >= 200e3 and check.altitude_max_m <= 700e3
-    assert abs(check.a_final_m - (R_EARTH_M + h1_km * 1e3)) <= 2e3
+    # measured 137 m (unperturbed) and 50 m (perturbed) off the target radius
+    assert abs(check.a_final_m - (R_EARTH_M + h1_km * 1e3)) <= 500.0
     assert check.e_final <= 2e-3
     assert check.thrust_excess <= 1e-3  # planned ||T|| within 0.1 % of T_max before clipping
 
@@ -184,11 +185,16 @@ def short_perturbed():
 def test_short_unperturbed_transfer_meets_acceptance(short_unperturbed):
     _acceptance(short_unperturbed, 300.0)
     assert 1.00 <= short_unperturbed.final_time_s / short_unperturbed.lower_bound_s <= 1.03
-    # Lower bound of this transfer: coplanar Edelbaum dv from 250 to 300 km circular.
-    assert short_unperturbed.lower_bound_s == pytest.approx(29_070.0, rel=2e-3)
-    # Circular at the end: terminal radial speed and circularity from the propagation.
+    # measured 29 536.05 s (1.6 % above the bound), a converged SCP plan: pinned at 1e-3
+    assert short_unperturbed.final_time_s == pytest.approx(29_536.05, rel=1e-3)
+    # Lower bound of this transfer: coplanar Edelbaum dv from 250 to 300 km circular (a
+    # closed form: 29 070.893 s computed).
+    assert short_unperturbed.lower_bound_s == pytest.approx(29_070.893, rel=1e-6)
+    # Circular at the end: terminal radial speed and circularity from the propagation
+    # (measured 0.050 m/s and e = 1.45e-5).
     xf = short_unperturbed.check.x_nodes[-1]
-    assert abs(geo.radial_speed(xf[:3], xf[3:6])) <= 0.5
+    assert abs(geo.radial_speed(xf[:3], xf[3:6])) <= 0.2
+    assert short_unperturbed.check.e_final <= 6e-5
     assert short_unperturbed.propellant_kg == pytest.approx(
         0.1 * short_unperturbed.final_time_s / (9.80665 * 3000.0), rel=1e-2)
 

@@ -183,7 +183,9 @@ def test_rendezvous_converges_and_open_loop_meets_tolerances(solved):
     assert res.converged, res.scp.message
     assert res.pos_err_m <= DEFAULT_POSITION_TOL_M
     assert res.vel_err_m_s <= DEFAULT_VELOCITY_TOL_M_S
-    assert res.scp.max_defect < 1e-6  # scaled (AU, AU/yr): < 150 km anywhere en route
+    # scaled (AU, AU/yr): 1e-6 is < 150 km anywhere en route; measured 4.9e-10 after 26
+    # iterations, bound 5e-9 (the defect moves with the last step of the iteration path)
+    assert res.scp.max_defect < 5e-9
     # inputs inside (4.37)-(4.38)
     assert np.all(np.abs(res.scp.u[:, 0]) <= np.pi / 2 + 1e-9)
     assert np.all((res.scp.u[:, 1] >= -1e-9) & (res.scp.u[:, 1] <= 2 * np.pi + 1e-9))
@@ -194,21 +196,22 @@ def test_final_time_respects_physical_bounds_and_decreases_with_char_accel(solve
     for res in solved.values():
         assert res.converged, res.scp.message
         assert res.final_time_s > res.time_bound_s > 0.0
-    # measured: 698.5 d at 1 mm/s^2 (about two years, as in Fig. 4.11), 604.8 d at 1.5 mm/s^2
-    assert solved[1e-3].final_time_days == pytest.approx(698.5, rel=0.01)
-    assert solved[1.5e-3].final_time_s < solved[1e-3].final_time_s
+    # measured: 698.43 d at 1 mm/s^2 (about two years, as in Fig. 4.11), 605.60 d at
+    # 1.5 mm/s^2; converged SCP plans, pinned at 1e-3 (0.7 d)
+    assert solved[1e-3].final_time_days == pytest.approx(698.43, rel=1e-3)
+    assert solved[1.5e-3].final_time_days == pytest.approx(605.60, rel=1e-3)
 
 
 @pytest.mark.slow
 def test_cone_angle_in_the_outward_spiral(solved):
     """The thesis notes the cone angle stays near the a-optimal 35.26°. Measured here: the
-    mid-transfer median |α| is 45.9° at a_c = 1 mm/s^2 with a spread (IQR) below 2°, and it
+    mid-transfer median |α| is 45.8° at a_c = 1 mm/s^2 with a spread (IQR) of 0.8°, and it
     grows with a_c (55° at 1.5 mm/s^2; 32.7° at 0.5 mm/s^2, results/sail): the larger the
     lightness, the larger the radial SRP cos^3 α, which the time-optimal steering trims by
     raising α above the circular-orbit a-optimum."""
     low, high = solved[1e-3], solved[1.5e-3]
-    assert low.cone_mid_median_deg == pytest.approx(45.9, abs=2.0)
-    assert low.cone_mid_iqr_deg < 3.0
+    assert low.cone_mid_median_deg == pytest.approx(45.78, abs=0.3)  # 45.779 measured
+    assert low.cone_mid_iqr_deg < 1.5  # 0.76 measured
     assert high.cone_mid_median_deg > low.cone_mid_median_deg > np.degrees(
         SEMI_MAJOR_AXIS_OPTIMAL_CONE_RAD)
 
