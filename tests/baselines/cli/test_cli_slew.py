@@ -43,7 +43,8 @@ def test_json_output_has_the_contract_keys(capsys):
     # measured 18.893101 s (QOCO and Clarabel agree to 4e-9); rel 1e-4 leaves room for an SCP
     # path that stops on a different iterate (SLEW_SETTINGS: within 1.2e-5 of the best t_f)
     assert record["final_time_s"] == pytest.approx(18.893101, rel=1e-4)
-    assert record["max_defect"] < 1e-9  # measured 5.4e-11 (solve_ivp of the final input)
+    # measured 5.4e-11; 1e-6 as for the slews of test_slew.py (it moves with the last step)
+    assert record["max_defect"] < 1e-6
     assert record["solve_time_s"] > 0 and record["compile_time_s"] >= 0
 
 

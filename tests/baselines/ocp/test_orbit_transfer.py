@@ -115,7 +115,8 @@ def _acceptance(result, h1_km: float, band_km=DEFAULT_BAND_KM) -> None:
     check = result.check
     assert result.converged, result.scp.message
     assert band_km[0] * 1e3 <= check.altitude_min_m and check.altitude_max_m <= band_km[1] * 1e3
-    assert abs(check.a_final_m - (R_EARTH_M + h1_km * 1e3)) <= 2e3
+    # measured 136 m (lowering), 147 m (widened band), 50 m (both perturbed) off the target
+    assert abs(check.a_final_m - (R_EARTH_M + h1_km * 1e3)) <= 500.0
     assert check.e_final <= 2e-3
     assert check.thrust_excess <= 1e-3
 
@@ -134,7 +135,8 @@ def test_lowering_converges_to_the_mirror_raise_time_with_thrust_against_the_vel
     assert lowering.lower_bound_s == pytest.approx(raising.lower_bound_s, rel=1e-8)
     assert lowering.final_time_s >= lowering.strict_lower_bound_s
     assert 1.00 <= lowering.final_time_s / lowering.lower_bound_s <= 1.03
-    assert lowering.final_time_s == pytest.approx(raising.final_time_s, rel=5e-3)
+    # measured 1.4e-5 apart (converged SCP plans of mirror problems)
+    assert lowering.final_time_s == pytest.approx(raising.final_time_s, rel=1e-4)
     # Minimum time: full thrust, against the velocity at every node (along it for the raise;
     # measured |T . v̂| >= 0.974 T_max, the rest is the circularisation's radial part).
     for result, sign in ((lowering, -1.0), (raising, 1.0)):

@@ -55,7 +55,7 @@ def test_profile_matches_an_open_loop_propagation_of_a_plan():
     t_f, u = result.final_time_s, result.scp.u
     profile = continuous_profile(t_f, u, VEHICLE)
     np.testing.assert_allclose(profile.node_momenta_Nms, result.scp.x_propagated[:, RHO_START:],
-                               rtol=0, atol=1e-9)
+                               rtol=0, atol=2e-10)  # measured 2.8e-11 (solve_ivp rtol 1e-10)
     t_nodes = np.linspace(0.0, t_f, u.shape[0])
 
     def rhs(t, x):
@@ -67,10 +67,11 @@ def test_profile_matches_an_open_loop_propagation_of_a_plan():
     sol = solve_ivp(rhs, (0.0, t_f), x0, t_eval=fine, rtol=1e-10, atol=1e-12, max_step=0.05)
     rate_map = np.linalg.solve(VEHICLE.inertia_kg_m2, VEHICLE.actuator_jacobian)
     np.testing.assert_allclose(sol.y[4:7].T, -(sol.y[RHO_START:].T @ rate_map.T), atol=1e-8)
+    # the peaks on the 64-per-interval grid: measured 4.7e-10 and 3.3e-10 apart
     assert np.max(np.linalg.norm(sol.y[4:7], axis=0)) == pytest.approx(
-        profile.peak_rate_rad_s, rel=1e-4)
+        profile.peak_rate_rad_s, rel=2e-9)
     assert np.max(np.abs(sol.y[RHO_START:])) == pytest.approx(profile.peak_momentum_Nms,
-                                                              rel=1e-4)
+                                                              rel=2e-9)
     assert result.peak_rate_rad_s == profile.peak_rate_rad_s
     assert result.energy_J == pytest.approx(profile.energy_J, rel=1e-12)
 

@@ -62,7 +62,7 @@ def test_almost_a_full_turn_is_the_short_way_round():
     assert near_turn.converged and short.converged, near_turn.scp.message
     np.testing.assert_allclose(near_turn.axis, [0.0, 0.0, -1.0], atol=0)
     assert near_turn.angle_deg == pytest.approx(1e-4, rel=1e-8)  # 359.9999 is not exact
-    assert near_turn.final_time_s == pytest.approx(short.final_time_s, rel=1e-6)
+    assert near_turn.final_time_s == pytest.approx(short.final_time_s, rel=1e-9)  # 1.3e-10
     assert near_turn.final_time_s == pytest.approx(bang_bang_time_s(2, 1e-4), rel=TIME_RTOL)
 
 

@@ -44,5 +44,5 @@ def test_principal_axis_sweep_reproduces_table_3_4(axis, grid, a_ref, a_rel, b_r
         # K = 30 FOH plan reverses the torques over one interval, right where the momenta
         # peak, and its energy in continuous time is that of the ideal node profile,
         # 72.44 theta J.
-        assert c == pytest.approx(_foh_bang_bang_energy_per_rad(), rel=5e-3)
+        assert c == pytest.approx(_foh_bang_bang_energy_per_rad(), rel=2e-3)  # 4.0e-4 off
         assert c < 75.0
