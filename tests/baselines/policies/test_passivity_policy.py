@@ -36,7 +36,7 @@ def test_policies_on_the_env_match_each_other_and_the_core_simulation():
     final_env = env.unwrapped._states
     core = simulate_areostationary(10, 1.0, 5, feedback="sampled", history_stride=1)
     final_core = core["history"]["states"][-1]
-    np.testing.assert_allclose(final_env[:, 0], final_core[:, 0], atol=1e-3)
+    np.testing.assert_allclose(final_env[:, 0], final_core[:, 0], atol=5e-5)  # 7e-6 m measured
     np.testing.assert_allclose(final_env[:, 3], final_core[:, 3], atol=1e-9)
     assert team.peak_command_N.max() == pytest.approx(core["max_thrust_N"], rel=1e-6)
 

@@ -238,7 +238,7 @@ def test_tangential_heuristic_succeeds_no_faster_than_edelbaum(model):
     assert -(total + info0["potential_h"]) == pytest.approx(info["final_time_h"], rel=1e-12)
     assert info["propellant_kg"] == pytest.approx(
         info["final_time_h"] * 3600 * VEHICLE.thrust_max_N
-        / (G0_M_S2 * VEHICLE.specific_impulse_s), rel=0.02)
+        / (G0_M_S2 * VEHICLE.specific_impulse_s), rel=1e-9)  # full thrust: 7.6e-11 measured
 
 
 def test_coasting_is_truncated_by_the_env_at_the_time_limit():
@@ -266,8 +266,9 @@ def test_thrust_is_held_in_rtn_over_the_step():
     *_, info = env.step(np.array([0.0, 1.0, 0.0], dtype=np.float32))
     a0 = R_EARTH_M + 250e3
     expected_km = 2.0 * math.sqrt(a0**3 / MU_EARTH_M3_S2) * VEHICLE.thrust_max_N / 100.0 * DT
+    # measured 1.45e-5 off Gauss' rate (the mass and radius change within the step)
     assert (info["a_error_km"] - info0["a_error_km"]) * 1e3 == pytest.approx(expected_km,
-                                                                               rel=2e-3)
+                                                                               rel=1e-4)
 
 
 def test_plane_change_enters_bound_and_observation():

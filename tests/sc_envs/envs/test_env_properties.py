@@ -310,7 +310,7 @@ def test_pointing_spin_up_about_a_principal_axis_reaches_the_analytic_rate():
     assert truncated
     np.testing.assert_allclose(omega, [0.0, 0.0, torque * 600.0 / 6.0], rtol=1e-9, atol=1e-12)
     wheel_term = 0.256  # σ_max(J^-1 A_r) 2 ρ_max of Table 3.1
-    assert omega[2] == pytest.approx(1.0 - wheel_term, rel=1e-3)
+    assert omega[2] == pytest.approx(1.0 - wheel_term, rel=1e-9)  # 8e-11 measured
 
 
 # ---- OrbitRaise-v0 ---------------------------------------------------------------------
