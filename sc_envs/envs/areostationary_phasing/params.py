@@ -53,9 +53,9 @@ _MAX_STATE_BOUND = 1.0e30
 #: Largest delta-v weight [rad sol per m/s]; beyond it the spacing term is lost in round-off.
 _MAX_DELTA_V_WEIGHT = 1.0e6
 
-#: An episode longer than this many control steps is refused (1e8 steps of the default 600 s
-#: is 1.9 million years; the bound keeps the step count an exact, finite integer).
-MAX_EPISODE_STEPS = 1e8
+#: An episode longer than this many control steps is refused: below 2^53 the step count is an
+#: exact float64 integer (and far beyond any memory; the CLI's memory check speaks first).
+MAX_EPISODE_STEPS = 1e15
 _POSITIVE = ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_band_m",
              "radius_scale_m", "radial_speed_scale_m_s", "rate_scale_rad_s", "state_bound",
              "mu_m3_s2", "radius_desired_m", "r0_mean_m")

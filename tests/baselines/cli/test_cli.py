@@ -77,7 +77,7 @@ def test_debug_variable_lets_the_exception_propagate(fake_handler, monkeypatch):
 
 @pytest.mark.parametrize("argv, fragment", [
     ([], "sc-baselines: error: COMMAND is required: one of solve, simulate, evaluate, bench, "
-         "report, slew-table (usage: sc-baselines [-h] COMMAND ..."),
+         "report, slew-table (usage: sc-baselines [-h] [--version] COMMAND ..."),
     (["solve"], "sc-baselines: error: solve: PROBLEM is required: one of slew, pointing, "
                 "orbit-raise, leo-phasing, sail"),
     (["simulate"], "sc-baselines: error: simulate: SCENARIO is required: one of "
@@ -90,7 +90,8 @@ def test_debug_variable_lets_the_exception_propagate(fake_handler, monkeypatch):
 ])
 def test_usage_errors_of_the_parser_are_one_line_exit_2(capsys, argv, fragment):
     code, out, err = _run(argv, capsys)
-    assert code == 2 and out == ""
+    # A bare command prints the help on stdout as well (what to type), still exit 2.
+    assert code == 2 and out == ("" if argv else cli.build_parser().format_help())
     assert err.count("\n") == 1 and fragment in err
 
 

@@ -91,7 +91,7 @@ def test_text_output_prints_the_json_record_line_by_line(capsys):
     ["solve", "slew", "--angle", "60"],
     ["solve", "no-such-problem"],
     ["no-such-command"],
-    [],
+    # The bare command (help on stdout, then exit 2): tests/baselines/cli/test_cli.py.
 ])
 def test_bad_input_is_one_stderr_line_and_exit_2(argv, capsys):
     code, out, err = _run(argv, capsys)

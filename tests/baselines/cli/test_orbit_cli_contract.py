@@ -167,5 +167,9 @@ def test_solves_exit_0_or_1_with_a_status_in_strict_json(row, expected, fragment
     code, out, err = _run(argv, capsys)
     _check_streams(argv, code, out, err, expected, fragment)
     for path in tmp_path.glob("*.json"):
+        # --out holds the --json record plus the trajectory (node times, states, inputs).
         record = _strict_json(path.read_text())
+        trajectory = record.pop("trajectory")
         assert record == _strict_json(out)
+        assert {"t_s", "x", "u", "x_layout", "u_layout"} <= set(trajectory)
+        assert len(trajectory["t_s"]) == len(trajectory["x"]) > 1
