@@ -59,10 +59,13 @@ class OrbitRaiseRenderer(Renderer):
         ax3d.plot(hist[-1:, 1] / 1e6, hist[-1:, 2] / 1e6, hist[-1:, 3] / 1e6, "o",
                   color="tab:red")
         p = params
-        ax_alt.plot(hist[:, 0], hist[:, 4], color="tab:blue", lw=0.8)
-        for level, style in ((p.altitude_min_m, "k--"), (p.altitude_max_m, "k--"),
-                             (p.target_altitude_m, "g:")):
-            ax_alt.plot([0.0, p.time_limit_s / _S_PER_H], [level / 1e3] * 2, style, lw=0.8)
+        ax_alt.plot(hist[:, 0], hist[:, 4], color="tab:blue", lw=0.8, label="altitude")
+        for level, style, name in ((p.altitude_min_m, "k--", "band floor"),
+                                   (p.altitude_max_m, "k--", "band ceiling"),
+                                   (p.target_altitude_m, "g:", "target")):
+            ax_alt.plot([0.0, p.time_limit_s / _S_PER_H], [level / 1e3] * 2, style, lw=0.8,
+                        label=f"{name} {level / 1e3:g} km")
+        ax_alt.legend(fontsize=7, loc="center right")
         ax_alt.set_xlim(0.0, p.time_limit_s / _S_PER_H)
         ax_alt.set_ylim(p.altitude_min_m / 1e3 - _ALTITUDE_MARGIN_KM,
                         p.altitude_max_m / 1e3 + _ALTITUDE_MARGIN_KM)
