@@ -2,7 +2,7 @@
 
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR
                           [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON] [--strict]
-                          [--force]
+                          [--force] [--backend local|ray] [--address ADDR]
 
 Exit codes (the ``sc-baselines`` contract of ``baselines.common.errors``):
 
@@ -15,7 +15,8 @@ Exit codes (the ``sc-baselines`` contract of ``baselines.common.errors``):
   The results are written all the same;
 - 2: a usage error (unknown env or policy, bad keyword arguments, an ``--out`` that is a file,
   lies under a file or holds another evaluation without ``--force``, a size that does not fit
-  in memory): one line, before any episode runs.
+  in memory, ``--address`` without ``--backend ray``, Ray not installed or no cluster at the
+  address): one line, before any episode runs.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import json
 
 from baselines.cli.command import Command
 from baselines.common.argtypes import int_at_least
+from baselines.common.backend import add_backend_arguments, backend_choice
 from baselines.common.errors import ComputationFailed, UsageError
 from baselines.common.jsonio import loads
 from baselines.evaluation.evaluate import evaluate
@@ -65,7 +67,8 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="output directory (new or empty; see --force)")
     parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
-                        help="worker processes (default 1)")
+                        help="worker processes (default 1); with --backend ray and no "
+                        "--address, the CPUs of the local Ray")
     parser.add_argument("--env-kwargs", default="", metavar="JSON",
                         help="JSON object of env keyword arguments")
     parser.add_argument("--policy-kwargs", default="", metavar="JSON",
@@ -74,6 +77,7 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
                         help="exit 1 if any plan failed (the policy flew its fallback)")
     parser.add_argument("--force", action="store_true",
                         help="replace an earlier evaluation in DIR")
+    add_backend_arguments(parser, "episode")
 
 
 def summary_line(summary: dict, out_dir) -> str:
@@ -103,9 +107,11 @@ def run_evaluate_command(args: argparse.Namespace) -> int:
     """
     env_kwargs = parse_json_object(args.env_kwargs, "--env-kwargs")
     policy_kwargs = parse_json_object(args.policy_kwargs, "--policy-kwargs")
+    backend = backend_choice(args.backend, args.address)
     result = evaluate(args.env, args.policy, args.episodes, args.seed, args.out,
                       jobs=args.jobs, env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
-                      extra_config={"strict": bool(args.strict)}, overwrite=args.force)
+                      extra_config={"strict": bool(args.strict)}, overwrite=args.force,
+                      backend=backend)
     summary = result.summary
     print(summary_line(summary, result.out_dir), flush=True)
     if summary["n_errors"] or (args.strict and summary["n_failed_plans"]):

@@ -2,14 +2,16 @@
 
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR
                           [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON] [--strict]
-                          [--force]
+                          [--force] [--backend local|ray] [--address ADDR]
 
 Episode i uses seed S + i for ``env.reset(seed=...)`` and the policy's ``reset``; each
 episode gets a fresh env and a fresh policy, so an episode's row depends only on its seed and
-``--jobs J`` (a process pool) changes nothing but the timing columns. DIR receives, each
+``--jobs J`` (a process pool) or ``--backend ray`` (one Ray task per episode,
+``baselines.common.backend``) change nothing but the timing columns. DIR receives, each
 written to a temporary name and then renamed:
 
-- ``config.json``: resolved arguments, seeds, package versions, git revision (or null);
+- ``config.json``: resolved arguments, seeds, package versions, git revision (or null), and
+  ``backend`` (``{"name", "address", "nodes", "cpus"}``: where the episodes ran);
 - ``episodes.csv``: one row per episode (``FIXED_COLUMNS``, then the env's final-step
   ``info`` scalars, nested keys joined by ".", a key clashing with a fixed column prefixed
   ``env_``, then the policy's planning record and, for a planning policy, ``plan_failed``);
@@ -36,6 +38,7 @@ The command line (exit codes, ``--strict``) is in ``baselines.cli.evaluate``.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import numbers
@@ -53,6 +56,7 @@ from typing import Any
 import numpy as np
 
 import sc_envs
+from baselines.common.backend import BackendChoice, local_info, open_backend
 from baselines.common.errors import UsageError, one_line
 from baselines.common.jsonio import atomic_write, write_json
 from baselines.common.preflight import check_memory, check_output_dir
@@ -331,13 +335,33 @@ class EvaluationResult:
     out_dir: Path
 
 
+def _episode_results(tasks, jobs: int, episodes: int, runner):
+    """The episodes' (row, trajectory) in task order: in this process (``jobs`` 1), a
+    spawned process pool, or one Ray task each (``runner``)."""
+    if runner is not None:
+        yield from runner.imap(run_episode, tasks)
+    elif jobs == 1:
+        yield from map(_episode_task, tasks)
+    else:
+        workers = min(jobs, episodes)
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            try:
+                yield from _ordered_map(pool, tasks, 2 * workers)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+
+
 def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *,
              jobs: int = 1, env_kwargs: dict | None = None, policy_kwargs: dict | None = None,
              progress: bool | None = None, extra_config: dict | None = None,
-             overwrite: bool = False) -> EvaluationResult:
+             overwrite: bool = False, backend: BackendChoice | None = None
+             ) -> EvaluationResult:
     """Run and record ``episodes`` episodes (seeds ``seed`` ... ``seed + episodes - 1``).
 
     ``overwrite``: replace an earlier evaluation in ``out_dir`` (default: refuse).
+    ``backend``: a ``baselines.common.backend.BackendChoice`` (None: the local pool of
+    ``jobs``; ray: one task per episode, a local Ray having ``jobs`` CPUs).
 
     Raises:
         UsageError: anything ``check_request`` refuses, before any episode runs.
@@ -346,15 +370,22 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *
                                     env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
                                     overwrite=overwrite)
     env_kwargs, policy_kwargs = dict(env_kwargs or {}), dict(policy_kwargs or {})
+    with open_backend(backend, jobs) as runner:
+        return _run(env_id, policy_name, int(episodes), int(seed), out_dir, jobs, env_kwargs,
+                    policy_kwargs, progress, extra_config, runner)
+
+
+def _run(env_id, policy_name, episodes, seed, out_dir, jobs, env_kwargs, policy_kwargs,
+         progress, extra_config, runner) -> EvaluationResult:
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "summary.json").unlink(missing_ok=True)  # incomplete until rewritten
-    episodes, seed = int(episodes), int(seed)
     config = {"command": "evaluate", "env": env_id, "policy": policy_name,
               "episodes": episodes, "seed": seed, "seeds": list(range(seed, seed + episodes)),
               "jobs": int(jobs), "env_kwargs": env_kwargs, "policy_kwargs": policy_kwargs,
               "versions": versions(), "git_revision": git_revision(),
               "platform": platform.platform(), "cpu_count": os.cpu_count(),
               "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+              "backend": runner.info() if runner else local_info(min(jobs, episodes)),
               **(extra_config or {})}
     write_json(out_dir / "config.json", config)
     tasks = ((env_id, policy_name, seed + i, env_kwargs, policy_kwargs, i == 0)
@@ -366,21 +397,10 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *
                disable=not show, leave=False)
     results = []
     try:
-        if jobs == 1:
-            for task in tasks:
-                results.append(_episode_task(task))
+        with contextlib.closing(_episode_results(tasks, jobs, episodes, runner)) as stream:
+            for result in stream:
+                results.append(result)
                 bar.update()
-        else:
-            workers = min(jobs, episodes)
-            with ProcessPoolExecutor(max_workers=workers,
-                                     mp_context=get_context("spawn")) as pool:
-                try:
-                    for result in _ordered_map(pool, tasks, 2 * workers):
-                        results.append(result)
-                        bar.update()
-                except BaseException:
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    raise
     finally:
         bar.close()
     rows = [row for row, _ in results]

@@ -160,14 +160,19 @@ def _stop(executor: ProcessPoolExecutor) -> None:
 
 
 def solved_chunks(instances: Sequence[SlewInstance], *, workers: int, nodes: int,
-                  solve: SolveFn, chunk_size: int):
-    """Yield lists of rows as chunks finish; at most 2 chunks per worker are in flight.
+                  solve: SolveFn, chunk_size: int, runner=None):
+    """Yield lists of rows chunk by chunk, in the order of ``instances`` whatever the order
+    in which the chunks finish; at most 2 chunks per worker are in flight.
 
-    With ``workers`` <= 1 the instances are solved in this process. On any exception
-    (``RunInterrupted`` included) and on early close, queued work is cancelled and the
-    workers are terminated before the exception propagates.
+    With ``runner`` (a ``baselines.common.backend.RayRunner``) each chunk is a Ray task;
+    otherwise ``workers`` <= 1 solves the instances in this process and more spawn a process
+    pool. On any exception (``RunInterrupted`` included) and on early close, queued work is
+    cancelled and the workers are terminated before the exception propagates.
     """
     chunks = [instances[i:i + chunk_size] for i in range(0, len(instances), chunk_size)]
+    if runner is not None:
+        yield from runner.imap(solve_chunk, ((solve, chunk, nodes) for chunk in chunks))
+        return
     workers = min(workers, len(chunks))
     if workers <= 1:
         for chunk in chunks:
@@ -176,19 +181,28 @@ def solved_chunks(instances: Sequence[SlewInstance], *, workers: int, nodes: int
     executor = ProcessPoolExecutor(max_workers=workers,
                                    mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_worker_init, initargs=(os.getpid(),))
-    queue = iter(chunks)
+    queue = enumerate(chunks)
     finished = False
+    next_index, done = 0, {}  # chunks finished out of order wait here for their turn
+    index_of = {}
+
+    def submit(item):
+        future = executor.submit(solve_chunk, solve, item[1], nodes)
+        index_of[future] = item[0]
+        return future
+
     try:
-        pending = {executor.submit(solve_chunk, solve, chunk, nodes)
-                   for chunk in itertools.islice(queue, 2 * workers)}
+        pending = {submit(item) for item in itertools.islice(queue, 2 * workers)}
         while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                rows = future.result()
-                next_chunk = next(queue, None)
-                if next_chunk is not None:
-                    pending.add(executor.submit(solve_chunk, solve, next_chunk, nodes))
-                yield rows
+            finished_now, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished_now:
+                done[index_of.pop(future)] = future.result()
+                item = next(queue, None)
+                if item is not None:
+                    pending.add(submit(item))
+            while next_index in done:
+                yield done.pop(next_index)
+                next_index += 1
         finished = True
     finally:
         if finished:

@@ -34,19 +34,32 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
-import io
 import os
 import signal
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import BrokenExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.backend import (
+    BackendChoice,
+    WorkerLost,
+    add_backend_arguments,
+    backend_choice,
+    local_info,
+    open_backend,
+)
 from baselines.common.errors import UsageError
+from baselines.ocp.slew_table.csv_file import (
+    COLUMNS,
+    format_line,
+    open_for_run,
+    read_slew_csv,
+    write_sidecar,
+)
 from baselines.ocp.slew_table.grid import (
     PRINCIPAL_AXES,
     SlewInstance,
@@ -75,17 +88,9 @@ __all__ = [
     "slew_grid",
 ]
 
-COLUMNS = (
-    "instance_id", "axis_x", "axis_y", "axis_z", "angle_deg", "final_time_s", "energy_J",
-    "converged", "status", "iterations", "solve_time_s",
-)
-
 #: Memory allowed per grid instance, for the size check before a run [B] (330 B measured
 #: for the instance list; rows read back for the fit take about as much again).
 _BYTES_PER_INSTANCE = 1000
-
-# Tolerance when checking that a resumed file was written for the same grid.
-_GRID_MATCH_ATOL = 1e-9
 
 SolveFn = Callable[..., object]
 
@@ -131,96 +136,6 @@ def scp_min_time_solve(axis, angle_deg: float, *, nodes: int):
             "solve_time_s": getattr(result, "solve_time_s", None)}
 
 
-def _format_line(row: Mapping) -> str:
-    buffer = io.StringIO()
-    csv.writer(buffer, lineterminator="\n").writerow([row[c] for c in COLUMNS])
-    return buffer.getvalue()
-
-
-def _parse_row(record: Mapping[str, str]) -> dict:
-    row = {c: float(record[c]) for c in
-           ("axis_x", "axis_y", "axis_z", "angle_deg", "final_time_s", "energy_J",
-            "solve_time_s")}
-    row["instance_id"] = record["instance_id"]
-    row["converged"] = record["converged"].strip().lower() in ("true", "1")
-    row["status"] = record["status"]
-    row["iterations"] = int(record["iterations"])
-    return row
-
-
-def _complete_text(path: Path) -> tuple[str, int]:
-    """File text up to its last newline (a killed writer may leave a partial last line)."""
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1
-    return data[:end].decode("utf-8"), end
-
-
-def _parse_csv_text(text: str, path: Path) -> list[dict]:
-    lines = text.splitlines()
-    if not lines:
-        return []
-    header = next(csv.reader([lines[0]]))
-    if tuple(header) != COLUMNS:
-        raise ValueError(f"{path}: unexpected CSV header {header}; expected {list(COLUMNS)}")
-    rows = []
-    for number, record in enumerate(csv.DictReader(lines), start=2):
-        if None in record or None in record.values():
-            raise ValueError(f"{path}: line {number} has the wrong number of fields")
-        try:
-            rows.append(_parse_row(record))
-        except ValueError as exc:
-            raise ValueError(f"{path}: line {number} is malformed ({exc})") from None
-    return rows
-
-
-def read_slew_csv(path) -> list[dict]:
-    """Read a slew table CSV into typed rows (floats, bool ``converged``, int ``iterations``).
-
-    A partial last line (no trailing newline, as left by a killed run) is ignored; the file
-    is not modified.
-    """
-    path = Path(path)
-    return _parse_csv_text(_complete_text(path)[0], path)
-
-
-def _check_resumed_rows(rows: list[dict], instances: Sequence[SlewInstance], path: Path):
-    by_id = {inst.instance_id: inst for inst in instances}
-    for row in rows:
-        inst = by_id.get(row["instance_id"])
-        recorded = (row["axis_x"], row["axis_y"], row["axis_z"], row["angle_deg"])
-        if inst is None or not np.allclose(recorded, (*inst.axis, inst.angle_deg),
-                                           rtol=0.0, atol=_GRID_MATCH_ATOL):
-            raise ValueError(
-                f"{path} holds instance {row['instance_id']!r} that is not in the requested "
-                f"grid; it was written with other --axes/--angles (use another --out)"
-            )
-
-
-def _open_for_run(path: Path, instances, *, resume: bool, force: bool):
-    """Open the CSV for appending; return (file, ids already done)."""
-    if path.is_dir():
-        raise ValueError(f"output path {path} is a directory")
-    exists_non_empty = path.exists() and path.stat().st_size > 0
-    if exists_non_empty and not resume and not force:
-        raise ValueError(f"{path} already exists; pass --resume to continue it or --force to "
-                         f"overwrite it")
-    done_ids: set[str] = set()
-    if resume and exists_non_empty:
-        text, end = _complete_text(path)
-        rows = _parse_csv_text(text, path)
-        _check_resumed_rows(rows, instances, path)
-        done_ids = {row["instance_id"] for row in rows}
-        with path.open("r+b") as handle:  # drop the partial line a kill may have left
-            handle.truncate(end)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = path.open("a" if resume else "w", newline="", encoding="utf-8")
-    if handle.tell() == 0:
-        handle.write(_format_line(dict(zip(COLUMNS, COLUMNS))))
-        handle.flush()
-        os.fsync(handle.fileno())
-    return handle, done_ids
-
-
 def _progress_bar(total: int, enabled: bool):
     from tqdm import tqdm
 
@@ -246,13 +161,16 @@ def run_slew_instances(
     solve_fn: SolveFn | None = None,
     chunk_size: int = 1,
     progress: bool = True,
+    backend: BackendChoice | None = None,
 ) -> SlewTableSummary:
     """Solve ``instances`` and append one CSV row per instance as each finishes.
 
     Each finished chunk of rows is flushed and fsync'ed, so a killed run loses only the
-    instances in flight. Rows appear in completion order. With ``resume`` the instances
-    already in the file are skipped (a partial last line is dropped first); without it an
-    existing non-empty file is refused unless ``force``.
+    instances in flight (and those finished after the oldest in flight). Rows appear in the
+    order of ``instances`` whatever the backend. With ``resume`` the instances already in the
+    file are skipped (a partial last line is dropped first); without it an existing
+    non-empty file is refused unless ``force``. The sidecar ``<out_csv>.json`` records the
+    run and its backend (``baselines.ocp.slew_table.csv_file.write_sidecar``).
 
     Args:
         instances: the instances to solve (ids must be unique).
@@ -264,6 +182,8 @@ def run_slew_instances(
         solve_fn: module-level solve function (see module docstring); default SCP solver.
         chunk_size: instances per task; the solver's per-process cache makes 1 efficient.
         progress: show a tqdm bar when stderr is a terminal.
+        backend: ``baselines.common.backend.BackendChoice``; None or local: the process pool
+            of ``workers``; ray: one Ray task per chunk (``workers`` CPUs for a local Ray).
 
     Returns:
         A :class:`SlewTableSummary`.
@@ -274,24 +194,26 @@ def run_slew_instances(
     if len({inst.instance_id for inst in instances}) != len(instances):
         raise ValueError("instance ids must be unique")
     path = Path(out_csv)
-    handle, done_ids = _open_for_run(path, instances, resume=resume, force=force)
-    todo = [inst for inst in instances if inst.instance_id not in done_ids]
-    n_solved = n_not_converged = n_errors = 0
-    try:
+    with contextlib.ExitStack() as stack:
+        runner = stack.enter_context(open_backend(backend, workers))
+        handle, done_ids = open_for_run(path, instances, resume=resume, force=force)
+        stack.callback(handle.close)
+        write_sidecar(path, n_instances=len(instances), nodes=nodes, resume=resume,
+                      backend=local_info(workers) if runner is None else runner.info())
+        todo = [inst for inst in instances if inst.instance_id not in done_ids]
+        n_solved = n_not_converged = n_errors = 0
         solve = solve_fn if solve_fn is not None else scp_min_time_solve
         chunks = solved_chunks(todo, workers=workers, nodes=nodes, solve=solve,
-                               chunk_size=chunk_size)
+                               chunk_size=chunk_size, runner=runner)
         with _progress_bar(len(todo), progress) as bar, contextlib.closing(chunks):
             for rows in chunks:
-                handle.write("".join(_format_line(row) for row in rows))
+                handle.write("".join(format_line(row) for row in rows))
                 handle.flush()
                 os.fsync(handle.fileno())
                 n_solved += len(rows)
                 n_not_converged += sum(not row["converged"] for row in rows)
                 n_errors += sum(row["status"].startswith("error:") for row in rows)
                 bar.update(len(rows))
-    finally:
-        handle.close()
     return SlewTableSummary(path, len(instances), len(instances) - len(todo), n_solved,
                             n_not_converged, n_errors)
 
@@ -299,16 +221,18 @@ def run_slew_instances(
 def run_slew_table(out_csv, n_axes: int, n_angles: int, workers: int = 1,
                    resume: bool = False, *, force: bool = False, nodes: int = 30,
                    solve_fn: SolveFn | None = None, progress: bool = True,
-                   include_principal_axes: bool = False) -> SlewTableSummary:
+                   include_principal_axes: bool = False,
+                   backend: BackendChoice | None = None) -> SlewTableSummary:
     """Solve the :func:`slew_grid` (optionally plus :func:`principal_axis_grid`) into a CSV.
 
-    See :func:`run_slew_instances` for the streaming, resume and overwrite rules.
+    See :func:`run_slew_instances` for the streaming, resume, overwrite and backend rules.
     """
     instances = slew_grid(n_axes, n_angles)
     if include_principal_axes:
         instances += principal_axis_grid(n_angles)
     return run_slew_instances(instances, out_csv, workers=workers, resume=resume, force=force,
-                              nodes=nodes, solve_fn=solve_fn, progress=progress)
+                              nodes=nodes, solve_fn=solve_fn, progress=progress,
+                              backend=backend)
 
 
 def principal_axis_rows(n_angles: int, *, nodes: int = 30, solve_fn: SolveFn | None = None,
@@ -345,7 +269,8 @@ def add_slew_table_arguments(parser: argparse.ArgumentParser) -> argparse.Argume
     parser.add_argument("--angles", type=int, default=88, metavar="M",
                         help="rotation magnitudes 180 k / M deg, k = 1..M (default 88)")
     parser.add_argument("--workers", type=int, default=1, metavar="W",
-                        help="worker processes (default 1: solve in this process)")
+                        help="worker processes (default 1: solve in this process); with "
+                        "--backend ray and no --address, the CPUs of the local Ray")
     parser.add_argument("--out", type=Path, default=Path("results/slew/slew_table.csv"),
                         metavar="FILE.csv", help="CSV of one row per instance, appended as "
                         "instances finish (default results/slew/slew_table.csv)")
@@ -362,11 +287,13 @@ def add_slew_table_arguments(parser: argparse.ArgumentParser) -> argparse.Argume
                         "and PNG plots into --fit-dir")
     parser.add_argument("--fit-dir", type=Path, default=Path("results/slew"), metavar="DIR",
                         help="directory of the fit outputs (default results/slew)")
+    add_backend_arguments(parser, "instance")
     return parser
 
 
-def _validate_command(args: argparse.Namespace) -> None:
-    """Every usage check, before any instance is solved (``UsageError``, one line)."""
+def _validate_command(args: argparse.Namespace) -> BackendChoice:
+    """Every usage check, before any instance is solved (``UsageError``, one line); returns
+    the checked backend."""
     from baselines.common.preflight import check_memory, check_output_dir, check_output_file
     from baselines.ocp.slew.solve import check_slew_memory
 
@@ -376,6 +303,7 @@ def _validate_command(args: argparse.Namespace) -> None:
             raise UsageError(f"{flag} must be >= {minimum}, got {value}")
     if args.resume and args.force:
         raise UsageError("--resume and --force are mutually exclusive")
+    backend = backend_choice(args.backend, args.address)
     out = check_output_file(args.out, "--out")
     if out.exists() and out.stat().st_size > 0 and not (args.resume or args.force):
         raise UsageError(f"--out {out} already exists; pass --resume to continue it or "
@@ -390,6 +318,7 @@ def _validate_command(args: argparse.Namespace) -> None:
     check_slew_memory(args.nodes, bounded=False, processes=workers,
                       what=f"--nodes {args.nodes} with --workers {workers}: building the "
                       f"convex subproblem in each worker")
+    return backend
 
 
 def run_slew_table_command(args: argparse.Namespace) -> int:
@@ -404,16 +333,17 @@ def run_slew_table_command(args: argparse.Namespace) -> int:
         solver (its row says why) or a worker process died; 130 / 143 after SIGINT /
         SIGTERM. Finished rows are on disk in every case.
     """
-    _validate_command(args)
+    backend = _validate_command(args)
     out = Path(args.out)
     try:
         with handle_termination():
             summary = run_slew_table(out, args.axes, args.angles, args.workers, args.resume,
                                      force=args.force, nodes=args.nodes,
-                                     include_principal_axes=args.principal_axes)
+                                     include_principal_axes=args.principal_axes,
+                                     backend=backend)
     except ValueError as exc:  # the file on disk is not a table of this grid
         raise UsageError(f"--out: {exc}") from None
-    except BrokenExecutor as exc:
+    except (BrokenExecutor, WorkerLost) as exc:
         print(f"sc-baselines: slew-table: error: a worker process died ({exc}); finished "
               f"rows are in {out}, rerun with --resume", file=sys.stderr)
         return 1
