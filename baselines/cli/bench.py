@@ -1,7 +1,7 @@
 """``sc-baselines bench``: the benchmark suite from the shell (``baselines.evaluation.bench``).
 
     sc-baselines bench [--suite FILE.yaml] [--quick] [--out DIR] [--resume|--force]
-                       [--jobs J] [--strict]
+                       [--jobs J] [--strict] [--backend local|ray] [--address ADDR]
 
 DIR defaults to ``results/bench/<UTC timestamp>``; ``--resume`` without ``--out`` resumes the
 most recent directory under ``results/bench``. Exit codes: 2 for a bad suite, flag or
@@ -17,6 +17,7 @@ from pathlib import Path
 
 from baselines.cli.command import Command
 from baselines.common.argtypes import int_at_least
+from baselines.common.backend import add_backend_arguments, backend_choice
 from baselines.common.errors import ComputationFailed
 from baselines.evaluation.bench import load_suite, run_bench
 
@@ -62,6 +63,7 @@ def add_bench_arguments(parser) -> None:
                              "(default 1)")
     parser.add_argument("--strict", action="store_true",
                         help="exit 1 if a planning policy's plan failed in any episode")
+    add_backend_arguments(parser, "episode and per training run")
 
 
 def run_bench_command(args) -> int:
@@ -75,6 +77,7 @@ def run_bench_command(args) -> int:
         UsageError: a bad suite or flag, before any work.
         ComputationFailed: a failed training or evaluation, naming the runs.
     """
+    backend = backend_choice(args.backend, args.address)
     suite = load_suite(args.suite)
     out = Path(args.out) if args.out else None
     if out is None and args.resume:
@@ -82,7 +85,7 @@ def run_bench_command(args) -> int:
     if out is None:
         out = DEFAULT_RESULTS_DIR / time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     record = run_bench(suite, out, quick=args.quick, resume=args.resume, jobs=args.jobs,
-                       suite_path=args.suite, force=args.force)
+                       suite_path=args.suite, force=args.force, backend=backend)
     runs = [r for e in record["entries"] for r in e["runs"]]
     counts = {s: sum(r["status"] == s for r in runs) for s in ("ran", "resumed", "unavailable",
                                                                "failed")}

@@ -24,6 +24,11 @@ report is written in every case.
 A policy item ``{train: ppo, timesteps: N, seeds: [...]}`` trains an agent per seed (a
 ``python -m training.train`` subprocess) and evaluates it as ``sb3:<model.zip>``, the same
 way as every other policy; see ``baselines.evaluation.training_items``.
+
+With a Ray backend (``baselines.common.backend``: ``--backend ray [--address A]``) one
+connection serves the whole bench: each episode is a Ray task and each training run a Ray
+task asking for its CPU; DIR is then made absolute and must be on a filesystem every node
+sees (the trainings write their models there, the evaluations read them).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from baselines.common.backend import BackendChoice, local_info, open_backend
 from baselines.common.errors import UsageError, one_line
 from baselines.common.jsonio import write_json
 from baselines.common.preflight import check_memory, check_output_dir
@@ -233,9 +239,9 @@ def _check_memory(entries: list[BenchEntry], jobs: int) -> None:
 
 def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: bool = False,
               jobs: int = 1, progress: bool | None = None, suite_path: str | None = None,
-              force: bool = False) -> dict:
+              force: bool = False, backend: BackendChoice | None = None) -> dict:
     """Check the suite and ``out_dir``, evaluate every run of the suite into ``out_dir`` and
-    write the report.
+    write the report (``backend``: see the module docstring; None: local).
 
     Returns:
         The ``bench.json`` record (runs with status, wall time and their evaluations' error
@@ -244,16 +250,25 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
     Raises:
         UsageError: a bad suite, ``out_dir`` or ``jobs``, before any work.
     """
-    from tqdm import tqdm
-
-    from baselines.evaluation.bench_report import write_report
-
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise UsageError(f"--jobs must be an integer >= 1, got {jobs!r}")
     entries = plan_runs(suite, quick)
     out_dir = check_bench_dir(out_dir, resume, force)
     check_runs(entries, lambda entry: entry.seed)
     _check_memory(entries, jobs)
+    with open_backend(backend, jobs) as runner:
+        if runner is not None:
+            out_dir = out_dir.resolve()
+        return _run_bench(entries, out_dir, runner, backend, quick=quick, resume=resume,
+                          jobs=jobs, progress=progress, suite=suite, suite_path=suite_path)
+
+
+def _run_bench(entries, out_dir: Path, runner, backend, *, quick, resume, jobs, progress,
+               suite, suite_path) -> dict:
+    from tqdm import tqdm
+
+    from baselines.evaluation.bench_report import write_report
+
     out_dir.mkdir(parents=True, exist_ok=True)
     load_before = _load_average()
     started_utc = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
@@ -265,7 +280,7 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
         if run.training is not None:
             run.policy = f"sb3:{out_dir / run.training.subdir / 'model.zip'}"
     tic = time.perf_counter()
-    train_all(trainings, out_dir, resume=resume, jobs=jobs, progress=show)
+    train_all(trainings, out_dir, resume=resume, jobs=jobs, progress=show, runner=runner)
     training_wall_s = time.perf_counter() - tic
     bar = tqdm(runs, desc="bench", unit="run", disable=not show)
     for run in bar:
@@ -286,7 +301,7 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
                 summary = evaluate(run.env, run.policy, run.episodes, run.seed, run_dir,
                                    jobs=jobs, env_kwargs=run.env_kwargs,
                                    policy_kwargs=run.policy_kwargs, progress=show,
-                                   overwrite=True).summary
+                                   overwrite=True, backend=backend).summary
                 run.status = "ran"
             except Exception as exc:  # e.g. a trained model that does not load: go on
                 run.status = "failed"
@@ -301,6 +316,7 @@ def run_bench(suite: dict, out_dir: str | Path, *, quick: bool = False, resume: 
     record = {
         "suite": suite.get("name", suite_path or "custom"), "suite_file": suite_path,
         "quick": quick, "jobs": jobs, "git_revision": git_revision(),
+        "backend": runner.info() if runner is not None else local_info(jobs),
         "started_utc": started_utc,
         "wall_s": time.perf_counter() - start, "training_wall_s": training_wall_s,
         "load_average_1_5_15_min": {"before": load_before, "after": _load_average()},

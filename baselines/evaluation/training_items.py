@@ -310,15 +310,29 @@ def train_one(run: TrainingRun, out_dir: Path, resume: bool) -> None:
     run.steps_per_s = (steps - run.start_timesteps) / max(run.wall_s, 1e-9)
 
 
+def _train_task(run: TrainingRun, out_dir: Path, resume: bool) -> TrainingRun:
+    train_one(run, out_dir, resume)
+    return run
+
+
 def train_all(runs: list[TrainingRun], out_dir: Path, *, resume: bool, jobs: int = 1,
-              progress: bool = False) -> None:
-    """Train every pending run, ``jobs`` subprocesses at a time."""
+              progress: bool = False, runner=None) -> None:
+    """Train every pending run, ``jobs`` subprocesses at a time, or each as a Ray task
+    asking for one CPU (``runner``, a ``baselines.common.backend.RayRunner``; the training
+    uses one torch thread and one env process), ``out_dir`` and the hyperparameter files
+    being paths every node sees."""
     from tqdm import tqdm
 
     pending = [run for run in runs if run.status == "pending"]
     if not pending:
         return
-    with tqdm(total=len(pending), desc="train", unit="run", disable=not progress) as bar, \
-            ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        for _ in pool.map(lambda run: train_one(run, out_dir, resume), pending):
-            bar.update()
+    with tqdm(total=len(pending), desc="train", unit="run", disable=not progress) as bar:
+        if runner is not None:
+            tasks = ((run, Path(out_dir).resolve(), resume) for run in pending)
+            for run, done in zip(pending, runner.imap(_train_task, tasks, num_cpus=1)):
+                vars(run).update(vars(done))
+                bar.update()
+            return
+        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+            for _ in pool.map(lambda run: train_one(run, out_dir, resume), pending):
+                bar.update()

@@ -24,7 +24,6 @@ EXACT = ("instance_id", "axis_x", "axis_y", "axis_z", "angle_deg", "converged", 
          "iterations")
 
 
-
 def assert_same_slew_rows(one: list[dict], two: list[dict]) -> None:
     """Same instances in the same order with the same outcome (floats to 1e-9)."""
     assert [[r[c] for c in EXACT] for r in one] == [[r[c] for c in EXACT] for r in two]
@@ -33,9 +32,10 @@ def assert_same_slew_rows(one: list[dict], two: list[dict]) -> None:
             assert math.isclose(a[column], b[column], rel_tol=1e-9), (a, b)
 
 
-def read_episodes(run_dir: Path) -> list[dict]:
+def read_episodes(run_dir: Path, drop: tuple[str, ...] = ()) -> list[dict]:
+    """The rows of ``episodes.csv`` without the timing columns and ``drop``."""
     with (run_dir / "episodes.csv").open(newline="") as stream:
-        return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+        return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS + drop}
                 for row in csv.DictReader(stream)]
 
 

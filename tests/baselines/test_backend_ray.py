@@ -7,6 +7,7 @@ mid-task is retried with no row lost or duplicated.
 from __future__ import annotations
 
 import functools
+import json
 import os
 import signal
 import threading
@@ -17,10 +18,14 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
+from baselines.cli.main import main  # noqa: E402
 from baselines.common.backend import BackendChoice  # noqa: E402
 from baselines.ocp.slew_table.grid import slew_grid  # noqa: E402
 from baselines.ocp.slew_table.table import read_slew_csv, run_slew_instances  # noqa: E402
-from tests.baselines.backend_checks import slew_and_evaluate_match_local  # noqa: E402
+from tests.baselines.backend_checks import (  # noqa: E402
+    read_episodes,
+    slew_and_evaluate_match_local,
+)
 
 
 @pytest.fixture(scope="module")
@@ -85,3 +90,47 @@ def test_worker_killed_mid_task_is_retried_and_no_row_lost_or_duplicated(local_r
     assert summary.n_solved == len(instances) and summary.n_not_converged == 0
     for row, instance in zip(rows, instances):
         assert row["final_time_s"] == instance.angle_deg + instance.axis[0]
+
+
+BENCH_SUITE = """
+name: tiny-ray
+seed: 0
+entries:
+  - env: sc_envs/Slew-v0
+    episodes: 2
+    metrics: [final_time_s]
+    main_metric: final_time_s
+    env_kwargs: {max_target_angle_deg: 30.0}
+    policies:
+      - eigenaxis-pd
+      - {train: ppo, timesteps: 64, seeds: [0], hyperparams: hp.yml, eval_freq: 0}
+"""
+BENCH_HYPERPARAMS = """
+sc_envs/Slew-v0:
+  n_envs: 1
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 64
+  batch_size: 32
+  n_epochs: 1
+  policy_kwargs: "dict(net_arch=[8])"
+"""
+
+
+def test_bench_evaluations_and_training_on_local_ray_equal_the_local_backend(local_ray,
+                                                                             tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    (tmp_path / "suite.yaml").write_text(BENCH_SUITE)
+    (tmp_path / "hp.yml").write_text(BENCH_HYPERPARAMS)
+    for name, flags in (("local", []), ("ray", ["--backend", "ray"])):
+        assert main(["bench", "--suite", str(tmp_path / "suite.yaml"), "--out",
+                     str(tmp_path / name), *flags]) == 0
+    capsys.readouterr()
+    for run in ("eigenaxis-pd", "ppo-seed0"):  # the same episodes of the same trained model
+        local, remote = (read_episodes(tmp_path / name / "Slew-v0" / run, drop=("policy",))
+                         for name in ("local", "ray"))  # policy: sb3:<its bench dir>/...
+        assert len(local) == 2 and local == remote
+    record = json.loads((tmp_path / "ray" / "bench.json").read_text())
+    assert record["backend"]["name"] == "ray" and record["backend"]["cpus"] == 2
+    (training,) = [r["training"] for r in record["entries"][0]["runs"] if r["training"]]
+    assert training["status"] == "ran" and training["num_timesteps"] == 64

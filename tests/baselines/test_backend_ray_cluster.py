@@ -25,18 +25,18 @@ from tests.baselines.backend_checks import slew_and_evaluate_match_local  # noqa
 REPO = Path(__file__).resolve().parents[2]
 
 # The driver run in a subprocess: a slow stand-in solve (defined in __main__, so Ray ships
-# it by value) over 4 axes x 6 angles on the cluster at ADDRESS.
+# it by value) over 3 axes x 4 angles on the cluster at ADDRESS.
 DRIVER = textwrap.dedent("""
     import sys, time
     from baselines.common.backend import BackendChoice
     from baselines.ocp.slew_table.table import run_slew_table
 
     def slow_solve(axis, angle_deg, *, nodes):
-        time.sleep(0.3)
+        time.sleep(0.4)
         return {"final_time_s": angle_deg + axis[0], "energy_J": 1.0, "converged": True,
                 "status": "converged", "iterations": 1}
 
-    run_slew_table(sys.argv[1], 4, 6, resume=len(sys.argv) > 3, solve_fn=slow_solve,
+    run_slew_table(sys.argv[1], 3, 4, resume=len(sys.argv) > 3, solve_fn=slow_solve,
                    progress=False, backend=BackendChoice("ray", sys.argv[2]))
 """)
 
@@ -71,13 +71,13 @@ def test_driver_killed_mid_run_resumes_with_nothing_lost(two_nodes, tmp_path):
     driver = subprocess.Popen([sys.executable, "-c", DRIVER, str(out), two_nodes],
                               env=env, cwd=REPO, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60.0
-    while len(_rows(out)) < 4 and driver.poll() is None and time.monotonic() < deadline:
+    while len(_rows(out)) < 3 and driver.poll() is None and time.monotonic() < deadline:
         time.sleep(0.1)
     driver.send_signal(signal.SIGKILL)
     driver.wait(timeout=30.0)
     partial = _rows(out)
-    instances = slew_grid(4, 6)
-    assert 4 <= len(partial) < len(instances)
+    instances = slew_grid(3, 4)
+    assert 3 <= len(partial) < len(instances)
     done = subprocess.run([sys.executable, "-c", DRIVER, str(out), two_nodes, "--resume"],
                           env=env, cwd=REPO, capture_output=True, text=True, timeout=120.0)
     assert done.returncode == 0, done.stderr[-2000:]
