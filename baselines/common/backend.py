@@ -184,12 +184,14 @@ def open_backend(choice: BackendChoice | None, cpus: int = 1):
 
     started = not ray.is_initialized()
     if started:
-        options = {"address": choice.address} if choice.address else {"num_cpus": int(cpus)}
+        options = {"address": choice.address} if choice.address else {
+            "address": "local", "num_cpus": int(cpus)}  # a new Ray, whatever RAY_ADDRESS says
         try:
             ray.init(**options, include_dashboard=False, log_to_driver=False,
                      logging_level="warning")
         except (ConnectionError, RuntimeError, ValueError) as exc:
-            raise UsageError(f"--address {choice.address}: {one_line(exc, 300)}") from None
+            where = f"--address {choice.address}" if choice.address else "--backend ray"
+            raise UsageError(f"{where}: {one_line(exc, 300)}") from None
     try:
         context = ray.get_runtime_context()
         address = choice.address if choice.address not in (None, "auto") else getattr(

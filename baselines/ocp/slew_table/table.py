@@ -4,8 +4,10 @@ The thesis solves the Minimum-Time Slew OCP (3.4)-(3.12), rest to rest from the 
 quaternion, for 100 equidistributed rotation axes (Fig. 3.1) times 88 rotation magnitudes,
 and records the minimum slew time and the ADCS energy of each instance (Figs. 3.9-3.10).
 This module runs such instances (the grid is ``baselines.ocp.slew_table.grid``) in parallel
-processes and streams one CSV row per solved instance, so that an interrupted run can be
-resumed; it also holds the ``sc-baselines`` hook. Fits and their figures are in
+processes, or one Ray task each (``--backend ray``, ``baselines.common.backend``), and streams
+one CSV row per solved instance in grid order, so that an interrupted run can be resumed (the
+file and its sidecar: ``baselines.ocp.slew_table.csv_file``); it also holds the
+``sc-baselines`` hook. Fits and their figures are in
 ``baselines.ocp.slew_table.fit``.
 
 CSV columns (SI, degrees only in ``angle_deg``): instance id, unit axis n (body frame),
