@@ -193,9 +193,9 @@ def open_backend(choice: BackendChoice | None, cpus: int = 1):
             where = f"--address {choice.address}" if choice.address else "--backend ray"
             raise UsageError(f"{where}: {one_line(exc, 300)}") from None
     try:
-        context = ray.get_runtime_context()
-        address = choice.address if choice.address not in (None, "auto") else getattr(
-            context, "gcs_address", None)
+        address = choice.address  # as given; the cluster's own address if "auto" or reused
+        if not started or address in (None, "auto"):
+            address = getattr(ray.get_runtime_context(), "gcs_address", None) or address
         yield RayRunner(ray, address)
     finally:
         if started:

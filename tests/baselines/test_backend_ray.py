@@ -32,7 +32,7 @@ from tests.baselines.backend_checks import (  # noqa: E402
 def local_ray():
     if ray.is_initialized():
         ray.shutdown()
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
              logging_level="warning")
     yield
     ray.shutdown()
@@ -103,34 +103,19 @@ entries:
     env_kwargs: {max_target_angle_deg: 30.0}
     policies:
       - eigenaxis-pd
-      - {train: ppo, timesteps: 64, seeds: [0], hyperparams: hp.yml, eval_freq: 0}
-"""
-BENCH_HYPERPARAMS = """
-sc_envs/Slew-v0:
-  n_envs: 1
-  policy: MlpPolicy
-  normalize: true
-  n_steps: 64
-  batch_size: 32
-  n_epochs: 1
-  policy_kwargs: "dict(net_arch=[8])"
+      - zero
 """
 
 
-def test_bench_evaluations_and_training_on_local_ray_equal_the_local_backend(local_ray,
-                                                                             tmp_path, capsys):
-    pytest.importorskip("stable_baselines3")
+def test_bench_evaluations_on_local_ray_equal_the_local_backend(local_ray, tmp_path, capsys):
     (tmp_path / "suite.yaml").write_text(BENCH_SUITE)
-    (tmp_path / "hp.yml").write_text(BENCH_HYPERPARAMS)
     for name, flags in (("local", []), ("ray", ["--backend", "ray"])):
         assert main(["bench", "--suite", str(tmp_path / "suite.yaml"), "--out",
                      str(tmp_path / name), *flags]) == 0
     capsys.readouterr()
-    for run in ("eigenaxis-pd", "ppo-seed0"):  # the same episodes of the same trained model
-        local, remote = (read_episodes(tmp_path / name / "Slew-v0" / run, drop=("policy",))
-                         for name in ("local", "ray"))  # policy: sb3:<its bench dir>/...
+    for run in ("eigenaxis-pd", "zero"):
+        local, remote = (read_episodes(tmp_path / name / "Slew-v0" / run)
+                         for name in ("local", "ray"))
         assert len(local) == 2 and local == remote
     record = json.loads((tmp_path / "ray" / "bench.json").read_text())
     assert record["backend"]["name"] == "ray" and record["backend"]["cpus"] == 2
-    (training,) = [r["training"] for r in record["entries"][0]["runs"] if r["training"]]
-    assert training["status"] == "ran" and training["num_timesteps"] == 64

@@ -1,7 +1,7 @@
 """``--backend ray --address A`` on a two-node cluster on this machine
 (``ray.cluster_utils.Cluster``, 1 CPU a node, one per module): the slew table and evaluate
-give the local backend's rows and episodes and record 2 nodes; a driver killed mid-run is
-resumed with ``--resume`` and nothing is lost or duplicated."""
+give the local backend's rows and episodes and record 2 nodes; a driver connecting by itself
+and killed mid-run is resumed with ``--resume`` and nothing is lost or duplicated."""
 
 from __future__ import annotations
 
@@ -43,21 +43,35 @@ DRIVER = textwrap.dedent("""
 
 @pytest.fixture(scope="module")
 def two_nodes():
+    """The cluster's address, this process connected to it (the commands reuse the
+    connection: one job, so its workers start once; the driver subprocesses below connect
+    by themselves)."""
     if ray.is_initialized():
         ray.shutdown()
+    before = os.environ.get("RAY_ADDRESS")
     cluster = cluster_utils.Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
-    cluster.add_node(num_cpus=1)
-    cluster.wait_for_nodes()
-    yield cluster.address
-    cluster.shutdown()
+    try:
+        cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False,
+                 logging_level="warning")
+        yield cluster.address
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+        if before is None:  # the cluster sets it; a later ray.init must not connect to it
+            os.environ.pop("RAY_ADDRESS", None)
+        else:
+            os.environ["RAY_ADDRESS"] = before
 
 
 def test_two_node_cluster_equals_the_local_backend_and_records_its_nodes(two_nodes, tmp_path,
                                                                          capsys):
     config = slew_and_evaluate_match_local(tmp_path, capsys,
                                            ["--backend", "ray", "--address", two_nodes])
-    assert config["backend"] == {"name": "ray", "address": two_nodes, "nodes": 2, "cpus": 2}
-    assert not ray.is_initialized()  # the command's own connection is closed
+    backend = config["backend"]
+    assert (backend["name"], backend["nodes"], backend["cpus"]) == ("ray", 2, 2)
+    assert backend["address"].rsplit(":", 1)[1] == two_nodes.rsplit(":", 1)[1]
 
 
 def _rows(path: Path) -> list[dict]:
