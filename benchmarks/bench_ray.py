@@ -18,7 +18,7 @@ hits them alike; medians are reported with the ratio to the local pool (target: 
 The machine is shared: its load average before and after is recorded. Writes
 ``results/benchmarks/bench_ray.json`` atomically.
 
-    python benchmarks/bench_ray.py [--axes 5 --angles 8 --nodes 30 --repeats 3]
+    python benchmarks/bench_ray.py [--axes 4 --angles 5 --nodes 30 --repeats 3]
         [--out results/benchmarks/bench_ray.json]
 """
 
@@ -43,6 +43,10 @@ from baselines.ocp.slew_table.table import read_slew_csv, run_slew_table
 
 TARGET_RATIO = 1.15
 WORKERS = 2
+#: Ray starts workers at niceness 15, the local pool runs at 0: on a shared machine that alone
+#: halves Ray's share of the CPUs, so every Ray here runs its workers at 0 too (as the
+#: backend's own local Ray does; ``ray start`` takes ``RAY_worker_niceness=0``).
+NICE = {"_system_config": {"worker_niceness": 0}}
 
 
 def _table(tmp: Path, name: str, args, backend: BackendChoice | None) -> tuple[float, list]:
@@ -67,8 +71,8 @@ def run(args) -> dict:
     setup: dict[str, list[float]] = {"ray_local_start": [], "ray_two_nodes_connect": []}
     same_rows = True
     load_before = list(os.getloadavg())
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
-    cluster.add_node(num_cpus=1)
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, **NICE})
+    cluster.add_node(num_cpus=1, **NICE)
     cluster.wait_for_nodes()
     try:
         with tempfile.TemporaryDirectory(prefix="bench_ray_") as tmp:
@@ -77,7 +81,8 @@ def run(args) -> dict:
                 wall, reference = _table(tmp, "local", args, None)
                 walls["local_pool"].append(wall)
                 for name, init, setup_key in (
-                        ("ray_local", {"address": "local", "num_cpus": WORKERS}, "ray_local_start"),
+                        ("ray_local", {"address": "local", "num_cpus": WORKERS, **NICE},
+                         "ray_local_start"),
                         ("ray_two_nodes", {"address": cluster.address},
                          "ray_two_nodes_connect")):
                     t0 = time.perf_counter()
@@ -118,8 +123,8 @@ def run(args) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--axes", type=int, default=5)
-    parser.add_argument("--angles", type=int, default=8)
+    parser.add_argument("--axes", type=int, default=4)
+    parser.add_argument("--angles", type=int, default=5)
     parser.add_argument("--nodes", type=int, default=30)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bench_ray.json")

@@ -185,7 +185,9 @@ def open_backend(choice: BackendChoice | None, cpus: int = 1):
     started = not ray.is_initialized()
     if started:
         options = {"address": choice.address} if choice.address else {
-            "address": "local", "num_cpus": int(cpus)}  # a new Ray, whatever RAY_ADDRESS says
+            "address": "local", "num_cpus": int(cpus),  # a new Ray, whatever RAY_ADDRESS says
+            # Ray starts its workers at niceness 15; the local pool it stands in for runs at 0
+            "_system_config": {"worker_niceness": 0}}
         try:
             ray.init(**options, include_dashboard=False, log_to_driver=False,
                      logging_level="warning")

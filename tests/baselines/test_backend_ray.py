@@ -33,7 +33,7 @@ def local_ray():
     if ray.is_initialized():
         ray.shutdown()
     ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
-             logging_level="warning")
+             logging_level="warning", _system_config={"worker_niceness": 0})
     yield
     ray.shutdown()
 

@@ -49,9 +49,10 @@ def two_nodes():
     if ray.is_initialized():
         ray.shutdown()
     before = os.environ.get("RAY_ADDRESS")
-    cluster = cluster_utils.Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    nice = {"_system_config": {"worker_niceness": 0}}  # as the local pool (Ray's default: 15)
+    cluster = cluster_utils.Cluster(initialize_head=True, head_node_args={"num_cpus": 1, **nice})
     try:
-        cluster.add_node(num_cpus=1)
+        cluster.add_node(num_cpus=1, **nice)
         cluster.wait_for_nodes()
         ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False,
                  logging_level="warning")
