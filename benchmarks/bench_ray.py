@@ -72,7 +72,7 @@ def run(args) -> dict:
     same_rows = True
     load_before = list(os.getloadavg())
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, **NICE})
-    cluster.add_node(num_cpus=1, **NICE)
+    cluster.add_node(num_cpus=1)  # the head's system config holds for every node
     cluster.wait_for_nodes()
     try:
         with tempfile.TemporaryDirectory(prefix="bench_ray_") as tmp:

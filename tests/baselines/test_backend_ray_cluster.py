@@ -52,7 +52,7 @@ def two_nodes():
     nice = {"_system_config": {"worker_niceness": 0}}  # as the local pool (Ray's default: 15)
     cluster = cluster_utils.Cluster(initialize_head=True, head_node_args={"num_cpus": 1, **nice})
     try:
-        cluster.add_node(num_cpus=1, **nice)
+        cluster.add_node(num_cpus=1)  # the head's system config holds for every node
         cluster.wait_for_nodes()
         ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False,
                  logging_level="warning")
