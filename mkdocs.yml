@@ -26,6 +26,7 @@ nav:
   - Thesis problems: problems.md
   - Evaluation, bench and reports: evaluation.md
   - Training: training.md
+  - Run on a cluster: cluster.md
   - "Tutorial: train and compare": tutorial/index.md
   - Reproducing the thesis: reproducing.md
   - Architecture: ARCHITECTURE.md

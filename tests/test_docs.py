@@ -234,6 +234,9 @@ def test_command_lines_parse(page, command, tmp_path, monkeypatch):
     elif words[:3] == ["python", "-m", "baselines.control.passivity.table"]:
         assert importlib.util.find_spec(words[2]) is not None
         return
+    elif words[:2] == ["ray", "start"]:  # cluster set-up (cluster.md): not run here
+        assert "--head" in words or "--address" in words, command
+        return
     else:
         assert words[0] in ("pip", "mkdocs"), f"{page}: unclassified command {command!r}"
         return

@@ -50,7 +50,9 @@ RUN_TOGETHER = (
 )
 NOT_RUN = {"python -m pytest -n 2": "the suite itself",
            "mkdocs build --strict": "the site: .ci/run builds it, tests/test_docs.py checks it",
-           "python -m sc_envs": "tests/test_package.py runs it"}
+           "python -m sc_envs": "tests/test_package.py runs it",
+           "ray start --head --port 6379": "starts a cluster (tests/baselines/test_backend_ray*)",
+           "ray start --address HEAD_IP:6379": "joins a cluster"}
 
 
 def fenced_blocks(language: str) -> list[str]:
