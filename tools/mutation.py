@@ -1,0 +1,354 @@
+"""Mutation testing of the physics kernels, the PTR discretisation and the controllers.
+
+Slow, so outside CI. It runs mutmut 3.8 (``pip install -e '.[mutation]'``) one group of
+modules at a time, each against the fast tests that exercise it, on one worker, in a scratch
+copy of the tree (the working tree is never mutated). The groups, their tests and the hand
+mutants (module constants and dataclass defaults, which mutmut leaves alone) are in
+tools/mutation.toml; verdicts on the survivors are in results/mutation/notes.toml.
+
+    python tools/mutation.py run [--group NAME ...] [--workdir DIR]   # resumable
+    python tools/mutation.py hand                                      # hand mutants
+    python tools/mutation.py recheck [--group NAME ...]   # survivors vs tests added since
+    python tools/mutation.py report                       # results/mutation/REPORT.md
+
+``run`` keeps mutmut's per-mutant results in <workdir>/<group>/mutants/; run it again after
+an interruption and it carries on with the mutants that have no result yet. ``--fresh``
+recopies the tree first (and so starts that group again). Each step writes
+results/mutation/raw/<group>.json as it finishes a group.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the `mutation` extra installs tomli
+    import tomli as tomllib
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from baselines.common.jsonio import atomic_write, loads, write_json  # noqa: E402
+
+CONFIG = ROOT / "tools" / "mutation.toml"
+OUT = ROOT / "results" / "mutation"
+RAW = OUT / "raw"
+NOTES = OUT / "notes.toml"
+DEFAULT_WORKDIR = Path("/tmp/sc-envs-mutation")
+KILLED = {"killed", "timeout", "segfault"}
+
+
+def load_config() -> dict:
+    return tomllib.loads(CONFIG.read_text("utf-8"))
+
+
+def tree_files() -> list[str]:
+    """Tracked and new (not ignored) files of the working tree, results/ left out."""
+    out = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard"],
+        cwd=ROOT, check=True, capture_output=True, text=True,
+    ).stdout.split()
+    return [f for f in out if not f.startswith("results/") and (ROOT / f).is_file()]
+
+
+def copy_tree(dest: Path) -> None:
+    if dest.exists():
+        shutil.rmtree(dest)
+    for rel in tree_files():
+        target = dest / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / rel, target)
+
+
+def clean_env() -> dict:
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    env["PYTHONHASHSEED"] = "0"
+    return env
+
+
+def existing(paths: list[str], base: Path) -> list[str]:
+    return [p for p in paths if (base / p).exists()]
+
+
+def setup_cfg(group: dict, tests: list[str], cfg: dict) -> str:
+    def block(key: str, values: list[str]) -> str:
+        return f"{key} =\n" + "".join(f"    {v}\n" for v in values)
+
+    return (
+        "[mutmut]\n"
+        + block("source_paths", ["sc_envs", "baselines"])
+        + block("only_mutate", group["files"])
+        + block("pytest_add_cli_args_test_selection", tests)
+        + block("pytest_add_cli_args", ["-p", "no:cacheprovider"])
+        + f"timeout_multiplier = {cfg['timeout_multiplier']}\n"
+        + f"timeout_constant = {cfg['timeout_constant']}\n"
+        + "use_git_change_detection = false\n"
+    )
+
+
+def mutmut(args: list[str], cwd: Path, log: Path | None = None) -> str:
+    cmd = [sys.executable, "-m", "mutmut", *args]
+    if log is None:
+        return subprocess.run(cmd, cwd=cwd, env=clean_env(), capture_output=True,
+                              text=True).stdout
+    with open(log, "a", encoding="utf-8") as fh:
+        subprocess.run(cmd, cwd=cwd, env=clean_env(), stdout=fh, stderr=subprocess.STDOUT)
+    return ""
+
+
+def collect(group: dict, wd: Path, tests: list[str], seconds: float) -> dict:
+    """mutmut's verdicts for the group, with the diff of every survivor."""
+    statuses = {}
+    for line in mutmut(["results", "--all", "true"], wd).splitlines():
+        m = re.match(r"\s+(\S+__mutmut_\d+): (.+)$", line)
+        if m:
+            statuses[m.group(1)] = m.group(2).strip()
+    survivors = {}
+    for name, status in sorted(statuses.items()):
+        if status not in KILLED:
+            text = mutmut(["show", name], wd)
+            survivors[name] = text.split("\n", 1)[1] if text.startswith("#") else text
+    return {"group": group["name"], "files": group["files"], "tests": tests,
+            "seconds": round(seconds, 1), "status": statuses, "survivors": survivors}
+
+
+def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
+    RAW.mkdir(parents=True, exist_ok=True)
+    for group in selected_groups(args, cfg):
+        wd = args.workdir / group["name"]
+        if args.fresh or not wd.exists():
+            copy_tree(wd)
+        tests = existing(group["tests"], wd)
+        (wd / "setup.cfg").write_text(setup_cfg(group, tests, cfg), "utf-8")
+        print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: mutmut on {group['files']} "
+              f"with {tests} (log {wd / 'mutmut.log'})", flush=True)
+        start = time.monotonic()
+        mutmut(["run", "--max-children", "1"], wd, log=wd / "mutmut.log")
+        result = collect(group, wd, tests, time.monotonic() - start)
+        write_json(RAW / f"{group['name']}.json", result)
+        counts = tally(result["status"])
+        print(f"    {counts}", flush=True)
+    return 0
+
+
+def tally(status: dict) -> dict:
+    counts: dict[str, int] = {}
+    for s in status.values():
+        counts[s] = counts.get(s, 0) + 1
+    return counts
+
+
+def run_pytest(tests: list[str], cwd: Path, timeout: float) -> tuple[str, str]:
+    """('killed', first failing test) or ('survived', '') or ('timeout', '')."""
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-rf", "-p", "no:cacheprovider",
+           *tests]
+    env = clean_env()
+    env["PYTHONPATH"] = str(cwd)
+    try:
+        proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True,
+                              timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", ""
+    if proc.returncode == 0:
+        return "survived", ""
+    failed = re.findall(r"^FAILED (\S+)", proc.stdout, flags=re.M)
+    errors = re.findall(r"^ERROR (\S+)", proc.stdout, flags=re.M)
+    return "killed", (failed or errors or [f"pytest exit {proc.returncode}"])[0]
+
+
+def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
+    RAW.mkdir(parents=True, exist_ok=True)
+    wd = args.workdir / "hand"
+    copy_tree(wd)
+    results = []
+    for hand in cfg.get("hand", []):
+        path = wd / hand["file"]
+        original = path.read_text("utf-8")
+        if original.count(hand["old"]) != 1:
+            raise SystemExit(f"hand mutant {hand['name']}: {hand['old']!r} must occur once")
+        path.write_text(original.replace(hand["old"], hand["new"]), "utf-8")
+        try:
+            verdict, test = run_pytest(hand["tests"], wd, hand["timeout"])
+        finally:
+            path.write_text(original, "utf-8")
+        print(f"{hand['name']}: {verdict} {test}", flush=True)
+        results.append({**hand, "status": verdict, "killed_by": test})
+    write_json(RAW / "hand.json", {"hand": results})
+    return 0
+
+
+def apply_diff(name: str, diff: str, cwd: Path) -> None:
+    """Write mutmut's mutant (a one-hunk diff of one function) into the copy at ``cwd``.
+
+    The hunk's line numbers count from the function, so the hunk is located by its text,
+    searched from the function's ``def``.
+    """
+    lines = diff.splitlines()
+    path = cwd / lines[0].removeprefix("--- ").strip()
+    body = [ln for ln in lines[2:] if not ln.startswith("@@")]
+    old = "\n".join(ln[1:] for ln in body if ln[:1] in (" ", "-"))
+    new = "\n".join(ln[1:] for ln in body if ln[:1] in (" ", "+"))
+    func = re.split(r"\.x[_ǁ]", re.split(r"__mutmut_\d+$", name)[0], maxsplit=1)[1]
+    func = func.rsplit("ǁ", 1)[-1]
+    text = path.read_text("utf-8")
+    start = max(text.find(f"def {func}("), 0)
+    at = text.find(old, start)
+    if at < 0:
+        raise SystemExit(f"{name}: its diff does not match {path}")
+    path.write_text(text[:at] + new + text[at + len(old):], "utf-8")
+
+
+def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
+    """Each survivor against the group's test files added since its mutmut run."""
+    for group in selected_groups(args, cfg):
+        raw_path = RAW / f"{group['name']}.json"
+        if not raw_path.exists():
+            continue
+        raw = loads(raw_path.read_text("utf-8"))
+        wd = args.workdir / f"{group['name']}-recheck"
+        copy_tree(wd)
+        new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]]
+        recheck = {"tests": new_tests, "status": {}}
+        for name, diff in raw["survivors"].items():
+            if not new_tests or not diff.strip():
+                continue
+            files = {f: (wd / f).read_text("utf-8") for f in group["files"]}
+            try:
+                apply_diff(name, diff, wd)
+                recheck["status"][name] = run_pytest(new_tests, wd, 120)
+            finally:
+                for f, text in files.items():
+                    (wd / f).write_text(text, "utf-8")
+            print(f"{name}: {recheck['status'][name]}", flush=True)
+        raw["recheck"] = recheck
+        write_json(raw_path, raw)
+    return 0
+
+
+def selected_groups(args: argparse.Namespace, cfg: dict) -> list[dict]:
+    groups = cfg["group"]
+    if args.group:
+        unknown = set(args.group) - {g["name"] for g in groups}
+        if unknown:
+            raise SystemExit(f"unknown group(s): {sorted(unknown)}")
+        groups = [g for g in groups if g["name"] in args.group]
+    return groups
+
+
+def load_notes() -> tuple[list[dict], dict]:
+    if not NOTES.exists():
+        return [], {}
+    notes = tomllib.loads(NOTES.read_text("utf-8"))
+    return notes.get("rule", []), notes.get("mutant", {})
+
+
+def verdict_for(name: str, diff: str, rules: list[dict], mutants: dict) -> str:
+    if name in mutants:
+        return mutants[name]
+    added = "\n".join(line for line in diff.splitlines() if line.startswith("+ ")
+                      or (line.startswith("+") and not line.startswith("+++")))
+    for rule in rules:
+        if re.search(rule["match"], added) and re.search(rule.get("name", ""), name):
+            return rule["reason"]
+    return "UNEXPLAINED"
+
+
+def module_of(name: str) -> str:
+    """'sc_envs.dynamics.vectors.x_cross__mutmut_3' -> 'sc_envs.dynamics.vectors'."""
+    return re.split(r"\.x[_ǁ]", name, maxsplit=1)[0]
+
+
+def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
+    rules, mutant_notes = load_notes()
+    lines = ["# Mutation-testing report", "",
+             "Produced by `python tools/mutation.py report` from results/mutation/raw/ "
+             "(see README.md for the commands). A mutant is *killed* when a test of its "
+             "group fails (or it times out); *survived* when all pass; *no tests* when no "
+             "test of the group calls the mutated function. *Killed now* = survived the "
+             "run, killed by a test file added after it (`recheck`).", "",
+             "| group | module | mutants | killed | killed now | survived | no tests "
+             "| score (run) | score (now) |", "|---|---|---|---|---|---|---|---|---|"]
+    details, summary, unexplained = [], {}, 0
+    for group in cfg["group"]:
+        raw_path = RAW / f"{group['name']}.json"
+        if not raw_path.exists():
+            lines.append(f"| {group['name']} | {', '.join(group['files'])} | not run "
+                         "| | | | | | |")
+            continue
+        raw = loads(raw_path.read_text("utf-8"))
+        recheck = raw.get("recheck", {}).get("status", {})
+        per_module: dict[str, dict] = {}
+        for name, status in raw["status"].items():
+            mod = per_module.setdefault(module_of(name), {
+                "mutants": 0, "killed": 0, "killed_now": 0, "survived": 0, "no_tests": 0})
+            mod["mutants"] += 1
+            if status in KILLED:
+                mod["killed"] += 1
+            elif status == "no tests":
+                mod["no_tests"] += 1
+            elif recheck.get(name, ["survived"])[0] in KILLED:
+                mod["killed_now"] += 1
+            else:
+                mod["survived"] += 1
+        for mod, c in sorted(per_module.items()):
+            tested = c["mutants"] - c["no_tests"]
+            run_score = 100.0 * c["killed"] / tested if tested else 0.0
+            now_score = 100.0 * (c["killed"] + c["killed_now"]) / tested if tested else 0.0
+            c["score_run"], c["score_now"] = round(run_score, 1), round(now_score, 1)
+            summary[mod] = c
+            lines.append(f"| {group['name']} | {mod} | {c['mutants']} | {c['killed']} | "
+                         f"{c['killed_now']} | {c['survived']} | {c['no_tests']} | "
+                         f"{run_score:.1f} % | {now_score:.1f} % |")
+        details.append(f"\n## {group['name']}\n\nTests: {', '.join(raw['tests'])} "
+                       f"({raw['seconds']} s)." + (
+                           f" Added since: {', '.join(raw['recheck']['tests'])}."
+                           if raw.get("recheck", {}).get("tests") else ""))
+        for name, diff in raw["survivors"].items():
+            status = raw["status"][name]
+            again = recheck.get(name)
+            if again and again[0] in KILLED:
+                verdict = f"**killed now** by `{again[1]}`"
+            else:
+                reason = verdict_for(name, diff, rules, mutant_notes)
+                unexplained += reason == "UNEXPLAINED"
+                verdict = f"{status}: {reason}"
+            details.append(f"\n### `{name}`\n\n{verdict}\n\n```diff\n{diff.strip()}\n```")
+    hand_path = RAW / "hand.json"
+    if hand_path.exists():
+        details.append("\n## Hand mutants (module constants and dataclass defaults)\n")
+        for h in loads(hand_path.read_text("utf-8"))["hand"]:
+            details.append(f"- `{h['name']}` ({h['file']}: `{h['old']}` -> `{h['new']}`), "
+                           f"tests {', '.join(h['tests'])}: **{h['status']}**"
+                           + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
+    lines.append("")
+    lines.append(f"Survivors without a verdict: {unexplained}.")
+    atomic_write(OUT / "REPORT.md", "\n".join(lines + details) + "\n")
+    write_json(OUT / "summary.json", {"modules": summary, "unexplained": unexplained})
+    print(f"wrote {OUT / 'REPORT.md'} ({unexplained} survivors without a verdict)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("command", choices=["run", "hand", "recheck", "report"])
+    parser.add_argument("--group", action="append", help="group name (repeatable)")
+    parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR)
+    parser.add_argument("--fresh", action="store_true", help="recopy the tree (run only)")
+    args = parser.parse_args(argv)
+    cfg = load_config()
+    handler = {"run": cmd_run, "hand": cmd_hand, "recheck": cmd_recheck,
+               "report": cmd_report}[args.command]
+    return handler(args, cfg)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
