@@ -11,6 +11,9 @@ tools/mutation.toml; verdicts on the survivors are in results/mutation/notes.tom
     python tools/mutation.py recheck [--group NAME ...]   # survivors vs tests added since
     python tools/mutation.py report                       # results/mutation/REPORT.md
 
+``run --collect-only`` writes the raw file from the verdicts stored so far (a partial
+group lists its untested mutants as "not checked").
+
 ``run`` keeps mutmut's per-mutant results in <workdir>/<group>/mutants/; run it again after
 an interruption and it carries on with the mutants that have no result yet. ``--fresh``
 recopies the tree first (and so starts that group again). Each step writes
@@ -20,6 +23,7 @@ results/mutation/raw/<group>.json as it finishes a group.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import shutil
@@ -44,6 +48,7 @@ RAW = OUT / "raw"
 NOTES = OUT / "notes.toml"
 DEFAULT_WORKDIR = Path("/tmp/sc-envs-mutation")
 KILLED = {"killed", "timeout", "segfault"}
+UNTESTED = {"no tests", "not checked"}
 
 
 def load_config() -> dict:
@@ -105,20 +110,35 @@ def mutmut(args: list[str], cwd: Path, log: Path | None = None) -> str:
     return ""
 
 
+# Run inside a group's scratch copy: mutmut's stored verdicts and the survivors' diffs, as
+# JSON (one process, not one `mutmut show` per survivor).
+_COLLECT = """
+import json, sys
+from mutmut.mutation.data import SourceFileMutationData
+from mutmut.mutation.diff_apply import get_diff_for_mutant
+from mutmut.stats import status_by_exit_code
+from mutmut.utils.file_utils import walk_mutatable_files
+skip = set(json.loads(sys.argv[1]))
+status, diffs = {}, {}
+for path in walk_mutatable_files():
+    data = SourceFileMutationData(path=path)
+    data.load()
+    for name, code in data.exit_code_by_key.items():
+        status[name] = status_by_exit_code[code]
+        if status[name] not in skip:
+            diffs[name] = get_diff_for_mutant(name, path=path)
+print(json.dumps({"status": status, "survivors": diffs}))
+"""
+
+
 def collect(group: dict, wd: Path, tests: list[str], seconds: float) -> dict:
     """mutmut's verdicts for the group, with the diff of every survivor."""
-    statuses = {}
-    for line in mutmut(["results", "--all", "true"], wd).splitlines():
-        m = re.match(r"\s+(\S+__mutmut_\d+): (.+)$", line)
-        if m:
-            statuses[m.group(1)] = m.group(2).strip()
-    survivors = {}
-    for name, status in sorted(statuses.items()):
-        if status not in KILLED:
-            text = mutmut(["show", name], wd)
-            survivors[name] = text.split("\n", 1)[1] if text.startswith("#") else text
+    out = subprocess.run([sys.executable, "-c", _COLLECT, json.dumps(sorted(KILLED | UNTESTED))],
+                         cwd=wd, env=clean_env(), capture_output=True, text=True, check=True)
+    found = json.loads(out.stdout.strip().splitlines()[-1])
     return {"group": group["name"], "files": group["files"], "tests": tests,
-            "seconds": round(seconds, 1), "status": statuses, "survivors": survivors}
+            "seconds": round(seconds, 1), "status": dict(sorted(found["status"].items())),
+            "survivors": dict(sorted(found["survivors"].items()))}
 
 
 def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
@@ -132,9 +152,16 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
         print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: mutmut on {group['files']} "
               f"with {tests} (log {wd / 'mutmut.log'})", flush=True)
         start = time.monotonic()
-        mutmut(["run", "--max-children", "1"], wd, log=wd / "mutmut.log")
+        if not args.collect_only:
+            mutmut(["run", "--max-children", "1"], wd, log=wd / "mutmut.log")
         result = collect(group, wd, tests, time.monotonic() - start)
-        write_json(RAW / f"{group['name']}.json", result)
+        raw_path = RAW / f"{group['name']}.json"
+        if args.collect_only and raw_path.exists():  # keep the run's time and its recheck
+            old = loads(raw_path.read_text("utf-8"))
+            result["seconds"] = old["seconds"]
+            if "recheck" in old:
+                result["recheck"] = old["recheck"]
+        write_json(raw_path, result)
         counts = tally(result["status"])
         print(f"    {counts}", flush=True)
     return 0
@@ -218,8 +245,10 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
         copy_tree(wd)
         new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]]
         recheck = {"tests": new_tests, "status": {}}
+        rules, mutant_notes = load_notes()
         for name, diff in raw["survivors"].items():
-            if not new_tests or not diff.strip():
+            # Survivors with a verdict in notes.toml (equivalent / harmless) are not rerun.
+            if not new_tests or verdict_for(name, diff, rules, mutant_notes) != "UNEXPLAINED":
                 continue
             files = {f: (wd / f).read_text("utf-8") for f in group["files"]}
             try:
@@ -273,40 +302,45 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
              "Produced by `python tools/mutation.py report` from results/mutation/raw/ "
              "(see README.md for the commands). A mutant is *killed* when a test of its "
              "group fails (or it times out); *survived* when all pass; *no tests* when no "
-             "test of the group calls the mutated function. *Killed now* = survived the "
+             "test of the group calls the mutated function; *not run* when the run stopped before "
+             "it (a partial group). *Killed now* = survived the "
              "run, killed by a test file added after it (`recheck`).", "",
              "| group | module | mutants | killed | killed now | survived | no tests "
-             "| score (run) | score (now) |", "|---|---|---|---|---|---|---|---|---|"]
+             "| not run | score (run) | score (now) |", "|---|---|---|---|---|---|---|---|---|---|"]
     details, summary, unexplained = [], {}, 0
     for group in cfg["group"]:
         raw_path = RAW / f"{group['name']}.json"
         if not raw_path.exists():
             lines.append(f"| {group['name']} | {', '.join(group['files'])} | not run "
-                         "| | | | | | |")
+                         "| | | | | | | |")
             continue
         raw = loads(raw_path.read_text("utf-8"))
         recheck = raw.get("recheck", {}).get("status", {})
         per_module: dict[str, dict] = {}
         for name, status in raw["status"].items():
             mod = per_module.setdefault(module_of(name), {
-                "mutants": 0, "killed": 0, "killed_now": 0, "survived": 0, "no_tests": 0})
+                "mutants": 0, "killed": 0, "killed_now": 0, "survived": 0, "no_tests": 0,
+                "not_run": 0})
             mod["mutants"] += 1
             if status in KILLED:
                 mod["killed"] += 1
             elif status == "no tests":
                 mod["no_tests"] += 1
+            elif status == "not checked":
+                mod["not_run"] += 1
             elif recheck.get(name, ["survived"])[0] in KILLED:
                 mod["killed_now"] += 1
             else:
                 mod["survived"] += 1
         for mod, c in sorted(per_module.items()):
-            tested = c["mutants"] - c["no_tests"]
+            tested = c["mutants"] - c["no_tests"] - c["not_run"]
             run_score = 100.0 * c["killed"] / tested if tested else 0.0
             now_score = 100.0 * (c["killed"] + c["killed_now"]) / tested if tested else 0.0
             c["score_run"], c["score_now"] = round(run_score, 1), round(now_score, 1)
             summary[mod] = c
             lines.append(f"| {group['name']} | {mod} | {c['mutants']} | {c['killed']} | "
                          f"{c['killed_now']} | {c['survived']} | {c['no_tests']} | "
+                         f"{c['not_run']} | "
                          f"{run_score:.1f} % | {now_score:.1f} % |")
         details.append(f"\n## {group['name']}\n\nTests: {', '.join(raw['tests'])} "
                        f"({raw['seconds']} s)." + (
@@ -337,17 +371,37 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
     return 0
 
 
+def lock_workdir(workdir: Path):
+    """Hold an exclusive lock on the scratch directory: two runs must not share a copy."""
+    import fcntl
+
+    workdir.mkdir(parents=True, exist_ok=True)
+    fh = open(workdir / ".lock", "w")  # held until the process exits
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise SystemExit(f"{workdir} is in use by another tools/mutation.py") from None
+    return fh
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("command", choices=["run", "hand", "recheck", "report"])
     parser.add_argument("--group", action="append", help="group name (repeatable)")
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR)
     parser.add_argument("--fresh", action="store_true", help="recopy the tree (run only)")
+    parser.add_argument("--collect-only", action="store_true",
+                        help="run: only read the verdicts mutmut has stored so far")
     args = parser.parse_args(argv)
     cfg = load_config()
+    lock = lock_workdir(args.workdir / f".{args.command}") if args.command != "report" else None
     handler = {"run": cmd_run, "hand": cmd_hand, "recheck": cmd_recheck,
                "report": cmd_report}[args.command]
-    return handler(args, cfg)
+    try:
+        return handler(args, cfg)
+    finally:
+        if lock is not None:
+            lock.close()
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Gyrostat contracts the random-batch tests do not reach: broadcasting of a shared state
 or input through the Jacobians (B.48)-(B.54), wheel saturation and the exact ADCS energy
-(B.38)-(B.39) of the scalar control step, the momentum envelope (B.24) and repeated sample
-times in (B.39)."""
+(B.38)-(B.39) of the scalar control step, the momentum envelope (B.24), repeated sample
+times in (B.39), A_r v in components and the rotational energy in closed form."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from sc_envs.dynamics.attitude import (
     gyrostat_rhs,
     inertial_angular_momentum,
     momentum_envelope_Nms,
+    rotational_energy_J,
     torque_envelope_Nm,
 )
 from sc_envs.spacecraft import AgileImager
@@ -107,3 +108,24 @@ def test_adcs_energy_accepts_repeated_sample_times():
     base = adcs_energy_J(t, rho, tau, j_r)
     rep = np.r_[0:5, 4:9]
     np.testing.assert_allclose(adcs_energy_J(t[rep], rho[rep], tau[rep], j_r), base, rtol=1e-15)
+
+
+def test_actuate_is_the_actuator_matrix_times_the_wheel_vector():
+    """A_r v in components, for a general 3 x 4 A_r (no symmetry of Table 3.1 to hide in)."""
+    rng = np.random.default_rng(13)
+    a, v = rng.standard_normal((3, 4)), rng.standard_normal(4)
+    np.testing.assert_allclose(gyrostat.actuate(tuple(a.ravel()), tuple(v)), a @ v,
+                               rtol=0, atol=1e-14)
+
+
+def test_rotational_energy_about_a_principal_axis_is_half_j_omega_squared():
+    """E = 1/2 ω^T J ω: 1/2 J_ii ω² about a principal axis, and the sum over axes."""
+    tilted = VEHICLE.with_inertia([[8.5, 0.3, -0.2], [0.3, 8.1, 0.4], [-0.2, 0.4, 6.0]])
+    for vehicle in (VEHICLE, tilted):
+        inertia = np.asarray(vehicle.inertia_kg_m2)
+        eig, axes = np.linalg.eigh(inertia)
+        x = np.zeros((3, 7 + vehicle.n_wheels))
+        x[:, 3] = 1.0
+        x[:, 4:7] = 0.05 * axes.T
+        np.testing.assert_allclose(rotational_energy_J(x, vehicle), 0.5 * eig * 0.05**2,
+                                   rtol=1e-13)
