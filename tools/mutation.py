@@ -6,7 +6,7 @@ copy of the tree (the working tree is never mutated). The groups, their tests an
 mutants (module constants and dataclass defaults, which mutmut leaves alone) are in
 tools/mutation.toml; verdicts on the survivors are in results/mutation/notes.toml.
 
-    python tools/mutation.py run [--group NAME ...] [--workdir DIR]   # resumable
+    python tools/mutation.py run [--group NAME ...] [--budget S]      # resumable
     python tools/mutation.py hand                                      # hand mutants
     python tools/mutation.py recheck [--group NAME ...]   # survivors vs tests added since
     python tools/mutation.py report                       # results/mutation/REPORT.md
@@ -27,6 +27,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -100,14 +101,22 @@ def setup_cfg(group: dict, tests: list[str], cfg: dict) -> str:
     )
 
 
-def mutmut(args: list[str], cwd: Path, log: Path | None = None) -> str:
-    cmd = [sys.executable, "-m", "mutmut", *args]
-    if log is None:
-        return subprocess.run(cmd, cwd=cwd, env=clean_env(), capture_output=True,
-                              text=True).stdout
+def mutmut_run(cwd: Path, log: Path, budget_s: float | None) -> None:
+    """``mutmut run`` on one worker; past ``budget_s`` it is interrupted (SIGINT, as Ctrl-C:
+    mutmut keeps the verdicts it has, and ``run`` later carries on from there)."""
+    cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", "1"]
     with open(log, "a", encoding="utf-8") as fh:
-        subprocess.run(cmd, cwd=cwd, env=clean_env(), stdout=fh, stderr=subprocess.STDOUT)
-    return ""
+        proc = subprocess.Popen(cmd, cwd=cwd, env=clean_env(), stdout=fh,
+                                stderr=subprocess.STDOUT)
+        try:
+            proc.wait(timeout=budget_s)
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
 
 
 # Run inside a group's scratch copy: mutmut's stored verdicts and the survivors' diffs, as
@@ -153,7 +162,7 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
               f"with {tests} (log {wd / 'mutmut.log'})", flush=True)
         start = time.monotonic()
         if not args.collect_only:
-            mutmut(["run", "--max-children", "1"], wd, log=wd / "mutmut.log")
+            mutmut_run(wd, wd / "mutmut.log", args.budget)
         result = collect(group, wd, tests, time.monotonic() - start)
         raw_path = RAW / f"{group['name']}.json"
         if args.collect_only and raw_path.exists():  # keep the run's time and its recheck
@@ -244,11 +253,15 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
         wd = args.workdir / f"{group['name']}-recheck"
         copy_tree(wd)
         new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]]
-        recheck = {"tests": new_tests, "status": {}}
+        previous = raw.get("recheck", {}).get("status", {})
+        recheck = {"tests": new_tests, "status": dict(previous)}
         rules, mutant_notes = load_notes()
         for name, diff in raw["survivors"].items():
             # Survivors with a verdict in notes.toml (equivalent / harmless) are not rerun.
             if not new_tests or verdict_for(name, diff, rules, mutant_notes) != "UNEXPLAINED":
+                continue
+            if previous.get(name, ["survived"])[0] in KILLED or (
+                    args.skip and re.search(args.skip, name)):
                 continue
             files = {f: (wd / f).read_text("utf-8") for f in group["files"]}
             try:
@@ -258,6 +271,8 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
                 for f, text in files.items():
                     (wd / f).write_text(text, "utf-8")
             print(f"{name}: {recheck['status'][name]}", flush=True)
+            raw["recheck"] = recheck
+            write_json(raw_path, raw)  # after each mutant, so an interrupted recheck resumes
         raw["recheck"] = recheck
         write_json(raw_path, raw)
     return 0
@@ -390,6 +405,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--group", action="append", help="group name (repeatable)")
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR)
     parser.add_argument("--fresh", action="store_true", help="recopy the tree (run only)")
+    parser.add_argument("--budget", type=float, default=None,
+                        help="run: seconds per group before it is interrupted (resumable)")
+    parser.add_argument("--skip", help="recheck: skip survivors whose name matches this regex")
     parser.add_argument("--collect-only", action="store_true",
                         help="run: only read the verdicts mutmut has stored so far")
     args = parser.parse_args(argv)

@@ -1,7 +1,7 @@
 """Orbital-acceleration Jacobians where the batch tests do not look: the default perturbation
 set of ``leo_jacobians`` against finite differences of the default ``leo_rhs`` (C.123)-(C.125),
 the drag Jacobian (C.76) at low speed, and the thrust Jacobians (C.79)-(C.80) with the mass
-and the thrust batched differently."""
+and the thrust batched differently, and one state against a batch of inputs."""
 
 from __future__ import annotations
 
@@ -76,3 +76,23 @@ def test_thrust_jacobians_broadcast_mass_against_thrust(m_shape, t_shape):
     mb, tb = np.broadcast_to(m, lead), np.broadcast_to(thrust, (*lead, 3))
     np.testing.assert_allclose(d_m, -tb / mb[..., None] ** 2, rtol=1e-15)
     np.testing.assert_allclose(d_t, np.eye(3) / mb[..., None, None], rtol=1e-15)
+
+
+@pytest.mark.parametrize(("x_lead", "u_lead"), [((), (4,)), ((2, 1), (3,))])
+def test_a_state_broadcasts_against_a_batch_of_inputs(x_lead, u_lead):
+    """One state (or a column of states) with several thrusts: the per-pair dynamics."""
+    x0, u0 = _leo_state()
+    rng = np.random.default_rng(22)
+    x = np.broadcast_to(x0, (*x_lead, 7)) + np.concatenate(
+        [rng.normal(scale=1e3, size=(*x_lead, 3)), np.zeros((*x_lead, 4))], axis=-1)
+    u = u0 + rng.uniform(-0.01, 0.01, (*u_lead, 3))
+    lead = np.broadcast_shapes(x_lead, u_lead)
+    xb, ub = np.broadcast_to(x, (*lead, 7)), np.broadcast_to(u, (*lead, 3))
+    rhs = leo_rhs(x, u, VEHICLE)
+    a, b = leo_jacobians(x, u, VEHICLE)
+    assert rhs.shape == (*lead, 7) and a.shape == (*lead, 7, 7) and b.shape == (*lead, 7, 3)
+    for idx in np.ndindex(*lead):
+        np.testing.assert_allclose(rhs[idx], leo_rhs(xb[idx], ub[idx], VEHICLE), rtol=1e-13)
+        a1, b1 = leo_jacobians(xb[idx], ub[idx], VEHICLE)
+        np.testing.assert_allclose(a[idx], a1, rtol=1e-13, atol=1e-25)
+        np.testing.assert_allclose(b[idx], b1, rtol=1e-13, atol=1e-25)
