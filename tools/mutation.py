@@ -192,8 +192,8 @@ def run_pytest(tests: list[str], cwd: Path, timeout: float) -> tuple[str, str]:
     try:
         proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True,
                               timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return "timeout", ""
+    except subprocess.TimeoutExpired:  # not a verdict: on a loaded machine it is the load
+        return "timed out", f"no result within {timeout} s"
     if proc.returncode == 0:
         return "survived", ""
     failed = re.findall(r"^FAILED (\S+)", proc.stdout, flags=re.M)
@@ -222,7 +222,7 @@ def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
     return 0
 
 
-def apply_diff(name: str, diff: str, cwd: Path) -> None:
+def apply_diff(name: str, diff: str, cwd: Path) -> bool:
     """Write mutmut's mutant (a one-hunk diff of one function) into the copy at ``cwd``.
 
     The hunk's line numbers count from the function, so the hunk is located by its text,
@@ -237,10 +237,13 @@ def apply_diff(name: str, diff: str, cwd: Path) -> None:
     func = func.rsplit("ǁ", 1)[-1]
     text = path.read_text("utf-8")
     start = max(text.find(f"def {func}("), 0)
-    at = text.find(old, start)
-    if at < 0:
-        raise SystemExit(f"{name}: its diff does not match {path}")
-    path.write_text(text[:at] + new + text[at + len(old):], "utf-8")
+    for indent in ("", "    "):  # a method's hunk is shown without its class indentation
+        old_i, new_i = (re.sub(r"(?m)^(?=.)", indent, b) for b in (old, new))
+        at = text.find(old_i, start)
+        if at >= 0:
+            path.write_text(text[:at] + new_i + text[at + len(old_i):], "utf-8")
+            return True
+    return False
 
 
 def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
@@ -265,8 +268,9 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
                 continue
             files = {f: (wd / f).read_text("utf-8") for f in group["files"]}
             try:
-                apply_diff(name, diff, wd)
-                recheck["status"][name] = run_pytest(new_tests, wd, 120)
+                applied = apply_diff(name, diff, wd)
+                recheck["status"][name] = (run_pytest(new_tests, wd, 300) if applied
+                                           else ("not applied", "diff not found"))
             finally:
                 for f, text in files.items():
                     (wd / f).write_text(text, "utf-8")

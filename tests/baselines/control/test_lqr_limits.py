@@ -1,5 +1,5 @@
 """The TVLQR law (B.33) within the wheel limits (B.36)-(B.37) at a saturated wheel, and the
-default of ``vehicle_with_inertia``."""
+choices of ``vehicle_with_inertia`` (its nominal default, a matrix)."""
 
 from __future__ import annotations
 
@@ -30,6 +30,8 @@ def test_tvlqr_torque_gives_no_torque_that_pushes_a_saturated_wheel_further():
     np.testing.assert_array_equal(tau, [0.0, 0.0, -0.5 * tau_max, tau_max])
 
 
-def test_vehicle_with_inertia_defaults_to_the_nominal_vehicle():
+def test_vehicle_with_inertia_defaults_to_the_nominal_vehicle_and_takes_a_matrix():
     assert vehicle_with_inertia(VEHICLE) is VEHICLE
     assert vehicle_with_inertia(VEHICLE, "nominal") is VEHICLE
+    inertia = np.diag([9.0, 8.0, 7.0])
+    np.testing.assert_array_equal(vehicle_with_inertia(VEHICLE, inertia).inertia_kg_m2, inertia)
