@@ -22,12 +22,9 @@ VEHICLE = LowThrustSmallsat()
 
 
 def _central_difference(f, y, steps):
-    cols = []
-    for j, h in enumerate(steps):
-        dy = np.zeros_like(y)
-        dy[j] = h
-        cols.append((f(y + dy) - f(y - dy)) / (2.0 * h))
-    return np.stack(cols, axis=-1)
+    """∂f/∂y, one column per component of y, each from ±steps[j] along it."""
+    shifts = np.diag(np.asarray(steps, dtype=np.float64))
+    return np.stack([(f(y + d) - f(y - d)) / (2.0 * d[j]) for j, d in enumerate(shifts)], axis=-1)
 
 
 def _leo_state(altitude_m=253.7e3):
