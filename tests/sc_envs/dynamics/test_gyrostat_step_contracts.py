@@ -88,6 +88,13 @@ def test_step_energy_is_the_total_variation_of_wheel_energy(rho0, torque):
     np.testing.assert_allclose(energy, expected, rtol=1e-13)
 
 
+def test_idle_wheels_at_rest_cost_no_energy():
+    """ρ = 0 held with τ = 0 (a wheel ending the step at exactly zero momentum) costs 0 J."""
+    before, after, energy = _step([0.0, 0.0, 0.1, -0.1], [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(after[7:], before[7:])
+    assert energy == 0.0
+
+
 @pytest.mark.parametrize("shape", [(), (4,), (2, 3)])
 def test_momentum_envelope_is_the_torque_envelope_scaled_by_rho_max_over_tau_max(shape):
     """Both are ||A_r^T d||_1 times the wheel limit (B.24), for any batch of directions."""
