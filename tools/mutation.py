@@ -326,12 +326,13 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
              "run, killed by a test file added after it (`recheck`).", "",
              "| group | module | mutants | killed | killed now | survived | no tests "
              "| not run | score (run) | score (now) |", "|---|---|---|---|---|---|---|---|---|---|"]
-    details, summary, unexplained = [], {}, 0
+    details, summary, unexplained, partial = [], {}, 0, []
     for group in cfg["group"]:
         raw_path = RAW / f"{group['name']}.json"
         if not raw_path.exists():
             lines.append(f"| {group['name']} | {', '.join(group['files'])} | not run "
                          "| | | | | | | |")
+            partial.append(f"`{group['name']}` not run")
             continue
         raw = loads(raw_path.read_text("utf-8"))
         recheck = raw.get("recheck", {}).get("status", {})
@@ -357,6 +358,9 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
             now_score = 100.0 * (c["killed"] + c["killed_now"]) / tested if tested else 0.0
             c["score_run"], c["score_now"] = round(run_score, 1), round(now_score, 1)
             summary[mod] = c
+            if c["not_run"]:
+                partial.append(f"`{group['name']}` ({mod}): {c['not_run']} of {c['mutants']} "
+                               "mutants not run")
             lines.append(f"| {group['name']} | {mod} | {c['mutants']} | {c['killed']} | "
                          f"{c['killed_now']} | {c['survived']} | {c['no_tests']} | "
                          f"{c['not_run']} | "
@@ -384,8 +388,13 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                            + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
     lines.append("")
     lines.append(f"Survivors without a verdict: {unexplained}.")
+    if partial:
+        lines[2:2] = ["**Partial run.** Stopped by the session's time box: " + "; ".join(partial)
+                      + ". Resume with `python tools/mutation.py run --group NAME` (mutmut "
+                      "carries on from its stored verdicts), then `recheck` and `report`.", ""]
     atomic_write(OUT / "REPORT.md", "\n".join(lines + details) + "\n")
-    write_json(OUT / "summary.json", {"modules": summary, "unexplained": unexplained})
+    write_json(OUT / "summary.json", {"modules": summary, "unexplained": unexplained,
+                                      "partial": partial})
     print(f"wrote {OUT / 'REPORT.md'} ({unexplained} survivors without a verdict)")
     return 0
 

@@ -1,5 +1,6 @@
 """The passivity law (6.10) read from an observation does not depend on the observation
-scales: the same physical state, observed with other scales, gives the same thrust."""
+scales (the same physical state observed with other scales gives the same thrust) nor on
+the float width of the observation."""
 
 from __future__ import annotations
 
@@ -38,3 +39,15 @@ def test_thrust_is_invariant_to_the_observation_scales():
                                thrust_from_observation(obs, base, THESIS_GAINS),
                                rtol=1e-12, atol=1e-12 * np.abs(thrust_from_observation(
                                    obs, base, THESIS_GAINS)).max())
+
+
+def test_a_float32_observation_is_computed_in_float64():
+    """Env observations are float32; the law promotes them before adding r_d (~2e7 m)."""
+    rng = np.random.default_rng(32)
+    obs = rng.uniform(-0.5, 0.5, (6, OBS_DIM)).astype(np.float32)
+    obs[:, OBS_TIME_FRACTION] = np.linspace(0.1, 0.9, 6)
+    params = AreostationaryParams()
+    single = thrust_from_observation(obs, params, THESIS_GAINS)
+    double = thrust_from_observation(obs.astype(np.float64), params, THESIS_GAINS)
+    assert single.dtype == np.float64
+    np.testing.assert_allclose(single, double, rtol=1e-13, atol=1e-13 * np.abs(double).max())
