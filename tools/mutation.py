@@ -165,9 +165,9 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
             mutmut_run(wd, wd / "mutmut.log", args.budget)
         result = collect(group, wd, tests, time.monotonic() - start)
         raw_path = RAW / f"{group['name']}.json"
-        if args.collect_only and raw_path.exists():  # keep the run's time and its recheck
+        if raw_path.exists():  # a resumed group: add up its time, keep its recheck
             old = loads(raw_path.read_text("utf-8"))
-            result["seconds"] = old["seconds"]
+            result["seconds"] = old["seconds"] + (0.0 if args.collect_only else result["seconds"])
             if "recheck" in old:
                 result["recheck"] = old["recheck"]
         write_json(raw_path, result)
