@@ -1,11 +1,19 @@
 """The TVLQR law (B.33) within the wheel limits (B.36)-(B.37) at a saturated wheel, and the
-choices of ``vehicle_with_inertia`` (its nominal default, a matrix)."""
+choices of ``vehicle_with_inertia`` (its nominal default, a matrix), and the error state (B.25)
+over a 2-D batch."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from baselines.control.lqr import TVLQRGains, TVLQRWeights, tvlqr_torque, vehicle_with_inertia
+from baselines.control.lqr import (
+    TVLQRGains,
+    TVLQRWeights,
+    compose_error_state,
+    error_state,
+    tvlqr_torque,
+    vehicle_with_inertia,
+)
 from sc_envs.dynamics.quaternion import QUAT_IDENTITY
 from sc_envs.spacecraft import AgileImager
 
@@ -35,3 +43,15 @@ def test_vehicle_with_inertia_defaults_to_the_nominal_vehicle_and_takes_a_matrix
     assert vehicle_with_inertia(VEHICLE, "nominal") is VEHICLE
     inertia = np.diag([9.0, 8.0, 7.0])
     np.testing.assert_array_equal(vehicle_with_inertia(VEHICLE, inertia).inertia_kg_m2, inertia)
+
+
+def test_error_state_and_its_inverse_broadcast_over_a_2d_batch():
+    """δx of (B.25) and q = q̄ ⊗ exp(φ) for a (2, 3) batch against one reference."""
+    rng = np.random.default_rng(41)
+    x_ref = np.concatenate([QUAT_IDENTITY, 0.01 * np.ones(3), 0.1 * np.ones(VEHICLE.n_wheels)])
+    dx = 0.05 * rng.standard_normal((2, 3, 6 + VEHICLE.n_wheels))
+    x = compose_error_state(x_ref, dx)
+    assert x.shape == (2, 3, 7 + VEHICLE.n_wheels)
+    back = error_state(x, x_ref)
+    assert back.shape == dx.shape
+    np.testing.assert_allclose(back, dx, rtol=0, atol=1e-13)
