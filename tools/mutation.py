@@ -326,7 +326,7 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
              "run, killed by a test file added after it (`recheck`).", "",
              "| group | module | mutants | killed | killed now | survived | no tests "
              "| not run | score (run) | score (now) |", "|---|---|---|---|---|---|---|---|---|---|"]
-    details, summary, unexplained, partial = [], {}, 0, []
+    details, summary, unexplained, partial, open_kills = [], {}, 0, [], 0
     for group in cfg["group"]:
         raw_path = RAW / f"{group['name']}.json"
         if not raw_path.exists():
@@ -377,6 +377,7 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
             else:
                 reason = verdict_for(name, diff, rules, mutant_notes)
                 unexplained += reason == "UNEXPLAINED"
+                open_kills += reason.startswith("MEANINGFUL")
                 verdict = f"{status}: {reason}"
             details.append(f"\n### `{name}`\n\n{verdict}\n\n```diff\n{diff.strip()}\n```")
     hand_path = RAW / "hand.json"
@@ -387,7 +388,8 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                            f"tests {', '.join(h['tests'])}: **{h['status']}**"
                            + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
     lines.append("")
-    lines.append(f"Survivors without a verdict: {unexplained}.")
+    lines.append(f"Survivors without a verdict: {unexplained}. Meaningful survivors not killed "
+                 f"yet (marked MEANINGFUL, each with the test that would kill it): {open_kills}.")
     if partial:
         lines[2:2] = ["**Partial run.** Stopped by the session's time box: " + "; ".join(partial)
                       + ". Resume with `python tools/mutation.py run --group NAME` (mutmut "
