@@ -29,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
 
 import sc_envs  # noqa: F401  (registers the ids)
+from sc_envs.dynamics import leo_rtn
 from sc_envs.dynamics.integrators import rk4
 from sc_envs.dynamics.orbital import leo_rhs
 from sc_envs.envs.orbit_raise import core
@@ -152,7 +153,7 @@ def main(argv: list[str] | None = None) -> dict:
             lambda: core.observation(state, core.orbit_summary(state.x), params), args.repeats,
             inner)["median_s"],
     }
-    make_accel, _ = core.rtn_rk4_stepper(params.vehicle, params.j2, params.drag)
+    make_accel, _ = leo_rtn.rtn_rk4_stepper(params.vehicle, params.j2, params.drag)
     accel, x = make_accel(*thrust), tuple(state.x)
     breakdown["scalar_rhs_s"] = time_call(lambda: accel(*x), args.repeats, inner)["median_s"]
     x_arr, u_arr = np.array(x), np.array(thrust)

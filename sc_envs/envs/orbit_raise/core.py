@@ -70,7 +70,6 @@ __all__ = [
     "observation_batch",
     "orbit_summary",
     "orbit_summary_batch",
-    "rtn_rk4_stepper",
     "step_reward",
     "step_reward_batch",
     "transition",

@@ -117,7 +117,7 @@ def test_a_file_that_is_no_model_or_no_statistics_is_refused_in_one_line(tmp_pat
 
 
 def test_sb3_contrib_models_load_when_it_is_installed(tmp_path):
-    contrib = pytest.importorskip("sb3_contrib")  # optional, in no extra: pip install sb3-contrib
+    contrib = pytest.importorskip("sb3_contrib")  # in the `train` extra
     for algorithm, kwargs in (("TRPO", {"n_steps": 64, "batch_size": 64}),
                               ("TQC", OFF_POLICY)):
         model = _new(algorithm, gym.make(SLEW), of=contrib, **kwargs)

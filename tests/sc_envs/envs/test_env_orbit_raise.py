@@ -15,7 +15,7 @@ import pytest
 
 import sc_envs
 from sc_envs.constants import G0_M_S2, MU_EARTH_M3_S2, R_EARTH_M
-from sc_envs.dynamics import low_thrust
+from sc_envs.dynamics import leo_rtn, low_thrust
 from sc_envs.dynamics.integrators import propagate, rk4_step
 from sc_envs.dynamics.orbit_geometry import eccentricity, semi_major_axis
 from sc_envs.envs.orbit_raise import core
@@ -128,7 +128,7 @@ def test_info_and_reference_problem_are_picklable_and_frozen():
 @pytest.mark.parametrize(("j2", "drag"), [(True, True), (False, True), (True, False)])
 def test_scalar_model_equals_leo_rhs(j2, drag):
     rng = np.random.default_rng(5)
-    make_accel, step = core.rtn_rk4_stepper(VEHICLE, j2, drag)
+    make_accel, step = leo_rtn.rtn_rk4_stepper(VEHICLE, j2, drag)
     for altitude_km in (120.0, 200.0, 250.0, 333.3, 550.0, 700.0, 1100.0):
         r = rng.normal(size=3)
         r *= (R_EARTH_M + altitude_km * 1e3) / np.linalg.norm(r)
