@@ -6,9 +6,13 @@ rocket-equation bounds are physics: ``sc_envs.dynamics.low_thrust``.
 Validity limits of the model, beyond types and ranges (each refused with
 ``sc_envs.envs._options.InvalidParameter``, a ``ValueError`` naming the field):
 
-- the RK4 sub-step h = control_step_s / substeps must follow the orbit: h n <= 0.5 rad at
-  the band's lowest altitude (n the mean motion; RK4's phase error on a rotation by θ is
-  θ⁵/120 per step, 2.6e-4 at 0.5 rad; the default 50 s gives 0.06 rad);
+- the RK4 sub-step h = control_step_s / substeps must follow the orbit: h n <= 0.075 rad at
+  the band's lowest altitude (n the mean motion). RK4 on a Kepler orbit loses semi-major axis
+  as θ⁴ per orbit (θ = h n): on a circular orbit at 200 km, 0.36 m per orbit at 0.05 rad,
+  2.7 m at 0.075, 12 m at 0.1, 360 m at 0.2 and 41 km at 0.5, so past 0.075 rad the
+  integration error alone nears the 1 km semi-major-axis tolerance within a transfer (and at
+  0.4 rad, e.g. control_step_s 2384 with 6 sub-steps, the orbit falls through the atmosphere
+  table and the step fails). The default 50 s gives 0.059 rad at 200 km;
 - one sub-step may change the speed by at most 1 % of the circular speed there: h a_max <=
   0.01 v_c, a_max = T_max / m_dry + the drag acceleration (2.33) at the band's floor (the
   default: 0.06 m/s against 78 m/s);
@@ -48,7 +52,7 @@ __all__ = [
 _MU = MU_EARTH_M3_S2
 _S_PER_H = 3600.0
 #: Model validity limits (module docstring).
-MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD = 0.5
+MAX_ORBIT_ANGLE_PER_SUBSTEP_RAD = 0.075
 MAX_SPEED_CHANGE_PER_SUBSTEP = 0.01
 MAX_TIME_LIMIT_S = 1e9
 _MAX_SUBSTEPS = 10_000

@@ -170,6 +170,7 @@ def test_tiny_thrust_actions_do_not_underflow_to_a_different_thrust():
     (OrbitRaiseEnv, {"eccentricity_tol": 2.0}, "eccentricity_tol"),
     (OrbitRaiseEnv, {"failure_penalty_h": 1e308}, "failure_penalty_h"),
     (OrbitRaiseEnv, {"control_step_s": 3600.0, "substeps": 1}, "substeps"),
+    (OrbitRaiseEnv, {"control_step_s": 2384.0}, "substeps"),  # 0.40 rad: crashed in RK4
     (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(thrust_max_N=1e4)}, "vehicle.s thrust"),
     (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(specific_impulse_s=1e300)}, "vehicle"),
     (OrbitRaiseEnv, {"vehicle": LowThrustSmallsat(thrust_max_N=1e-300)}, "time_limit_factor"),
@@ -448,7 +449,7 @@ VALID_OPTIONS = [
     ("sc_envs/OrbitRaise-v0", {"initial_altitude_km": 300.0, "target_altitude_km": 350.0,
                                "initial_inclination_deg": 51.6, "target_inclination_deg": 52.0,
                                "substeps": 10, "render_mode": "rgb_array"}),
-    ("sc_envs/OrbitRaise-v0", {"control_step_s": 400.0, "substeps": 1}),
+    ("sc_envs/OrbitRaise-v0", {"control_step_s": 63.0, "substeps": 1}),  # 0.0748 rad at 200 km
     ("sc_envs/OrbitRaise-v0", {"altitude_min_km": 100.0, "altitude_max_km": 1000.0,
                                "initial_altitude_km": 999.0, "target_altitude_km": 101.0,
                                "failure_penalty_h": 1e6}),

@@ -176,6 +176,26 @@ def test_rk4_stepping_matches_solve_ivp(n_steps, a_tol_m, e_tol):
           f"dr={np.linalg.norm(got[:3] - reference[:3]):.3g} m")
 
 
+def test_longest_accepted_substep_keeps_a_kepler_orbit_within_metres():
+    """At the longest control step the sub-step limit accepts (h n = 0.075 rad at the 200 km
+    floor, 6 sub-steps), a coast without J2 or drag keeps the semi-major axis within 10 m
+    over one orbit (RK4's drift there: 2.7 m per orbit at 200 km, less at 250 km); one step
+    longer is refused naming ``substeps``. At the old limit (0.5 rad) the drift was 41 km."""
+    radius = R_EARTH_M + 200e3
+    h_max = 0.075 / math.sqrt(MU_EARTH_M3_S2 / radius**3)
+    step_s = math.floor(6 * h_max)
+    with pytest.raises(ValueError, match="substeps"):
+        OrbitRaiseEnv(control_step_s=step_s + 1.0)
+    env = OrbitRaiseEnv(control_step_s=float(step_s), j2=False, drag=False)
+    _, info = env.reset(seed=0)
+    a0_km = info["a_error_km"]
+    period_s = 2 * math.pi * math.sqrt((R_EARTH_M + 250e3) ** 3 / MU_EARTH_M3_S2)  # default
+    for _ in range(math.ceil(period_s / step_s)):
+        _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        assert not (terminated or truncated)
+    assert abs(info["a_error_km"] - a0_km) * 1e3 < 10.0
+
+
 # ---- Mass flow, goal, failures, time limit, reward ----------------------------------
 
 def test_full_thrust_burns_exactly_t_dt_over_g0_isp():
