@@ -16,6 +16,8 @@ conic solver's log on stderr).
 
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR [--jobs J]
                           [--strict] [--force]
+    sc-baselines demos --env ID --policy NAME --episodes N --seed S --out DATASET_ID
+                       [--data-path DIR] [--force] [--json]
     sc-baselines bench [--quick] [--suite FILE.yaml] [--out DIR] [--resume|--force] [--strict]
     sc-baselines report --runs DIR... --out DIR [--training-runs DIR...]
     sc-baselines slew-table --axes N --angles M --workers W --out FILE.csv [--resume]
@@ -84,6 +86,7 @@ COMMAND_MODULES = (
     "baselines.cli.orbits",         # solve orbit-raise, solve leo-phasing
     "baselines.cli.sail",           # solve sail
     "baselines.cli.evaluate",       # evaluate
+    "baselines.cli.demos",          # demos
     "baselines.cli.bench",          # bench
     "baselines.cli.report",         # report
     "baselines.cli.slew_table",     # slew-table
