@@ -32,6 +32,7 @@ check of the request comes first (``check_demos_request``, ``UsageError``, exit 
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import secrets
@@ -270,6 +271,7 @@ def record_demonstrations(env_id: str, policy_name: str, episodes: int, seed: in
     from tqdm import tqdm
 
     start = time.perf_counter()
+    new_root = not request.root.exists()
     request.root.mkdir(parents=True, exist_ok=True)
     staging = request.root / f"{STAGING_PREFIX}{secrets.token_hex(6)}"
     staging.mkdir()
@@ -286,6 +288,12 @@ def record_demonstrations(env_id: str, policy_name: str, episodes: int, seed: in
             bar.update()
         bar.close()
         _write(request, staging, env, buffers, rows, argv)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        if new_root:  # a root made for this dataset goes with it
+            with contextlib.suppress(OSError):
+                request.root.rmdir()
+        raise
     finally:
         bar.close()
         env.close()
