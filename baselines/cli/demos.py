@@ -103,5 +103,6 @@ def run_demos_command(args: argparse.Namespace) -> int:
 COMMANDS = (
     Command("demos", "record a reference policy's seeded episodes (seeds S..S+N-1) as a "
             "Minari dataset, for offline RL and behaviour cloning",
-            add_demos_arguments, run_demos_command),
+            add_demos_arguments, run_demos_command,
+            summary="record a reference policy's seeded episodes as a Minari dataset"),
 )

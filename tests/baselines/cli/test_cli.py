@@ -76,8 +76,8 @@ def test_debug_variable_lets_the_exception_propagate(fake_handler, monkeypatch):
 
 
 @pytest.mark.parametrize("argv, fragment", [
-    ([], "sc-baselines: error: COMMAND is required: one of solve, simulate, evaluate, bench, "
-         "report, slew-table (usage: sc-baselines [-h] [--version] COMMAND ..."),
+    ([], "sc-baselines: error: COMMAND is required: one of solve, simulate, evaluate, demos, "
+         "bench, report, slew-table (usage: sc-baselines [-h] [--version] COMMAND ..."),
     (["solve"], "sc-baselines: error: solve: PROBLEM is required: one of slew, pointing, "
                 "orbit-raise, leo-phasing, sail"),
     (["simulate"], "sc-baselines: error: simulate: SCENARIO is required: one of "
