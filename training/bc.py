@@ -48,19 +48,47 @@ Only on-policy actor-critic models (PPO, A2C, sb3-contrib's TRPO: a policy with
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 
+from baselines.common.errors import UsageError
 from baselines.common.jsonio import finite_or_none
 from baselines.demos import load_demonstrations
 
-__all__ = ["BC_LOG_STD", "discounted_returns", "learner_rewards", "pretrain_from_dataset"]
+__all__ = ["BC_ALGORITHMS", "BC_LOG_STD", "check_pretrain_dataset", "discounted_returns",
+           "learner_rewards", "pretrain_from_dataset"]
 
 #: The log-std of the Gaussian policy while cloning and when fine-tuning starts [-].
 BC_LOG_STD = -3.0
+#: Training algorithms whose policy can be cloned here (on-policy actor-critics).
+BC_ALGORITHMS = ("ppo", "a2c", "trpo")
+
+
+def check_pretrain_dataset(dataset_id: str, env_id: str, *, data_path=None,
+                           env_kwargs: dict | None = None) -> dict[str, Any]:
+    """Check, before any work, that ``dataset_id`` can start a run on ``env_id`` with
+    ``env_kwargs``: it loads, it was recorded on that env with those keyword arguments.
+    Returns what a run records of it (``dataset_id``, ``path``, ``policy`` (name, version,
+    git revision), ``episodes``, ``total_steps``, ``seeds``).
+
+    Raises:
+        UsageError: minari missing, no such dataset, or another env or env kwargs; one line.
+    """
+    dataset = load_demonstrations(dataset_id, data_path)
+    recorded = getattr(dataset.spec.env_spec, "id", None)
+    meta = dataset.storage.metadata.get("sc_envs") or {}
+    if recorded != env_id:
+        raise UsageError(f"--pretrain-bc {dataset_id}: recorded on {recorded}, not {env_id}")
+    if dict(meta.get("env_kwargs") or {}) != dict(env_kwargs or {}):
+        raise UsageError(f"--pretrain-bc {dataset_id}: recorded with env kwargs "
+                         f"{meta.get('env_kwargs') or {}}, the run has {env_kwargs or {}}")
+    return {"dataset_id": dataset_id, "path": str(Path(dataset.spec.data_path).parent),
+            "policy": meta.get("policy"), "episodes": int(dataset.total_episodes),
+            "total_steps": int(dataset.total_steps), "seeds": meta.get("seeds")}
 
 
 def discounted_returns(rewards, gamma: float) -> np.ndarray:

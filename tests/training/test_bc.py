@@ -22,7 +22,13 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from baselines.common.errors import UsageError
 from baselines.demos import load_demonstrations, record_demonstrations
 from baselines.evaluation.evaluate import make_env
-from training.bc import BC_LOG_STD, discounted_returns, learner_rewards, pretrain_from_dataset
+from training.bc import (
+    BC_LOG_STD,
+    check_pretrain_dataset,
+    discounted_returns,
+    learner_rewards,
+    pretrain_from_dataset,
+)
 from training.envs import make_monitored_vec_env
 from training.hyperparameters import default_hyperparams_path, load_entry, resolve_hyperparams
 from training.wrappers import SlewTimeToGoShaping
@@ -141,3 +147,16 @@ def test_models_and_datasets_that_do_not_fit_are_refused(root):
               device="cpu")
     with pytest.raises(ValueError, match="on-policy actor-critic"):
         pretrain_from_dataset(sac, DATASET, data_path=root)
+
+
+def test_the_run_check_names_the_dataset_and_refuses_another_env(root):
+    record = check_pretrain_dataset(DATASET, SLEW, data_path=root)
+    assert record["dataset_id"] == DATASET and record["episodes"] == 16
+    assert record["policy"]["name"] == "eigenaxis-pd" and record["seeds"] == list(range(16))
+    assert record["path"] == str(root / DATASET) and record["total_steps"] == 1288
+    with pytest.raises(UsageError, match="recorded on sc_envs/Slew-v0, not sc_envs/Orbit"):
+        check_pretrain_dataset(DATASET, "sc_envs/OrbitRaise-v0", data_path=root)
+    with pytest.raises(UsageError, match="recorded with env kwargs"):
+        check_pretrain_dataset(DATASET, SLEW, data_path=root, env_kwargs={"max_angle_deg": 9})
+    with pytest.raises(UsageError, match="no dataset"):
+        check_pretrain_dataset("sc_envs/other-v0", SLEW, data_path=root)
