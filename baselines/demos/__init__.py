@@ -1,23 +1,10 @@
 """Expert demonstrations: reference rollouts recorded as Minari datasets
-(``sc-baselines demos``) and read back (``load_demonstrations``, e.g. for behaviour cloning
-in ``training.bc``)."""
+(``sc-baselines demos``, ``baselines.demos.record``) and read back (``load_demonstrations``,
+e.g. for behaviour cloning in ``training.bc``); ids, roots and Minari's environment variable
+in ``baselines.demos.datasets``."""
 
-from baselines.demos.datasets import (
-    DATASETS_ENV,
-    check_dataset_id,
-    dataset_dir,
-    datasets_root,
-    load_demonstrations,
-    minari_root,
-    require_minari,
-)
-from baselines.demos.record import (
-    DemosFailed,
-    DemosResult,
-    check_demos_request,
-    record_demonstrations,
-)
+from baselines.demos.datasets import check_dataset_id, load_demonstrations, minari_root
+from baselines.demos.record import DemosFailed, DemosResult, record_demonstrations
 
-__all__ = ["DATASETS_ENV", "DemosFailed", "DemosResult", "check_dataset_id",
-           "check_demos_request", "dataset_dir", "datasets_root", "load_demonstrations",
-           "minari_root", "record_demonstrations", "require_minari"]
+__all__ = ["DemosFailed", "DemosResult", "check_dataset_id", "load_demonstrations",
+           "minari_root", "record_demonstrations"]
