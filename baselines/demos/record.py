@@ -151,11 +151,19 @@ def check_demos_request(env_id: str, policy_name: str, episodes: int, seed: int,
     for name, value in (("--env-kwargs", env_kwargs), ("--policy-kwargs", policy_kwargs)):
         if not isinstance(value or {}, dict):
             raise UsageError(f"{name}: expected a mapping, got {type(value).__name__}")
-    make_policy(policy_name, env_id, **(policy_kwargs or {}))
+    policy = make_policy(policy_name, env_id, **(policy_kwargs or {}))
     env = make_env(env_id, env_kwargs)
     try:
         env.reset(seed=int(seed))
         steps = env.spec.max_episode_steps if env.spec is not None else None
+        check_spaces = getattr(policy, "check_spaces", None)
+        if check_spaces is not None:  # e.g. a trained model of another env
+            try:
+                check_spaces(env.observation_space, env.action_space)
+            except ValueError as exc:
+                raise UsageError(f"--policy {policy_name}: {one_line(exc)}") from None
+    except UsageError:
+        raise
     except (TypeError, ValueError) as exc:
         raise UsageError(f"--env-kwargs for {env_id}: {one_line(exc)}") from None
     finally:

@@ -190,3 +190,28 @@ def test_a_failed_plan_exits_1_with_a_json_status_and_no_dataset(tmp_path, capsy
     record = json.loads(out)
     assert record["status"] == "failed" and "seed 0" in record["message"]
     assert _tree(tmp_path) == []
+
+
+def test_a_saved_sb3_model_records_on_its_env_and_is_refused_on_another(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    for env_id in (SLEW, "sc_envs/OrbitRaise-v0"):
+        (tmp_path / env_id.split("/")[1]).mkdir()
+        PPO("MlpPolicy", make_env(env_id), n_steps=64, batch_size=64, seed=0,
+            device="cpu").save(tmp_path / env_id.split("/")[1] / "model.zip")
+    code, out, err = _run(["demos", "--env", SLEW, "--policy", f"sb3:{tmp_path / 'Slew-v0'}",
+                           "--episodes", "1", "--out", "sc_envs/slew-untrained-ppo-v0",
+                           "--data-path", str(tmp_path / "root"), "--json"], capsys)
+    assert code == 0 and err == ""
+    assert json.loads(out)["total_steps"] == 240  # the untrained agent never meets the goal
+    code, out, err = _run(["demos", "--env", SLEW, "--policy",
+                           f"sb3:{tmp_path / 'OrbitRaise-v0'}", "--out",
+                           "sc_envs/slew-other-v0", "--data-path", str(tmp_path / "root")],
+                          capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1 and "another env" in err
+    assert _tree(tmp_path / "root" / "sc_envs") == ["namespace_metadata.json",
+                                                   "slew-untrained-ppo-v0",
+                                                   "slew-untrained-ppo-v0/data",
+                                                   "slew-untrained-ppo-v0/data/main_data.hdf5",
+                                                   "slew-untrained-ppo-v0/data/metadata.json"]
