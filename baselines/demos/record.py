@@ -155,19 +155,16 @@ def check_demos_request(env_id: str, policy_name: str, episodes: int, seed: int,
     env = make_env(env_id, env_kwargs)
     try:
         env.reset(seed=int(seed))
-        steps = env.spec.max_episode_steps if env.spec is not None else None
-        check_spaces = getattr(policy, "check_spaces", None)
-        if check_spaces is not None:  # e.g. a trained model of another env
-            try:
-                check_spaces(env.observation_space, env.action_space)
-            except ValueError as exc:
-                raise UsageError(f"--policy {policy_name}: {one_line(exc)}") from None
-    except UsageError:
-        raise
     except (TypeError, ValueError) as exc:
         raise UsageError(f"--env-kwargs for {env_id}: {one_line(exc)}") from None
     finally:
         env.close()
+    steps = getattr(env.spec, "max_episode_steps", None)
+    try:  # a trained model (sb3:PATH) of another env
+        getattr(policy, "check_spaces", lambda *_: None)(env.observation_space,
+                                                         env.action_space)
+    except ValueError as exc:
+        raise UsageError(f"--policy {policy_name}: {one_line(exc)}") from None
     check_memory(episodes * (steps or 1000) * STEP_BYTES, f"--episodes {episodes}")
     return DemosRequest(env_id, policy_name, int(episodes), int(seed), dataset_id, root,
                         target, bool(overwrite), dict(env_kwargs or {}),
