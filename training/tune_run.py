@@ -33,6 +33,7 @@ from ray.tune.search.optuna import OptunaSearch
 
 from training.tune_records import best_row, read_search, write_best, write_search, write_tables
 from training.tune_space import SPACES
+from training.tune_state import repair_state, snapshot_state
 from training.tune_trial import run_trial
 
 __all__ = ["EXPERIMENT_NAME", "METRIC", "MODE", "REDUCTION_FACTOR", "RecordsCallback",
@@ -118,31 +119,37 @@ def rows_of(trials) -> list[dict[str, Any]]:
 
 class RecordsCallback(tune.Callback):
     """Prints a line per reported evaluation; rewrites the tables, ``best.yml`` and the
-    trials of ``search.json`` whenever a trial ends and at the end of the experiment. It
-    keeps no state but its paths (Ray Tune saves it with the experiment and a restored
-    search uses the saved one)."""
+    trials of ``search.json`` whenever a trial ends and at the end of the experiment, and
+    keeps a copy of Ray Tune's experiment state (``training.tune_state``). Ray Tune saves
+    the callback with the experiment and a restored search uses the saved one, so it keeps
+    no state: the search directory is the trials' (moved with the experiment)."""
 
-    def __init__(self, out: Path, base_entry: dict[str, Any]) -> None:
-        self.out, self.base_entry = Path(out), base_entry
+    def __init__(self, base_entry: dict[str, Any]) -> None:
+        self.base_entry = base_entry
 
     def update(self, trials) -> None:
+        if not trials:
+            return
+        out = Path(trials[0].path).parents[1]
         rows = rows_of(trials)
-        record = read_search(self.out)
+        record = read_search(out)
         settings = record["settings"]
-        write_tables(self.out, rows, f"{settings['algo'].upper()} on {settings['env']}: "
+        write_tables(out, rows, f"{settings['algo'].upper()} on {settings['env']}: "
                      f"{settings['trials']} trials x {settings['timesteps']} steps")
         best = best_row(rows)
         record.update(trials=rows, best=None if best is None else {
             "trial_id": best["trial_id"], "final_eval_return": best["final_eval_return"],
-            "entry": write_best(self.out, settings, self.base_entry, best)})
-        write_search(self.out, record)
+            "entry": write_best(out, settings, self.base_entry, best)})
+        write_search(out, record)
 
     def on_trial_result(self, iteration, trials, trial, result, **info) -> None:
+        snapshot_state(Path(trial.path).parent)
         print(f"trial {trial.trial_id}: {result.get('timesteps')} steps, eval return "
               f"{result.get('eval_return'):.5g}" + (" (finished)" if result.get("finished")
                                                     else ""), flush=True)
 
     def on_trial_complete(self, iteration, trials, trial, **info) -> None:
+        snapshot_state(Path(trial.path).parent)
         self.update(trials)
 
     def on_trial_error(self, iteration, trials, trial, **info) -> None:
@@ -163,6 +170,7 @@ def run_search(setup: dict[str, Any], *, resume: bool, cpus_per_trial: float) ->
                                     {"cpu": cpus_per_trial})
     path = out / EXPERIMENT_NAME
     if resume:
+        repair_state(path)  # Ray Tune would start afresh from a damaged state
         tuner = tune.Tuner.restore(str(path), trainable=trainable, resume_unfinished=True)
     else:
         settings = read_search(out)["settings"]
@@ -175,7 +183,7 @@ def run_search(setup: dict[str, Any], *, resume: bool, cpus_per_trial: float) ->
                 num_samples=settings["trials"], reuse_actors=False),
             run_config=tune.RunConfig(
                 name=EXPERIMENT_NAME, storage_path=str(out.resolve()),
-                callbacks=[RecordsCallback(out, setup["base_entry"])], verbose=0,
+                callbacks=[RecordsCallback(setup["base_entry"])], verbose=0,
                 log_to_file=True, failure_config=tune.FailureConfig(max_failures=0)))
     grid = tuner.fit()
     return len(grid.errors)
