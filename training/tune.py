@@ -75,19 +75,20 @@ SETTINGS = ("env", "algo", "trials", "timesteps", "seed", "evaluations", "eval_e
             "n_envs", "hyperparams")
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(prog=PROG, description="Hyperparameter search on Ray Tune "
-                            "(Optuna TPE, ASHA early stopping) over training.train runs. "
-                            "Exit codes: 0 done, 1 search failed, 2 usage error, "
-                            "130 interrupted.")
-    parser.add_argument("--env", required=True, help="env id, e.g. sc_envs/Slew-v0")
+    """The flags; a bad one is one line on stderr and exit 2."""
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Hyperparameter search on Ray Tune (Optuna TPE, ASHA early "
+        "stopping) over training.train runs. Exit codes: 0 done, 1 search failed, 2 usage "
+        "error, 130 interrupted.")
+
+    def one_line_error(message: str):
+        parser.exit(2, f"{PROG}: error: {' '.join(message.split())}\n")
+
+    parser.error = one_line_error
     parser.add_argument("--algo", required=True, choices=TRAINING_ALGORITHMS,
                         help="the SB3 algorithm (its rl-baselines3-zoo search space)")
+    parser.add_argument("--env", required=True, help="env id, e.g. sc_envs/Slew-v0")
     parser.add_argument("--trials", required=True, type=int_at_least(1), metavar="N",
                         help="number of trials (sampled hyperparameter sets)")
     parser.add_argument("--timesteps", required=True, type=arguments.step_count(1),
@@ -224,6 +225,11 @@ def _finish_record(out: Path, status: str, started: float, errors: int) -> dict[
     record["status"] = status
     record["runs"][-1].update(status=status, ended_utc=_now(), trial_errors=errors,
                               wall_s=round(time.monotonic() - started, 3))
+    trial_wall = sum(row["wall_s"] or 0.0 for row in record["trials"])
+    record["cost"] = {  # the trials' wall time over all starts, and the CPUs it held
+        "search_wall_s": round(sum(run.get("wall_s", 0.0) for run in record["runs"]), 3),
+        "trials_wall_s": round(trial_wall, 3),
+        "trial_cpu_s_reserved": round(trial_wall * record["settings"]["cpus_per_trial"], 3)}
     write_search(out, record)
     return record
 

@@ -18,6 +18,7 @@ pytest.importorskip("ray")
 
 import optuna
 
+from baselines.common.errors import UsageError
 from training import train, tune
 from training.hyperparameters import (
     default_hyperparams_path,
@@ -209,3 +210,33 @@ def test_trial_command_is_the_training_scripts(tmp_path):
     args = train.build_parser().parse_args(argv)
     assert (args.eval_freq, args.checkpoint_freq, args.seed, args.resume) == (250, 250, 3, True)
     assert args.hyperparams == tmp_path / "hyperparams.yml"
+
+
+def _experiment(path: Path, trials: int, counter: int) -> Path:
+    import pickle
+
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "experiment_state-t.json").write_text(json.dumps(
+        {"trial_data": [[{}, {"last_result_time": "-Infinity"}]] * trials}))
+    (path / "search_gen_state-t.json").write_bytes(pickle.dumps({"counter": counter}))
+    (path / "searcher-state-t.pkl").write_bytes(pickle.dumps({"study": list(range(50))}))
+    (path / "tuner.pkl").write_bytes(pickle.dumps({"tuner": 1}))
+    return path
+
+
+def test_a_damaged_experiment_state_is_put_back_from_the_copy(tmp_path, capsys):
+    from training.tune_state import COPY_DIR, repair_state, snapshot_state
+
+    experiment = _experiment(tmp_path / "ray", trials=2, counter=3)
+    assert not snapshot_state(experiment)  # the generator is a trial ahead: not one save
+    assert not (tmp_path / COPY_DIR).exists()
+    with pytest.raises(UsageError, match="no usable copy"):
+        repair_state(experiment)
+    _experiment(experiment, trials=3, counter=3)
+    assert snapshot_state(experiment)
+    assert not repair_state(experiment)  # readable: left alone
+    whole = (experiment / "searcher-state-t.pkl").read_bytes()
+    (experiment / "searcher-state-t.pkl").write_bytes(whole[:len(whole) // 2])  # cut short
+    assert repair_state(experiment)
+    assert (experiment / "searcher-state-t.pkl").read_bytes() == whole
+    assert "restored the copy" in capsys.readouterr().out

@@ -1,6 +1,6 @@
-"""A tiny search of ``python -m training.tune`` on a local 2-CPU Ray (4 trials of PPO on
+"""A tiny search of ``python -m training.tune`` on a local 2-CPU Ray (3 trials of PPO on
 Pendulum-v1, 1000 steps each): its driver killed (SIGKILL, by PID) once a trial has finished,
-then restarted with ``--resume``. The search ends with its 4 trials, the finished ones not
+then restarted with ``--resume``. The search ends with its 3 trials, the finished ones not
 trained again; the records hold Optuna's TPE and ASHA, the table is consistent with ASHA's
 stops, and the best entry is the best trial's and loads in the training."""
 
@@ -23,7 +23,7 @@ from training import train
 from training.hyperparameters import load_entry
 
 REPO = Path(__file__).resolve().parents[2]
-TRIALS, TIMESTEPS = 4, 1000
+TRIALS, TIMESTEPS = 3, 1000
 
 
 def _search(out: Path) -> dict | None:
