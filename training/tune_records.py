@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 from pathlib import Path
 from typing import Any
 
@@ -97,12 +98,14 @@ def write_best(out: Path, settings: dict[str, Any], base_entry: dict[str, Any],
     """Write ``best.yml`` for ``row`` and return its entry."""
     entry = entry_from_params(settings["algo"], row["params"], base_entry,
                               settings["timesteps"])
+    where = os.path.relpath(out / BEST_NAME)
+    where = where if not where.startswith("..") else str((out / BEST_NAME).resolve())
     header = (f"# Best of {settings['trials']} trials of python -m training.tune on "
               f"{settings['env']} ({settings['algo']}, {settings['timesteps']} steps each,\n"
               f"# seed {settings['seed']}): trial {row['trial_id']}, final mean eval return "
               f"{row['final_eval_return']:.6g}. Train it with\n"
               f"#   python -m training.train --env {settings['env']} --algo "
-              f"{settings['algo']} --hyperparams {out / BEST_NAME} --out DIR\n")
+              f"{settings['algo']} --hyperparams {where} --out DIR\n")
     atomic_write(out / BEST_NAME, header + yaml.safe_dump({settings["env"]: entry},
                                                           sort_keys=False))
     return entry
