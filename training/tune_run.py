@@ -7,15 +7,18 @@ its flags are checked.
 - Search algorithm: ``ray.tune.search.optuna.OptunaSearch`` on Optuna's TPE sampler
   (``TPESampler(n_startup_trials, seed, multivariate=True)``, the sampler rl-baselines3-zoo
   optimises with), over the define-by-run space of ``training.tune_space``.
-- Scheduler: ``ray.tune.schedulers.ASHAScheduler`` on ``eval_return`` (max), with time in
+- Scheduler: ``ray.tune.schedulers.ASHAScheduler`` (``ResumableASHA``, which keeps its
+  rungs across a restore) on ``eval_return`` (max), with time in
   env steps (``timesteps``): ``max_t`` the budget, ``grace_period`` the first
   ``max(1, evaluations // 3)`` evaluations (the zoo's pruner warm-up), ``reduction_factor``
   2 (of the trials reaching a rung, those below the median of the rung so far stop).
 - Each trial asks for ``cpus_per_trial`` CPUs (``tune.with_resources``); Ray runs as many at
   once as the cluster's CPUs allow.
-- The experiment (``<out>/ray``) is checkpointed by Ray Tune with the searcher's and the
-  scheduler's state (at most every ``TUNE_GLOBAL_CHECKPOINT_S`` seconds, 1 unless set), so
-  ``Tuner.restore`` continues a killed search without rerunning finished trials.
+- The experiment (``<out>/ray``) is checkpointed by Ray Tune with the searcher's state (at
+  most every ``TUNE_GLOBAL_CHECKPOINT_S`` seconds, 1 unless set), copied aside whenever it
+  is consistent (``training.tune_state``), and the scheduler keeps its own
+  (``<out>/asha_state.pkl``), so ``Tuner.restore`` continues a killed search without
+  rerunning finished trials.
 """
 
 from __future__ import annotations
@@ -31,16 +34,19 @@ from ray import tune
 from ray.tune.schedulers import ASHAScheduler
 from ray.tune.search.optuna import OptunaSearch
 
+from baselines.common.jsonio import atomic_path
 from training.tune_records import best_row, read_search, write_best, write_search, write_tables
 from training.tune_space import SPACES
 from training.tune_state import repair_state, snapshot_state
 from training.tune_trial import run_trial
 
-__all__ = ["EXPERIMENT_NAME", "METRIC", "MODE", "REDUCTION_FACTOR", "RecordsCallback",
-           "describe", "grace_period", "make_scheduler", "make_searcher", "rows_of",
-           "run_search", "startup_trials"]
+__all__ = ["ASHA_STATE", "EXPERIMENT_NAME", "METRIC", "MODE", "REDUCTION_FACTOR",
+           "RecordsCallback", "ResumableASHA", "describe", "grace_period", "make_scheduler",
+           "make_searcher", "rows_of", "run_search", "startup_trials"]
 
 EXPERIMENT_NAME = "ray"
+#: The scheduler's state, under ``--out``.
+ASHA_STATE = "asha_state.pkl"
 METRIC, MODE = "eval_return", "max"
 REDUCTION_FACTOR = 2
 
@@ -63,10 +69,47 @@ def grace_period(timesteps: int, evaluations: int) -> int:
     return (timesteps // evaluations) * max(1, evaluations // 3)
 
 
-def make_scheduler(timesteps: int, evaluations: int) -> ASHAScheduler:
-    return ASHAScheduler(time_attr="timesteps", metric=METRIC, mode=MODE, max_t=timesteps,
+class ResumableASHA(ASHAScheduler):
+    """Ray Tune's ASHA, its rungs kept in ``state_path`` after every decision (its own
+    ``save``, written atomically) and read back by the copy a restored experiment unpickles:
+    Ray Tune saves the searcher's state with the experiment but not the scheduler's, and a
+    fresh ASHA would compare the trials after a restore with none of those before it."""
+
+    def __init__(self, *, state_path: str, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.state_path = str(state_path)
+        self._loaded = False
+
+    def _load_once(self) -> None:
+        if not self._loaded:
+            self._loaded = True
+            if os.path.isfile(self.state_path):
+                self.restore(self.state_path)
+
+    def _save(self) -> None:
+        with atomic_path(self.state_path) as tmp:
+            self.save(str(tmp))
+
+    def on_trial_add(self, tune_controller, trial) -> None:
+        self._load_once()
+        super().on_trial_add(tune_controller, trial)
+
+    def on_trial_result(self, tune_controller, trial, result) -> str:
+        self._load_once()
+        decision = super().on_trial_result(tune_controller, trial, result)
+        self._save()
+        return decision
+
+    def on_trial_complete(self, tune_controller, trial, result) -> None:
+        self._load_once()
+        super().on_trial_complete(tune_controller, trial, result)
+        self._save()
+
+
+def make_scheduler(timesteps: int, evaluations: int, state_path: str | Path) -> ResumableASHA:
+    return ResumableASHA(time_attr="timesteps", metric=METRIC, mode=MODE, max_t=timesteps,
                          grace_period=grace_period(timesteps, evaluations),
-                         reduction_factor=REDUCTION_FACTOR)
+                         reduction_factor=REDUCTION_FACTOR, state_path=str(state_path))
 
 
 def describe(algo: str, seed: int, trials: int, timesteps: int,
@@ -74,7 +117,6 @@ def describe(algo: str, seed: int, trials: int, timesteps: int,
     """What ``make_searcher`` and ``make_scheduler`` build for these settings: the objects'
     classes and the arguments they are built with (search.json's record)."""
     searcher = make_searcher(algo, seed, trials)
-    scheduler = make_scheduler(timesteps, evaluations)
     grace = grace_period(timesteps, evaluations)
     return {
         "search_algorithm": {
@@ -85,7 +127,9 @@ def describe(algo: str, seed: int, trials: int, timesteps: int,
             "space": f"training.tune_space.{SPACES[algo].__name__} (rl-baselines3-zoo's "
                      f"sample_{algo}_params)"},
         "scheduler": {
-            "class": _public_name(scheduler, "ray.tune.schedulers"), "time_attr": "timesteps",
+            "class": "ray.tune.schedulers.ASHAScheduler",
+            "as": f"{ResumableASHA.__module__}.{ResumableASHA.__qualname__} (its rungs kept "
+                  f"in {ASHA_STATE})", "time_attr": "timesteps",
             "metric": METRIC, "mode": MODE, "max_t": timesteps,
             "grace_period": grace, "reduction_factor": REDUCTION_FACTOR,
             "rungs": [int(grace * REDUCTION_FACTOR ** k) for k in range(32)
@@ -179,7 +223,8 @@ def run_search(setup: dict[str, Any], *, resume: bool, cpus_per_trial: float) ->
             tune_config=tune.TuneConfig(
                 search_alg=make_searcher(settings["algo"], settings["seed"],
                                          settings["trials"]),
-                scheduler=make_scheduler(settings["timesteps"], settings["evaluations"]),
+                scheduler=make_scheduler(settings["timesteps"], settings["evaluations"],
+                                         out.resolve() / ASHA_STATE),
                 num_samples=settings["trials"], reuse_actors=False),
             run_config=tune.RunConfig(
                 name=EXPERIMENT_NAME, storage_path=str(out.resolve()),

@@ -114,7 +114,7 @@ def test_best_entry_loads_in_the_training(tmp_path):
         1 - row["params"]["one_minus_gamma"])
 
 
-def test_search_algorithm_and_scheduler_are_optuna_tpe_and_asha():
+def test_search_algorithm_and_scheduler_are_optuna_tpe_and_asha(tmp_path):
     from ray.tune.experiment import Trial
     from ray.tune.schedulers import ASHAScheduler, TrialScheduler
     from ray.tune.search.optuna import OptunaSearch
@@ -126,11 +126,13 @@ def test_search_algorithm_and_scheduler_are_optuna_tpe_and_asha():
     config = searcher.suggest("t0")
     assert set(config) == set(_points("ppo", 1)[0])
     assert make_searcher("ppo", 0, 4).suggest("t0") == config  # seeded
-    scheduler = make_scheduler(2000, 2)
+    state = tmp_path / "asha_state.pkl"
+    scheduler = make_scheduler(2000, 2, state)
     assert isinstance(scheduler, ASHAScheduler)
     record = describe("ppo", 0, 4, 2000, 2)
     assert record["search_algorithm"]["class"] == "ray.tune.search.optuna.OptunaSearch"
     assert record["search_algorithm"]["sampler"] == "optuna.samplers.TPESampler"
+    assert record["scheduler"]["class"] == "ray.tune.schedulers.ASHAScheduler"
     assert record["scheduler"]["rungs"] == [1000, 2000]
     good, poor = (Trial("__fake", trial_id=name, stub=True) for name in ("good", "poor"))
     for trial in (good, poor):
@@ -139,6 +141,17 @@ def test_search_algorithm_and_scheduler_are_optuna_tpe_and_asha():
         == TrialScheduler.CONTINUE
     assert scheduler.on_trial_result(None, poor, {"timesteps": 1000, "eval_return": -9.0}) \
         == TrialScheduler.STOP
+    # A restored experiment unpickles the scheduler as built; it reads its rungs back (cutoff
+    # -5, the median of -1 and -9).
+    fresh = make_scheduler(2000, 2, state)
+    late = Trial("__fake", trial_id="late", stub=True)
+    fresh.on_trial_add(None, late)
+    assert fresh.on_trial_result(None, late, {"timesteps": 1000, "eval_return": -6.0}) \
+        == TrialScheduler.STOP
+    without = make_scheduler(2000, 2, tmp_path / "none.pkl")  # no saved rungs: no cutoff
+    without.on_trial_add(None, late)
+    assert without.on_trial_result(None, late, {"timesteps": 1000, "eval_return": -6.0}) \
+        == TrialScheduler.CONTINUE
 
 
 def _usage_error(capsys, argv) -> str:

@@ -81,7 +81,7 @@ def test_killed_search_resumes_without_rerunning_finished_trials(tmp_path):
         assert sorted(r["trial_id"] for r in csv.DictReader(handle)) == sorted(rows)
     assert record["search_algorithm"]["class"] == "ray.tune.search.optuna.OptunaSearch"
     assert record["search_algorithm"]["sampler"] == "optuna.samplers.TPESampler"
-    assert record["scheduler"]["class"] == "ray.tune.schedulers.AsyncHyperBandScheduler"
+    assert record["scheduler"]["class"] == "ray.tune.schedulers.ASHAScheduler"
     assert record["scheduler"]["rungs"] == [500, 1000]
     assert record["backend"] == {"name": "local", "address": None, "nodes": 1, "cpus": 2}
     assert record["runs"][-1]["versions"]["ray"] and record["seeds"]["training"] == 0
