@@ -1,0 +1,19 @@
+sc_envs/Slew-v0:
+  n_envs: 8
+  n_timesteps: 20000
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 1
+  gamma: 0.9974466211548487
+  gae_lambda: 0.9401877809884744
+  learning_rate: 1.456988422123591e-05
+  clip_range: 0.4
+  ent_coef: 4.0729126673614506e-08
+  max_grad_norm: 0.5010665239771864
+  env_wrapper:
+  - training.wrappers.SlewTimeToGoShaping:
+      gamma: 1.0
+  policy_kwargs: dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
+    log_std_init=-0.5)
