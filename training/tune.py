@@ -29,10 +29,12 @@ for trials to resume from their checkpoints on another node). Each trial asks fo
 ``--cpus-per-trial`` CPUs.
 
 Written in ``--out``: ``search.json``, ``trials.csv``, ``trials.md``, ``best.yml``
-(``training.tune_records``), ``trials/<id>/`` (each trial's training run) and ``ray/``
-(Ray Tune's experiment state). ``--resume`` continues the search in ``--out`` with the same
-flags (``Tuner.restore``): finished trials are kept, the searcher and scheduler states
-restored, an unfinished trial continues from its training checkpoint.
+(``training.tune_records``), ``trials/<id>/`` (each trial's training run), ``ray/`` (Ray
+Tune's experiment state), ``ray_state_copy/`` (its last consistent copy,
+``training.tune_state``) and ``asha_state.pkl`` (the scheduler's rungs). ``--resume``
+continues the search in ``--out`` with the same flags (``Tuner.restore``): finished trials
+are kept, the searcher and scheduler states restored, an unfinished trial continues from its
+training checkpoint.
 
 Exit status: 0 done; 2 usage error, one line before any work; 1 the search failed (no trial
 trained to an evaluation), one line, status ``failed`` in search.json; 130 interrupted.
