@@ -2,7 +2,7 @@
 
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR
                           [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON] [--strict]
-                          [--force] [--backend local|ray] [--address ADDR]
+                          [--force | --resume] [--backend local|ray] [--address ADDR]
 
 Exit codes (the ``sc-baselines`` contract of ``baselines.common.errors``):
 
@@ -16,7 +16,11 @@ Exit codes (the ``sc-baselines`` contract of ``baselines.common.errors``):
 - 2: a usage error (unknown env or policy, bad keyword arguments, an ``--out`` that is a file,
   lies under a file or holds another evaluation without ``--force``, a size that does not fit
   in memory, ``--address`` without ``--backend ray``, Ray not installed or no cluster at the
-  address): one line, before any episode runs.
+  address, ``--resume`` of a directory whose ``config.json`` names other settings): one
+  line, before any episode runs.
+
+``--resume`` continues an evaluation killed mid-run from the episodes it wrote (see
+``baselines.evaluation.evaluate``); on a complete evaluation it only prints its summary line.
 """
 
 from __future__ import annotations
@@ -75,8 +79,12 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
                         help="JSON object of policy keyword arguments")
     parser.add_argument("--strict", action="store_true",
                         help="exit 1 if any plan failed (the policy flew its fallback)")
-    parser.add_argument("--force", action="store_true",
-                        help="replace an earlier evaluation in DIR")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--force", action="store_true",
+                       help="replace an earlier evaluation in DIR")
+    again.add_argument("--resume", action="store_true",
+                       help="continue the evaluation in DIR from the episodes it wrote (same "
+                       "settings; --jobs and --backend may differ)")
     add_backend_arguments(parser, "episode")
 
 
@@ -111,7 +119,7 @@ def run_evaluate_command(args: argparse.Namespace) -> int:
     result = evaluate(args.env, args.policy, args.episodes, args.seed, args.out,
                       jobs=args.jobs, env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
                       extra_config={"strict": bool(args.strict)}, overwrite=args.force,
-                      backend=backend)
+                      backend=backend, resume=args.resume)
     summary = result.summary
     print(summary_line(summary, result.out_dir), flush=True)
     if summary["n_errors"] or (args.strict and summary["n_failed_plans"]):

@@ -2,7 +2,7 @@
 
     sc-baselines evaluate --env ID --policy NAME --episodes N --seed S --out DIR
                           [--jobs J] [--env-kwargs JSON] [--policy-kwargs JSON] [--strict]
-                          [--force] [--backend local|ray] [--address ADDR]
+                          [--force | --resume] [--backend local|ray] [--address ADDR]
 
 Episode i uses seed S + i for ``env.reset(seed=...)`` and the policy's ``reset``; each
 episode gets a fresh env and a fresh policy, so an episode's row depends only on its seed and
@@ -34,6 +34,13 @@ team's (sum over agents), success requires every agent's ``is_success``, a final
 that differs between agents is reported as its mean (``key``) and maximum (``key_max``), and
 a numeric array entry as its largest magnitude over agents and components (``key_absmax``).
 The command line (exit codes, ``--strict``) is in ``baselines.cli.evaluate``.
+
+``resume``: each episode done is journalled (``records.EpisodeJournal``) before the next is
+taken, so a killed evaluation continues from the episodes on disk, with the files of an
+uninterrupted run (up to the timing columns). ``config.json`` must hold the same settings
+(``records.RESUME_KEYS`` and the extra ones), else ``UsageError``; ``jobs`` and the backend
+may differ, each resume listed in ``config.json`` (``resumed``). A complete evaluation is
+returned as it is (its rows as text cells), an empty directory evaluated from the start.
 """
 
 from __future__ import annotations
@@ -58,17 +65,21 @@ import numpy as np
 import sc_envs
 from baselines.common.backend import BackendChoice, local_info, open_backend
 from baselines.common.errors import UsageError, one_line
-from baselines.common.jsonio import atomic_write, write_json
+from baselines.common.jsonio import atomic_write, loads, write_json
 from baselines.common.preflight import check_memory, check_output_dir
 from baselines.common.provenance import git_revision, versions
 from baselines.evaluation.records import (
     FIXED_COLUMNS,
+    JOURNAL_FILE,
     SKIP,
     TIMING_COLUMNS,
     TRAJECTORY_MAX_ROWS,
+    EpisodeJournal,
     csv_text,
     flatten_info,
     merge_agent_infos,
+    read_rows,
+    resume_state,
     scalar,
     subsample,
     summarize,
@@ -244,9 +255,12 @@ def _is_int(value: Any) -> bool:
     return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
-def check_evaluation_dir(out_dir, overwrite: bool = False, flag: str = "--out") -> Path:
-    """``out_dir`` usable for an evaluation: new, empty, or (with ``overwrite``) holding
-    only an earlier evaluation's files. Raises ``UsageError`` otherwise."""
+def check_evaluation_dir(out_dir, overwrite: bool = False, flag: str = "--out",
+                         resume: bool = False) -> Path:
+    """``out_dir`` usable for an evaluation: new, empty, or (with ``overwrite`` or
+    ``resume``) holding only an earlier evaluation's files. Raises ``UsageError`` otherwise."""
+    if overwrite and resume:
+        raise UsageError("--resume and --force exclude each other")
     out_dir = check_output_dir(out_dir, flag)
     if not out_dir.is_dir():
         return out_dir
@@ -256,8 +270,9 @@ def check_evaluation_dir(out_dir, overwrite: bool = False, flag: str = "--out") 
         shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
         raise UsageError(f"{flag}: {str(out_dir)!r} is a directory holding other files "
                          f"({shown}); give a new or empty directory")
-    if names and not overwrite:
-        what = "an evaluation" if "summary.json" in names else "an incomplete evaluation"
+    if names and not (overwrite or resume):
+        what = "an evaluation" if "summary.json" in names else \
+            "an incomplete evaluation (--resume continues it)"
         raise UsageError(f"{flag}: {str(out_dir)!r} holds {what} already; pass --force to "
                          "replace it")
     return out_dir
@@ -265,8 +280,8 @@ def check_evaluation_dir(out_dir, overwrite: bool = False, flag: str = "--out") 
 
 def check_request(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *,
                   jobs: int = 1, env_kwargs: dict | None = None,
-                  policy_kwargs: dict | None = None, overwrite: bool = False
-                  ) -> tuple[str, Path]:
+                  policy_kwargs: dict | None = None, overwrite: bool = False,
+                  resume: bool = False) -> tuple[str, Path]:
     """Check an evaluation request before any episode runs (see the module docstring).
 
     Returns:
@@ -288,7 +303,7 @@ def check_request(env_id: str, policy_name: str, episodes: int, seed: int, out_d
     workers = min(jobs, episodes) if jobs > 1 else 0
     check_memory(episodes * EPISODE_BYTES + workers * WORKER_BYTES,
                  f"--episodes {episodes}" + (f" with --jobs {jobs}" if workers else ""))
-    out_dir = check_evaluation_dir(out_dir, overwrite)
+    out_dir = check_evaluation_dir(out_dir, overwrite, resume=resume)
     if not isinstance(policy_kwargs or {}, dict):
         raise UsageError(f"--policy-kwargs: expected a mapping, got "
                          f"{type(policy_kwargs).__name__}")
@@ -340,7 +355,7 @@ def _episode_results(tasks, jobs: int, episodes: int, runner):
     spawned process pool, or one Ray task each (``runner``)."""
     if runner is not None:
         yield from runner.imap(run_episode, tasks)
-    elif jobs == 1:
+    elif jobs == 1 or episodes == 0:
         yield from map(_episode_task, tasks)
     else:
         workers = min(jobs, episodes)
@@ -355,54 +370,75 @@ def _episode_results(tasks, jobs: int, episodes: int, runner):
 def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, out_dir, *,
              jobs: int = 1, env_kwargs: dict | None = None, policy_kwargs: dict | None = None,
              progress: bool | None = None, extra_config: dict | None = None,
-             overwrite: bool = False, backend: BackendChoice | None = None
-             ) -> EvaluationResult:
+             overwrite: bool = False, backend: BackendChoice | None = None,
+             resume: bool = False) -> EvaluationResult:
     """Run and record ``episodes`` episodes (seeds ``seed`` ... ``seed + episodes - 1``).
 
     ``overwrite``: replace an earlier evaluation in ``out_dir`` (default: refuse).
+    ``resume``: continue the evaluation in ``out_dir`` (see the module docstring).
     ``backend``: a ``baselines.common.backend.BackendChoice`` (None: the local pool of
     ``jobs``; ray: one task per episode, a local Ray having ``jobs`` CPUs).
 
     Raises:
-        UsageError: anything ``check_request`` refuses, before any episode runs.
+        UsageError: anything ``check_request`` refuses, or a ``resume`` of another
+            evaluation, before any episode runs.
     """
     env_id, out_dir = check_request(env_id, policy_name, episodes, seed, out_dir, jobs=jobs,
                                     env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
-                                    overwrite=overwrite)
+                                    overwrite=overwrite, resume=resume)
     env_kwargs, policy_kwargs = dict(env_kwargs or {}), dict(policy_kwargs or {})
+    resumed: tuple = (None, [], 0)
+    if resume:
+        wanted = {"env": env_id, "policy": policy_name, "episodes": int(episodes),
+                  "seed": int(seed), "env_kwargs": env_kwargs, "policy_kwargs": policy_kwargs,
+                  **(extra_config or {})}
+        resumed = resume_state(out_dir, wanted)
+        if resumed[0] is not None and (out_dir / "summary.json").is_file():
+            summary = loads((out_dir / "summary.json").read_text())
+            return EvaluationResult(read_rows(out_dir / "episodes.csv"), summary, out_dir)
     with open_backend(backend, jobs) as runner:
         return _run(env_id, policy_name, int(episodes), int(seed), out_dir, jobs, env_kwargs,
-                    policy_kwargs, progress, extra_config, runner)
+                    policy_kwargs, progress, extra_config, runner, resumed)
 
 
 def _run(env_id, policy_name, episodes, seed, out_dir, jobs, env_kwargs, policy_kwargs,
-         progress, extra_config, runner) -> EvaluationResult:
+         progress, extra_config, runner, resumed) -> EvaluationResult:
+    previous, results, keep = resumed
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "summary.json").unlink(missing_ok=True)  # incomplete until rewritten
-    config = {"command": "evaluate", "env": env_id, "policy": policy_name,
-              "episodes": episodes, "seed": seed, "seeds": list(range(seed, seed + episodes)),
-              "jobs": int(jobs), "env_kwargs": env_kwargs, "policy_kwargs": policy_kwargs,
-              "versions": versions(), "git_revision": git_revision(),
-              "platform": platform.platform(), "cpu_count": os.cpu_count(),
-              "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-              "backend": runner.info() if runner else local_info(min(jobs, episodes)),
-              **(extra_config or {})}
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    backend = runner.info() if runner else local_info(min(jobs, episodes))
+    if previous is None:
+        config = {"command": "evaluate", "env": env_id, "policy": policy_name,
+                  "episodes": episodes, "seed": seed,
+                  "seeds": list(range(seed, seed + episodes)), "jobs": int(jobs),
+                  "env_kwargs": env_kwargs, "policy_kwargs": policy_kwargs,
+                  "versions": versions(), "git_revision": git_revision(),
+                  "platform": platform.platform(), "cpu_count": os.cpu_count(),
+                  "started_utc": started, "backend": backend, **(extra_config or {})}
+    else:
+        config = {**previous, "resumed": [*previous.get("resumed", []), {
+            "started_utc": started, "from_episode": len(results), "jobs": int(jobs),
+            "backend": backend, "git_revision": git_revision()}]}
     write_json(out_dir / "config.json", config)
     tasks = ((env_id, policy_name, seed + i, env_kwargs, policy_kwargs, i == 0)
-             for i in range(episodes))
+             for i in range(len(results), episodes))
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=episodes, desc=f"{policy_name} on {env_id}", unit="ep",
-               disable=not show, leave=False)
-    results = []
+    bar = tqdm(total=episodes, initial=len(results), desc=f"{policy_name} on {env_id}",
+               unit="ep", disable=not show, leave=False)
+    journal = EpisodeJournal(out_dir / JOURNAL_FILE, keep)
     try:
-        with contextlib.closing(_episode_results(tasks, jobs, episodes, runner)) as stream:
+        with contextlib.closing(_episode_results(tasks, jobs, episodes - len(results),
+                                                 runner)) as stream:
             for result in stream:
+                journal.append(len(results), *result)
                 results.append(result)
                 bar.update()
     finally:
         bar.close()
+        journal.close()
     rows = [row for row, _ in results]
     trajectory = results[0][1] or []
     atomic_write(out_dir / "episodes.csv", csv_text(rows))
@@ -410,4 +446,5 @@ def _run(env_id, policy_name, episodes, seed, out_dir, jobs, env_kwargs, policy_
     atomic_write(out_dir / "trajectory.csv", trajectory_text)
     summary = {"env": env_id, "policy": policy_name, **summarize(rows)}
     write_json(out_dir / "summary.json", summary)
+    (out_dir / JOURNAL_FILE).unlink(missing_ok=True)
     return EvaluationResult(rows, summary, out_dir)

@@ -9,24 +9,35 @@ of errored episodes, and the planning record of a planning policy: ``n_failed_pl
 ``baselines.policies.planning_failure``), ``failed_plan_statuses`` (their statuses, counted)
 and ``planning_statuses`` (every episode's, counted). ``status`` and ``message`` say in one
 word and one line whether the evaluation went through: "ok", "failed_plans" or "errors".
+
+The journal (``EpisodeJournal``, ``read_journal``): while an evaluation runs, each episode's
+row (and the first episode's trajectory) is appended to ``.episodes.jsonl`` in its directory
+as one JSON line, in episode order, flushed and fsync'd, so ``sc-baselines evaluate --resume``
+continues a killed evaluation from the episodes already done. A non-finite float is written
+as ``{"float": "nan" | "inf" | "-inf"}`` (the line stays strict JSON) and read back as the
+float; a last line cut short by the kill is dropped. The journal is removed once
+``summary.json`` is written.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import math
+import os
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from baselines.common.errors import one_line
-from baselines.common.jsonio import python_number
+from baselines.common.errors import UsageError, one_line
+from baselines.common.jsonio import json_safe, loads, python_number
 
-__all__ = ["FIXED_COLUMNS", "TIMING_COLUMNS", "csv_text", "flatten_info", "merge_agent_infos",
-           "read_rows", "scalar", "subsample", "summarize", "to_float"]
+__all__ = ["FIXED_COLUMNS", "JOURNAL_FILE", "RESUME_KEYS", "TIMING_COLUMNS", "EpisodeJournal",
+           "csv_text", "flatten_info", "merge_agent_infos", "read_journal", "read_rows",
+           "resume_state", "scalar", "subsample", "summarize", "to_float"]
 
 FIXED_COLUMNS = ("env", "policy", "seed", "return", "length", "success", "termination",
                  "error", "policy_reset_s", "policy_predict_s_per_step",
@@ -36,6 +47,10 @@ TIMING_COLUMNS = ("policy_reset_s", "policy_predict_s_per_step", "policy_compute
                   "episode_wall_s", "planning_s")
 TRAJECTORY_MAX_ROWS = 2000
 SKIP = object()
+#: The episodes done so far of a running evaluation (hidden: not one of its result files).
+JOURNAL_FILE = ".episodes.jsonl"
+#: The ``config.json`` entries a resumed evaluation must share with the one on disk.
+RESUME_KEYS = ("env", "policy", "episodes", "seed", "env_kwargs", "policy_kwargs")
 
 
 def scalar(value: Any):
@@ -182,3 +197,89 @@ def summarize(rows: list[dict]) -> dict:
             "success_rate": float(np.mean([bool(r["success"]) for r in rows])) if n else 0.0,
             "n_errors": sum(r["termination"] == "error" for r in rows), **planning,
             "status": status, "message": message, "metrics": metrics}
+
+
+# ----------------------------------------------------------------------------- journal
+def _encode(row: dict) -> dict:
+    return {k: {"float": repr(v)} if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in row.items()}
+
+
+def _decode(row: dict) -> dict:
+    return {k: float(v["float"]) if isinstance(v, dict) else v for k, v in row.items()}
+
+
+def read_journal(path: Path) -> tuple[list[tuple[dict, list | None]], int]:
+    """The episodes of a journal as (row, trajectory or None), in episode order, and the byte
+    length of the lines holding them (a torn or out-of-order tail is not counted); ([], 0)
+    for no journal."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        return [], 0
+    episodes: list = []
+    size = 0
+    for line in raw.splitlines(keepends=True):
+        if not line.endswith(b"\n"):
+            break
+        try:
+            record = loads(line.decode("utf-8"))
+        except ValueError:
+            break
+        if not isinstance(record, dict) or record.get("index") != len(episodes):
+            break
+        trajectory = record.get("trajectory")
+        episodes.append((_decode(record["row"]),
+                         None if trajectory is None else [_decode(r) for r in trajectory]))
+        size += len(line)
+    return episodes, size
+
+
+class EpisodeJournal:
+    """Appends episodes to a journal, each line flushed and fsync'd before the next episode
+    is taken; ``keep`` bytes of an existing journal are kept (the valid prefix
+    ``read_journal`` measured), the rest cut off."""
+
+    def __init__(self, path: Path, keep: int = 0) -> None:
+        self.path = path
+        self._handle = open(path, "ab")
+        self._handle.truncate(keep)
+
+    def append(self, index: int, row: dict, trajectory: list | None) -> None:
+        """Write episode ``index`` durably."""
+        record = {"index": index, "row": _encode(row),
+                  "trajectory": None if trajectory is None else [_encode(r) for r in trajectory]}
+        self._handle.write((json.dumps(record, allow_nan=False) + "\n").encode("utf-8"))
+        self._handle.flush()
+        os.fsync(self._handle.fileno())
+
+    def close(self) -> None:
+        """Close the file (it stays on disk)."""
+        self._handle.close()
+
+
+def resume_state(out_dir: Path, wanted: dict) -> tuple[dict | None, list, int]:
+    """(the ``config.json`` on disk or None, the journalled episodes, the journal's valid
+    bytes) of the evaluation to resume in ``out_dir``.
+
+    Raises:
+        UsageError: an unreadable ``config.json``, or one with other settings (one line).
+    """
+    try:
+        on_disk = loads((out_dir / "config.json").read_text())
+    except FileNotFoundError:
+        return None, [], 0
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"--resume: {str(out_dir / 'config.json')!r} cannot be read "
+                         f"({one_line(exc)}); pass --force to start over") from None
+    if not isinstance(on_disk, dict):
+        raise UsageError(f"--resume: {str(out_dir / 'config.json')!r} is not an evaluation's "
+                         "config; pass --force to start over")
+    wanted = json_safe(wanted)
+    for key in (*RESUME_KEYS, *(k for k in wanted if k not in RESUME_KEYS)):
+        if on_disk.get(key) != wanted[key]:
+            raise UsageError(f"--resume: {str(out_dir)!r} holds an evaluation with {key} "
+                             f"{on_disk.get(key)!r}, not {wanted[key]!r}; pass --force to "
+                             "replace it")
+    episodes, size = read_journal(out_dir / JOURNAL_FILE)
+    return on_disk, episodes[:wanted["episodes"]], size
