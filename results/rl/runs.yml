@@ -1,0 +1,48 @@
+# The runs of results/rl/: read by `python -m training.pipeline` (training/pipeline_table.py
+# documents every key). Paths are relative to this file's directory.
+#
+# Each row trains `algo` for `steps` env steps per seed into train/<slug>/<algo>-seed<S>/
+# (`python -m training.train ... <train_flags>`), evaluates the final model into
+# eval/<slug>/<algo>-seed<S>/ (`sc-baselines evaluate ... <eval_flags>`: the seeds and
+# episode counts of the reference run) and is compared, in report/ and summary.json, with
+# the reference policies of <reference>/<reference_run>/.
+#
+# kind: from-scratch (plain RL), residual (`--residual-on <base_policy>`: the reference's
+# action plus a learned correction) or bc-finetuned (`--pretrain-bc <dataset>`: cloned from
+# demonstrations, then RL). From-scratch rows stay in every table; the others are additions.
+# Hyperparameters: the TUNED entries of training/hyperparams/ppo.yml (see tuning/).
+reference: ../bench/20261213T015848Z   # reference and baseline policies on the same seeds
+train_dir: train
+eval_dir: eval
+report_dir: report
+summary: summary.json
+seeds: [0, 1, 2]
+runs:
+  - slug: Slew-v0
+    env: sc_envs/Slew-v0
+    kind: from-scratch
+    algo: ppo
+    steps: 1200000
+    train_flags: --eval-freq 50000 --eval-episodes 10
+    eval_flags: --episodes 10 --seed 0
+  - slug: MultiTargetPointing-v0
+    env: sc_envs/MultiTargetPointing-v0
+    kind: from-scratch
+    algo: ppo
+    steps: 3600000
+    train_flags: --eval-freq 100000 --eval-episodes 1
+    eval_flags: --episodes 1 --seed 0
+  - slug: OrbitRaise-v0
+    env: sc_envs/OrbitRaise-v0
+    kind: from-scratch
+    algo: ppo
+    steps: 1200000
+    train_flags: --eval-freq 50000 --eval-episodes 3
+    eval_flags: --episodes 5 --seed 0
+  - slug: areostationary_phasing_v0
+    env: areostationary_phasing_v0
+    kind: from-scratch
+    algo: ppo
+    steps: 2000000
+    train_flags: --eval-freq 500000 --eval-episodes 1
+    eval_flags: --episodes 1 --seed 0

@@ -1,0 +1,283 @@
+"""The runs table of the RL results pipeline (``results/rl/runs.yml``): read, checked, and
+turned into the training and evaluation runs it lists.
+
+The table is YAML (its header documents it): the directories (relative to the table's own
+directory) and one row per env variant and kind of agent::
+
+    reference: ../bench/20261213T015848Z   # the bench run the agents are compared with
+    train_dir: train                       # <train_dir>/<slug>/<algo>-seed<S>/
+    eval_dir: eval                         # <eval_dir>/<slug>/<algo>-seed<S>/
+    report_dir: report
+    summary: summary.json
+    seeds: [0, 1, 2]                       # default of every row
+    runs:
+      - slug: Slew-v0                      # the runs' directory name, unique
+        env: sc_envs/Slew-v0
+        variant: Slew-v0                   # env id + a label of its kwargs (default: slug)
+        env_kwargs: {}                     # default {}
+        reference_run: Slew-v0             # the bench's directory of this env (default: variant)
+        kind: from-scratch                 # from-scratch | bc-finetuned | residual
+        base_policy: null                  # residual: the reference it corrects (--residual-on)
+        dataset: null                      # bc-finetuned: the demonstrations (--pretrain-bc)
+        algo: ppo
+        steps: 1200000
+        train_flags: --eval-freq 50000 --eval-episodes 10
+        eval_flags: --episodes 10 --seed 0
+        cpus: 1                            # CPUs a training run uses (Ray's num_cpus; default 1:
+                                           # DummyVecEnv and one torch thread)
+
+Everything is checked before any work (``load_table``, ``UsageError`` naming the row and
+key): unknown keys, a kind without its ``base_policy`` / ``dataset`` (or with the other's),
+duplicated slugs, and the flags themselves, parsed by ``training.train``'s and
+``sc-baselines evaluate``'s own parsers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from baselines.cli.evaluate import add_evaluate_arguments
+from baselines.common.errors import UsageError, one_line
+from baselines.common.jsonio import dumps
+
+__all__ = ["KINDS", "Row", "RunsTable", "TrainingRun", "load_table", "shown_path"]
+
+KINDS = ("from-scratch", "bc-finetuned", "residual")
+_TOP_KEYS = {"reference", "train_dir", "eval_dir", "report_dir", "summary", "seeds", "runs"}
+_ROW_KEYS = {"slug", "env", "variant", "env_kwargs", "reference_run", "kind", "base_policy",
+             "dataset", "algo", "steps", "train_flags", "eval_flags", "cpus", "seeds"}
+_REQUIRED = ("slug", "env", "kind", "algo", "steps")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of the table (see the module docstring)."""
+
+    slug: str
+    env: str
+    variant: str
+    env_kwargs: dict
+    reference_run: str
+    kind: str
+    base_policy: str | None
+    dataset: str | None
+    algo: str
+    steps: int
+    train_flags: tuple[str, ...]
+    eval_flags: tuple[str, ...]
+    cpus: float
+    seeds: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class TrainingRun:
+    """One seed of a row: its training directory, evaluation directory and commands."""
+
+    row: Row
+    seed: int
+    train_dir: Path
+    eval_dir: Path
+
+    @property
+    def name(self) -> str:
+        return f"{self.row.slug}/{self.row.algo}-seed{self.seed}"
+
+    @property
+    def model(self) -> Path:
+        return self.train_dir / "model.zip"
+
+    def train_arguments(self) -> list[str]:
+        """The arguments of ``python -m training.train`` (without ``--resume``)."""
+        row = self.row
+        words = ["--env", row.env, "--algo", row.algo, "--timesteps", str(row.steps),
+                 "--seed", str(self.seed), "--out", str(self.train_dir)]
+        if row.env_kwargs:
+            words += ["--env-kwargs", dumps(row.env_kwargs, sort_keys=True)]
+        words += list(row.train_flags)
+        if row.kind == "residual":
+            words += ["--residual-on", str(row.base_policy)]
+        elif row.kind == "bc-finetuned":
+            words += ["--pretrain-bc", str(row.dataset)]
+        return [*words, "--no-progress"]
+
+    def evaluate_arguments(self) -> list[str]:
+        """The arguments of ``sc-baselines evaluate`` for the final model."""
+        words = ["--env", self.row.env, "--policy", f"sb3:{self.model}"]
+        if self.row.env_kwargs:
+            words += ["--env-kwargs", dumps(self.row.env_kwargs, sort_keys=True)]
+        return [*words, *self.row.eval_flags, "--out", str(self.eval_dir)]
+
+
+@dataclass(frozen=True)
+class RunsTable:
+    """The table: its file, directories (absolute) and rows."""
+
+    path: Path
+    reference: Path
+    train_dir: Path
+    eval_dir: Path
+    report_dir: Path
+    summary: Path
+    rows: tuple[Row, ...] = field(default_factory=tuple)
+
+    def runs(self, only: tuple[str, ...] | None = None, absolute: bool = False
+             ) -> list[TrainingRun]:
+        """Every seed of every row (of the rows named ``only``), in table order; the paths
+        relative to the working directory when inside it (the records stay portable) unless
+        ``absolute`` (for Ray workers)."""
+        place = Path if absolute else shown_path
+        return [TrainingRun(row, seed,
+                            place(self.train_dir / row.slug / f"{row.algo}-seed{seed}"),
+                            place(self.eval_dir / row.slug / f"{row.algo}-seed{seed}"))
+                for row in self.rows if only is None or row.slug in only
+                for seed in row.seeds]
+
+
+def shown_path(path: Path) -> Path:
+    """``path`` relative to the working directory when inside it, else as it is."""
+    try:
+        return Path(path).resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        return Path(path)
+
+
+class _Quiet(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def _parse_quietly(parser: argparse.ArgumentParser, words: list[str]) -> argparse.Namespace:
+    """``parser.parse_args(words)``, its error as a ``UsageError`` (one line, no usage)."""
+    stderr = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(stderr):
+            return parser.parse_args(words)
+    except SystemExit:
+        lines = [line for line in stderr.getvalue().splitlines() if line.strip()]
+        raise UsageError(lines[-1] if lines else "invalid flags") from None
+
+
+def _flags(value, where: str) -> tuple[str, ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, str):
+        raise UsageError(f"{where}: expected a string of flags, got {value!r}")
+    try:
+        return tuple(shlex.split(value))
+    except ValueError as exc:
+        raise UsageError(f"{where}: {one_line(exc)}") from None
+
+
+def _seeds(value, where: str) -> tuple[int, ...]:
+    if (not isinstance(value, list) or not value or len(set(value)) != len(value)
+            or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
+                       for s in value)):
+        raise UsageError(f"{where}: 'seeds' must be a non-empty list of distinct integers "
+                         f">= 0, got {value!r}")
+    return tuple(value)
+
+
+def _row(raw, index: int, default_seeds) -> Row:
+    where = f"runs table: row {index}"
+    if not isinstance(raw, dict):
+        raise UsageError(f"{where}: expected a mapping, got {raw!r}")
+    where += f" ({raw.get('slug', '?')})"
+    unknown = sorted(set(raw) - _ROW_KEYS)
+    if unknown:
+        raise UsageError(f"{where}: unknown keys {unknown}; allowed: {sorted(_ROW_KEYS)}")
+    missing = [k for k in _REQUIRED if raw.get(k) in (None, "")]
+    if missing:
+        raise UsageError(f"{where}: missing {', '.join(missing)}")
+    kind = raw["kind"]
+    if kind not in KINDS:
+        raise UsageError(f"{where}: 'kind' must be one of {', '.join(KINDS)}, got {kind!r}")
+    needs = {"residual": "base_policy", "bc-finetuned": "dataset"}
+    for other_kind, key in needs.items():
+        if (kind == other_kind) != bool(raw.get(key)):
+            raise UsageError(f"{where}: {key!r} is for kind {other_kind} (and required "
+                             f"there), got kind {kind} with {key} {raw.get(key)!r}")
+    steps, cpus = raw["steps"], raw.get("cpus", 1)
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
+        raise UsageError(f"{where}: 'steps' must be an integer >= 1, got {steps!r}")
+    if not isinstance(cpus, (int, float)) or isinstance(cpus, bool) or cpus <= 0:
+        raise UsageError(f"{where}: 'cpus' must be a number > 0, got {cpus!r}")
+    if not isinstance(raw.get("env_kwargs") or {}, dict):
+        raise UsageError(f"{where}: 'env_kwargs' must be a mapping")
+    variant = str(raw.get("variant") or raw["slug"])
+    return Row(slug=str(raw["slug"]), env=str(raw["env"]), variant=variant,
+               env_kwargs=dict(raw.get("env_kwargs") or {}),
+               reference_run=str(raw.get("reference_run") or variant), kind=kind,
+               base_policy=raw.get("base_policy"), dataset=raw.get("dataset"),
+               algo=str(raw["algo"]).lower(), steps=steps,
+               train_flags=_flags(raw.get("train_flags"), f"{where}: train_flags"),
+               eval_flags=_flags(raw.get("eval_flags"), f"{where}: eval_flags"),
+               cpus=cpus, seeds=_seeds(raw.get("seeds", default_seeds), where))
+
+
+def _check_flags(runs: list[TrainingRun]) -> None:
+    """Parse each row's commands with the parsers of the commands themselves."""
+    from training.train import build_parser
+
+    train_parser = build_parser()
+    eval_parser = _Quiet(prog="sc-baselines evaluate", add_help=False)
+    add_evaluate_arguments(eval_parser)
+    seen = set()
+    for run in runs:
+        if run.row.slug in seen:
+            continue
+        seen.add(run.row.slug)
+        where = f"runs table: row {run.row.slug}"
+        try:
+            args = _parse_quietly(train_parser, run.train_arguments())
+        except UsageError as exc:
+            raise UsageError(f"{where}: train_flags: {exc}") from None
+        if args.resume or getattr(args, "overwrite", False):
+            raise UsageError(f"{where}: train_flags: --resume/--overwrite are the "
+                             "pipeline's to choose")
+        try:
+            args = _parse_quietly(eval_parser, run.evaluate_arguments())
+        except UsageError as exc:
+            raise UsageError(f"{where}: eval_flags: {exc}") from None
+        if args.resume or args.force or args.backend != "local" or args.jobs != 1:
+            raise UsageError(f"{where}: eval_flags: --resume/--force/--backend/--jobs are "
+                             "the pipeline's to choose")
+
+
+def load_table(path) -> RunsTable:
+    """Read and check the runs table at ``path`` (flags included).
+
+    Raises:
+        UsageError: an unreadable or malformed table (one line naming the row and key).
+    """
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise UsageError(f"--runs-table: {path}: unreadable ({one_line(exc, 200)})") from None
+    if not isinstance(raw, dict) or not isinstance(raw.get("runs"), list) or not raw["runs"]:
+        raise UsageError(f"--runs-table: {path}: expected a mapping with a non-empty 'runs' "
+                         "list")
+    unknown = sorted(set(raw) - _TOP_KEYS)
+    if unknown:
+        raise UsageError(f"runs table: unknown keys {unknown}; allowed: {sorted(_TOP_KEYS)}")
+    base = path.resolve().parent
+    dirs = {key: (base / str(raw.get(key, default))).resolve() for key, default in (
+        ("reference", ""), ("train_dir", "train"), ("eval_dir", "eval"),
+        ("report_dir", "report"), ("summary", "summary.json"))}
+    if "reference" not in raw:
+        raise UsageError("runs table: missing 'reference' (the bench run to compare with)")
+    rows = tuple(_row(r, i, raw.get("seeds", [0])) for i, r in enumerate(raw["runs"]))
+    slugs = [r.slug for r in rows]
+    twice = sorted({s for s in slugs if slugs.count(s) > 1})
+    if twice:
+        raise UsageError(f"runs table: slugs used twice: {twice}")
+    table = RunsTable(path=path, rows=rows, **{k: Path(v) for k, v in dirs.items()})
+    _check_flags(table.runs())
+    return table
