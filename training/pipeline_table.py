@@ -161,7 +161,8 @@ def _parse_quietly(parser: argparse.ArgumentParser, words: list[str]) -> argpars
             return parser.parse_args(words)
     except SystemExit:
         lines = [line for line in stderr.getvalue().splitlines() if line.strip()]
-        raise UsageError(lines[-1] if lines else "invalid flags") from None
+        message = lines[-1] if lines else "invalid flags"
+        raise UsageError(message.split(": error: ", 1)[-1]) from None
 
 
 def _flags(value, where: str) -> tuple[str, ...]:
