@@ -1,0 +1,114 @@
+"""``results/rl/summary.json``: regenerated from the committed evaluations by the pipeline's
+report stage, with the report's numbers (IQM, interval, ratio) for every committed env, the
+ratio oriented (> 1 worse) for a lower-is-better and a higher-is-better metric, and the
+README's Markdown table built from it."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from baselines.evaluation.comparison import PolicyGroup
+from sc_envs.registry import MainMetric
+from training.pipeline_table import load_table
+from training.summary import main, markdown_table, oriented_ratio, variant_summary, write_summary
+
+REPO = Path(__file__).resolve().parents[2]
+COMMITTED = REPO / "results" / "rl" / "summary.json"
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory):
+    path = tmp_path_factory.mktemp("summary") / "summary.json"
+    write_summary(load_table(REPO / "results" / "rl" / "runs.yml"), path)
+    return json.loads(path.read_text())
+
+
+def test_committed_summary_regenerates_from_the_committed_evaluations(regenerated):
+    assert json.loads(COMMITTED.read_text()) == regenerated
+    assert "NaN" not in COMMITTED.read_text() and "Infinity" not in COMMITTED.read_text()
+
+
+def report_row(env: str, policy: str) -> list[str]:
+    text = (REPO / "results" / "rl" / "report" / f"{env}.md").read_text()
+    line = next(line for line in text.splitlines() if line.startswith(f"| `{policy}` |"))
+    return [cell.strip() for cell in line.strip("|").split("|")]
+
+
+def shown(entry: dict) -> str:
+    """The report's 'IQM [95 % CI]' cell for a summary entry (4 significant digits)."""
+    if entry["iqm"] is None:
+        return "–"
+    low, high = entry["ci"]
+    if high - low <= 1e-12 * max(abs(entry["iqm"]), 1e-300):
+        return f"{entry['iqm']:.4g}"
+    return f"{entry['iqm']:.4g} [{low:.4g}, {high:.4g}]"
+
+
+@pytest.mark.parametrize("env", ["Slew-v0", "MultiTargetPointing-v0", "OrbitRaise-v0",
+                                 "areostationary_phasing_v0"])
+def test_summary_numbers_equal_the_reports(regenerated, env):
+    variant = regenerated["variants"][env]
+    (agent,) = variant["agents"]
+    best = variant["best_reference"]
+    agent_row, best_row = report_row(env, "sb3:ppo"), report_row(env, best["policy"])
+    assert agent_row[6] == shown(agent) and best_row[6] == shown(best)  # main metric IQM
+    assert agent_row[3] == f"{agent['success_rate']:.2f}"
+    assert agent_row[2] == f"3 × {agent['episodes']}" and agent["seeds"] == [0, 1, 2]
+    ratio = agent["ratio_to_best_reference"]
+    assert agent_row[7] == ("–" if ratio is None else f"{ratio:.3g}")  # lower is better here
+    assert best_row[7] == "1"
+    assert variant["main_metric"]["lower_is_better"] is True
+    assert (agent["kind"], agent["algo"]) == ("from-scratch", "ppo")
+    assert "base_policy" not in agent and "dataset" not in agent
+
+
+def test_ratio_is_above_one_for_a_worse_agent_whatever_the_direction():
+    assert oriented_ratio(30.0, 20.0, lower_is_better=True) == 1.5   # slower: worse
+    assert oriented_ratio(10.0, 20.0, lower_is_better=True) == 0.5
+    assert oriented_ratio(30.0, 60.0, lower_is_better=False) == 2.0  # smaller score: worse
+    assert oriented_ratio(90.0, 60.0, lower_is_better=False) == pytest.approx(2 / 3)
+    for agent, best in ((None, 1.0), (1.0, None), (-1.0, 2.0), (1.0, 0.0),
+                        (float("nan"), 1.0)):
+        assert oriented_ratio(agent, best, lower_is_better=True) is None
+
+
+def group(name: str, kind: str, units: dict[str, list[float]]) -> PolicyGroup:
+    return PolicyGroup(name, kind, units={
+        unit: [{"seed": str(i), "success": "True", "score": str(v)}
+               for i, v in enumerate(values)] for unit, values in units.items()})
+
+
+@pytest.mark.parametrize("lower_is_better, best_name", [
+    (True, "small"),   # best 2, the agent's 4 is twice as much: ratio 2
+    (False, "big")])   # best 8, the agent's 4 is half of it: ratio 2
+def test_variant_summary_picks_the_best_reference_and_orients_the_ratio(lower_is_better,
+                                                                        best_name):
+    metric = MainMetric("score", lower_is_better=lower_is_better)
+    references = [group("small", "reference", {f"e{i}": [2.0] for i in range(4)}),
+                  group("big", "reference", {f"e{i}": [8.0] for i in range(4)}),
+                  group("zero", "baseline", {"e0": [0.5]})]
+    agent = group("sb3:ppo", "agent", {"seed 0": [4.0, 4.0], "seed 1": [4.0, 4.0]})
+    summary = variant_summary(references, [({"kind": "residual", "base_policy": "small"},
+                                            agent), ({"kind": "bc-finetuned"}, None)],
+                              metric, n_resamples=50)
+    assert summary["main_metric"]["lower_is_better"] is lower_is_better
+    assert summary["best_reference"]["policy"] == best_name  # baselines never count
+    evaluated, missing = summary["agents"]
+    assert evaluated["iqm"] == 4.0 and evaluated["seeds"] == [0, 1]
+    assert evaluated["ratio_to_best_reference"] == 2.0  # worse in both directions
+    assert missing["status"] == "not evaluated" and missing["ratio_to_best_reference"] is None
+
+
+def test_markdown_table_has_one_line_per_agent(regenerated, capsys):
+    table = markdown_table(regenerated)
+    lines = table.splitlines()
+    assert len(lines) == 2 + sum(len(v["agents"]) for v in regenerated["variants"].values())
+    assert re.search(r"\| Slew-v0 \| ppo from-scratch \| 1.2M \| 3 \| 30 / 30 \| "
+                     r"`final_time_s` \(lower better\) .* \| `scp-lqr` .* \| 1\.99 \|", table)
+    assert main([str(COMMITTED)]) == 0
+    assert capsys.readouterr().out.strip() == table
+    assert main([str(REPO / "results" / "rl" / "runs.yml")]) == 2
