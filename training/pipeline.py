@@ -47,16 +47,20 @@ DEFAULT_TABLE = Path("results/rl/runs.yml")
 STAGES = ("train", "evaluate", "report", "all")
 
 
+DESCRIPTION = ("Train, evaluate and report the RL agents of a runs table "
+               "(results/rl/runs.yml); finished runs are skipped, interrupted ones resumed. "
+               "Exit codes: 0 done, 1 a run failed, 2 usage error, 130 interrupted.")
+
+
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2
+    """argparse whose errors are one line (and exit 2)."""
+
+    def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROG, description="Train, evaluate and report the RL agents of a "
-                     "runs table (results/rl/runs.yml); finished runs are skipped, "
-                     "interrupted ones resumed. Exit codes: 0 done, 1 a run failed, 2 usage "
-                     "error, 130 interrupted.")
+    parser = _Parser(prog=PROG, description=DESCRIPTION)
     parser.add_argument("--runs-table", type=Path, default=DEFAULT_TABLE, metavar="FILE.yml",
                         help=f"the runs table (default {DEFAULT_TABLE})")
     parser.add_argument("--stage", choices=STAGES, default="all",

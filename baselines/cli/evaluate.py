@@ -80,11 +80,9 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--strict", action="store_true",
                         help="exit 1 if any plan failed (the policy flew its fallback)")
     again = parser.add_mutually_exclusive_group()
-    again.add_argument("--force", action="store_true",
-                       help="replace an earlier evaluation in DIR")
-    again.add_argument("--resume", action="store_true",
-                       help="continue the evaluation in DIR from the episodes it wrote (same "
-                       "settings; --jobs and --backend may differ)")
+    again.add_argument("--force", action="store_true", help="replace an evaluation in DIR")
+    again.add_argument("--resume", action="store_true", help="continue the evaluation in DIR "
+                       "from its episodes on disk (same settings; --jobs, --backend may vary)")
     add_backend_arguments(parser, "episode")
 
 

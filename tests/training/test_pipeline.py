@@ -21,23 +21,15 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from baselines.cli.main import main as sc_baselines
+from baselines.common.backend import BackendChoice, open_backend
 from baselines.common.checkpoints import CHECKPOINT_DIR
 from baselines.evaluation.training_items import model_timesteps
 from tests.baselines.backend_checks import read_episodes
+from tests.baselines.evaluation.test_bench import TINY_HYPERPARAMS
 from training.pipeline import main, run_pipeline
 from training.pipeline_table import load_table
 
 REPO = Path(__file__).resolve().parents[2]
-HYPERPARAMS = """
-sc_envs/Slew-v0:
-  n_envs: 1
-  policy: MlpPolicy
-  normalize: true
-  n_steps: 128
-  batch_size: 64
-  n_epochs: 1
-  policy_kwargs: "dict(net_arch=[16])"
-"""
 TABLE = """
 reference: ref
 seeds: [0, 1]
@@ -57,7 +49,7 @@ ENV_KWARGS = '{"max_target_angle_deg": 30.0}'
 def make_table(root: Path, steps: int = 256, seeds: str = "[0, 1]") -> Path:
     """A table in ``root`` with its reference run (eigenaxis-pd on the evaluation seeds)."""
     root.mkdir(parents=True, exist_ok=True)
-    (root / "hp.yml").write_text(HYPERPARAMS)
+    (root / "hp.yml").write_text(TINY_HYPERPARAMS)
     (root / "runs.yml").write_text(TABLE.format(steps=steps, hp=root / "hp.yml")
                                    .replace("[0, 1]", seeds))
     assert sc_baselines(["evaluate", "--env", "sc_envs/Slew-v0", "--policy", "eigenaxis-pd",
@@ -68,13 +60,10 @@ def make_table(root: Path, steps: int = 256, seeds: str = "[0, 1]") -> Path:
 
 @pytest.fixture(scope="module")
 def local_ray():
-    ray = pytest.importorskip("ray")
-    if ray.is_initialized():
-        ray.shutdown()
-    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
-             logging_level="warning", _system_config={"worker_niceness": 0})
-    yield ray
-    ray.shutdown()
+    """A local Ray of 2 CPUs, started (and stopped) as ``--backend ray --jobs 2`` does."""
+    pytest.importorskip("ray")
+    with open_backend(BackendChoice("ray"), cpus=2):
+        yield
 
 
 def test_local_and_ray_pipelines_train_the_same_agents_and_skip_finished_runs(
@@ -157,7 +146,7 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys):
 ])
 def test_bad_flags_and_tables_exit_2_in_one_line_before_any_work(tmp_path, capsys, edit,
                                                                  flags, fragment):
-    (tmp_path / "hp.yml").write_text(HYPERPARAMS)
+    (tmp_path / "hp.yml").write_text(TINY_HYPERPARAMS)
     text = TABLE.format(steps=256, hp=tmp_path / "hp.yml")
     if edit:
         text = text.replace(*edit)
