@@ -4,7 +4,8 @@ evaluator's cost over the bare closed loop.
 * ``slew_table_80``: the slew table of 8 axes x 10 angles (80 instances, K = 30) solved into
   a CSV by ``baselines.ocp.slew_table.table.run_slew_table`` on 2 local workers, everything
   included (worker start, their build of the subproblem, the defect checks, the CSV);
-  target <= 12 s.
+  target <= 12 s. The CPU time of the driver and its workers is recorded too: divided by
+  the workers, it is the wall time the table would take on an idle machine.
 * ``passivity_evaluate_episode``: one evaluate episode of the ``passivity`` policy on
   ``areostationary_phasing_v0`` (``baselines.evaluation.evaluate.run_episode`` with its
   trajectory recorded, exactly what ``sc-baselines evaluate`` runs for the first episode: 10
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -44,11 +46,17 @@ SLEW_TARGET_S = 12.0
 EPISODE_TARGET_RATIO = 4.0
 
 
+def _cpu() -> float:
+    """CPU time of this process and of its children that have ended (pool workers) [s]."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
 def _timed(fn) -> tuple[float, float, object]:
-    """(wall [s], CPU of this process [s], result) of ``fn()``."""
-    wall, cpu = time.perf_counter(), time.process_time()
+    """(wall [s], CPU of this process and its ended children [s], result) of ``fn()``."""
+    wall, cpu = time.perf_counter(), _cpu()
     result = fn()
-    return time.perf_counter() - wall, time.process_time() - cpu, result
+    return time.perf_counter() - wall, _cpu() - cpu, result
 
 
 def _spread(samples: list[float]) -> dict:
@@ -57,16 +65,17 @@ def _spread(samples: list[float]) -> dict:
 
 
 def run(repeats: int) -> dict:
-    slew, converged, solve_sums = [], [], []
+    slew, slew_cpu, converged, solve_sums = [], [], [], []
     episode_wall, episode_cpu, sim_wall, sim_cpu = [], [], [], []
     load_before = list(os.getloadavg())
     with tempfile.TemporaryDirectory(prefix="bench_guards_") as tmp:
         out = Path(tmp) / "slew.csv"
         for _ in range(repeats):
-            wall, _, _ = _timed(lambda: run_slew_table(
+            wall, cpu, _ = _timed(lambda: run_slew_table(
                 out, SLEW_AXES, SLEW_ANGLES, workers=SLEW_WORKERS, force=True,
                 nodes=SLEW_NODES, progress=False))
             slew.append(wall)
+            slew_cpu.append(cpu)
             rows = read_slew_csv(out)
             converged.append(sum(bool(r["converged"]) for r in rows))
             solve_sums.append(sum(float(r["solve_time_s"]) for r in rows))
@@ -88,6 +97,9 @@ def run(repeats: int) -> dict:
             "grid": {"axes": SLEW_AXES, "angles": SLEW_ANGLES, "nodes": SLEW_NODES,
                      "instances": SLEW_AXES * SLEW_ANGLES},
             "workers": SLEW_WORKERS, "wall": _spread(slew), "converged": converged,
+            # CPU of the driver and the workers: / workers, the wall time of an idle machine
+            "cpu": _spread(slew_cpu),
+            "idle_wall_estimate_s": statistics.median(slew_cpu) / SLEW_WORKERS,
             # the solves' own time; the rest of workers x wall is start-up and overhead
             "solve_time_sum": _spread(solve_sums),
             "wall_per_instance_median_s": slew_median / (SLEW_AXES * SLEW_ANGLES),

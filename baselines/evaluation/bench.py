@@ -10,7 +10,8 @@ run into ``DIR/<env>/<policy>/``; then ``baselines.evaluation.bench_report`` wri
 wall times and the machine load.
 
 ``resume`` skips a run whose directory holds a complete evaluation (``summary.json``,
-written last) made with the same env, policy, seeds and keyword arguments. A DIR that is not
+written last) made with the same env, policy, seeds and keyword arguments, and continues an
+interrupted one from the episodes it wrote (``evaluate``'s ``resume``). A DIR that is not
 empty is refused unless resumed or ``force``d (run everything again over it). ``quick``
 applies each entry's ``quick`` overrides and drops policies marked ``quick: false``. A
 policy whose planner or env module is not installed yet is listed as unavailable, not run.
@@ -200,6 +201,19 @@ def _complete_summary(run_dir: Path, run: BenchRun) -> dict | None:
     return summary if same else None
 
 
+def _evaluate(run: BenchRun, run_dir: Path, resume: bool, **kwargs) -> dict:
+    """The summary of ``run``'s evaluation into ``run_dir``: continued from the episodes on
+    disk if ``resume`` and they were made with the same settings, else made afresh."""
+    if resume:
+        try:
+            return evaluate(run.env, run.policy, run.episodes, run.seed, run_dir, resume=True,
+                            **kwargs).summary
+        except UsageError:  # another evaluation is there: replaced below
+            pass
+    return evaluate(run.env, run.policy, run.episodes, run.seed, run_dir, overwrite=True,
+                    **kwargs).summary
+
+
 def _load_average() -> list[float] | None:
     try:
         return [round(v, 2) for v in os.getloadavg()]
@@ -298,10 +312,9 @@ def _run_bench(entries, out_dir: Path, runner, backend, *, quick, resume, jobs, 
             run.status = "resumed"
         else:
             try:
-                summary = evaluate(run.env, run.policy, run.episodes, run.seed, run_dir,
-                                   jobs=jobs, env_kwargs=run.env_kwargs,
-                                   policy_kwargs=run.policy_kwargs, progress=show,
-                                   overwrite=True, backend=backend).summary
+                summary = _evaluate(run, run_dir, resume and not new_model, jobs=jobs,
+                                    env_kwargs=run.env_kwargs, policy_kwargs=run.policy_kwargs,
+                                    progress=show, backend=backend)
                 run.status = "ran"
             except Exception as exc:  # e.g. a trained model that does not load: go on
                 run.status = "failed"

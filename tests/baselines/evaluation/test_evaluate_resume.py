@@ -151,3 +151,28 @@ def test_journal_keeps_non_finite_floats_and_drops_a_torn_last_line(tmp_path):
     again.append(2, rows[1], None)
     again.close()
     assert [r["seed"] for r, _ in read_journal(path)[0]] == [1, 2, 2]
+
+
+BENCH_SUITE = """
+name: resume
+seed: 5
+entries:
+  - env: sc_envs/Slew-v0
+    episodes: 60
+    metrics: [final_time_s]
+    policies: [eigenaxis-pd]
+"""
+
+
+def test_bench_resume_continues_an_interrupted_evaluation(tmp_path, capsys):
+    (tmp_path / "suite.yaml").write_text(BENCH_SUITE)
+    run_dir = tmp_path / "bench" / "Slew-v0" / "eigenaxis-pd"
+    done = kill_mid_run(ARGS, run_dir)  # the same episodes as the suite's
+    assert 4 <= done < 60, done
+    assert main(["bench", "--suite", str(tmp_path / "suite.yaml"), "--out",
+                 str(tmp_path / "bench"), "--resume"]) == 0
+    assert main([*ARGS, "--out", str(tmp_path / "whole")]) == 0
+    capsys.readouterr()
+    assert_same_evaluation(run_dir, tmp_path / "whole", 60)
+    config = json.loads((run_dir / "config.json").read_text())
+    assert [r["from_episode"] for r in config["resumed"]] == [done]
