@@ -20,7 +20,8 @@ from baselines.common.argtypes import finite_float, int_in
 from baselines.common.errors import UsageError
 
 __all__ = ["MAX_SEED", "MAX_STEPS", "TENSORBOARD_MISSING", "check_tensorboard", "json_object",
-           "resolve_device", "seed", "step_count", "torch_threads"]
+           "residual_scale", "residual_spec", "resolve_device", "resumed_residual_spec", "seed",
+           "step_count", "torch_threads"]
 
 #: Seeds are used as ``seed + k`` for the envs and ``seed + 10000`` for the eval env, and
 #: numpy's legacy global seeding takes values below 2**32: the bound keeps all of them valid.
@@ -146,3 +147,54 @@ def torch_threads(value: int) -> int:
     if value > cpus:
         raise UsageError(f"--torch-threads {value}: this process may use {cpus} CPUs")
     return value
+
+
+def residual_scale(text: str) -> float:
+    """``--residual-scale``: S in (0, 1] (``baselines.policies.residual``)."""
+    value = finite_float(text)
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}")
+    return value
+
+
+def residual_spec(env_id: str, name: str | None, scale: float | None, *, multi_agent: bool):
+    """The ``ResidualSpec`` of ``--residual-on NAME [--residual-scale S]`` for a new run on
+    ``env_id``, or None for a plain agent. ``UsageError`` (naming the env's reference
+    policies) for a name that is not one of ``env_id``'s, a multi-agent env, an env the
+    sc-envs registry does not hold, or a scale without a name."""
+    from baselines.policies.registry import applicable_policies, make_policy, resolve_env_id
+    from baselines.policies.residual import DEFAULT_RESIDUAL_SCALE, ResidualSpec
+
+    if name is None:
+        if scale is not None:
+            raise UsageError("--residual-scale needs --residual-on POLICY")
+        return None
+    if multi_agent:
+        raise UsageError(f"--residual-on is not available for the multi-agent env {env_id} "
+                         f"yet (single-agent envs only)")
+    try:
+        env_id = resolve_env_id(env_id)
+    except UsageError:
+        raise UsageError(f"--residual-on needs an env of the sc-envs registry (its reference "
+                         f"policies); {env_id} is not one") from None
+    names = applicable_policies(env_id)[:-1]  # without sb3:PATH
+    if name not in names:
+        what = "takes a reference policy, not a trained model" if name.startswith("sb3:") \
+            else f"unknown policy {name!r} for {env_id}"
+        raise UsageError(f"--residual-on: {what}; valid for {env_id}: {', '.join(names)}")
+    make_policy(name, env_id)  # its modules import, it builds (UsageError otherwise)
+    return ResidualSpec(name, DEFAULT_RESIDUAL_SCALE if scale is None else scale)
+
+
+def resumed_residual_spec(record: Any, name: str | None, scale: float | None):
+    """The ``ResidualSpec`` of a resumed run from its config.yml ``record`` (None: a plain
+    agent); ``UsageError`` if ``--residual-on`` / ``--residual-scale`` say otherwise."""
+    from baselines.policies.residual import ResidualSpec
+
+    spec = None if record is None else ResidualSpec.from_record(record)
+    if (name is not None and name != getattr(spec, "base_policy", None)) or (
+            scale is not None and scale != getattr(spec, "scale", None)):
+        shown = "no --residual-on" if spec is None else \
+            f"--residual-on {spec.base_policy} --residual-scale {spec.scale}"
+        raise UsageError(f"--resume: the run was started with {shown}")
+    return spec

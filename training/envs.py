@@ -6,6 +6,9 @@ PettingZoo envs, ``training.env_ids``): the ``ParallelEnvVecEnv`` adapter (one
 sub-environment per agent) under ``VecMonitor``. Either is
 optionally wrapped in ``VecNormalize``. Training envs are wrapped in
 ``training.resume_state.ResumableEnv`` (outermost), so that checkpoints can hold their state.
+A residual run (``plan.residual``) wraps every sub-env, training and eval, in
+``training.residual.ResidualAction`` (outside the reward wrappers: one reference per
+sub-env), and its new model starts with a zero action output and carries the spec.
 """
 
 from __future__ import annotations
@@ -24,10 +27,12 @@ from stable_baselines3.common.vec_env import (
     VecNormalize,
 )
 
+from baselines.policies.residual import RESIDUAL_ATTRIBUTE
 from training.env_ids import make_parallel_env
 from training.hyperparameters import algorithm_class
 from training.multiagent import ParallelEnvVecEnv
 from training.plan import EVAL_SEED_OFFSET, RunPlan
+from training.residual import residual_wrappers, zero_action_output
 from training.resume_state import ResumableEnv
 
 if TYPE_CHECKING:
@@ -84,18 +89,22 @@ def make_training_env(plan: RunPlan) -> VecEnv:
     ``new_model``/``load_checkpoint``)."""
     return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed,
                                   plan.env_kwargs, multi_agent=plan.multi_agent,
-                                  vec_env=plan.vec_env, wrappers=plan.hyperparams.env_wrappers,
+                                  vec_env=plan.vec_env,
+                                  wrappers=(*plan.hyperparams.env_wrappers,
+                                            *residual_wrappers(plan.env_id, plan.residual)),
                                   resumable=True)
 
 
 def make_eval_env(plan: RunPlan) -> VecEnv:
     """One copy of the env for EvalCallback, seeded ``seed + EVAL_SEED_OFFSET``, made with
-    ``eval_env_kwargs`` and without the training wrappers (its returns are the benchmark's);
+    ``eval_env_kwargs`` and without the training's reward wrappers (its returns are the
+    benchmark's; a residual run's reference is there, it flies the agent's actions);
     with normalization, a frozen VecNormalize whose statistics EvalCallback copies from
     training."""
     venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
                                   plan.eval_env_kwargs, multi_agent=plan.multi_agent,
-                                  vec_env=plan.vec_env)
+                                  vec_env=plan.vec_env,
+                                  wrappers=residual_wrappers(plan.env_id, plan.residual))
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:
         venv = VecNormalize(venv, training=False, norm_reward=False,
@@ -128,15 +137,20 @@ def buffer_bytes(plan: RunPlan, venv: VecEnv) -> int:
 
 
 def new_model(plan: RunPlan, venv: VecEnv):
-    """A fresh model on ``venv`` (wrapped in VecNormalize if the entry asks for it)."""
+    """A fresh model on ``venv`` (wrapped in VecNormalize if the entry asks for it); for a
+    residual run with its action output zeroed and the spec as its ``RESIDUAL_ATTRIBUTE``."""
     hp = plan.hyperparams
     if hp.normalize_kwargs is not None:
         venv = VecNormalize(venv, **hp.normalize_kwargs)
     kwargs = dict(hp.algo_kwargs)
     if hp.noise_type is not None:
         kwargs["action_noise"] = hp.action_noise(int(np.prod(venv.action_space.shape)))
-    return algorithm_class(plan.algo)(hp.policy, venv, seed=plan.seed, device=plan.device,
-                                      verbose=plan.verbose, **kwargs)
+    model = algorithm_class(plan.algo)(hp.policy, venv, seed=plan.seed, device=plan.device,
+                                       verbose=plan.verbose, **kwargs)
+    if plan.residual is not None:
+        zero_action_output(model)
+        setattr(model, RESIDUAL_ATTRIBUTE, plan.residual.as_record())  # saved in its zips
+    return model
 
 
 def load_checkpoint(checkpoint: Checkpoint, plan: RunPlan, venv: VecEnv):

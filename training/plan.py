@@ -21,6 +21,7 @@ from baselines.common.checkpoints import (
     latest_checkpoint,
 )
 from baselines.common.errors import UsageError
+from baselines.policies.residual import ResidualSpec
 from training.arguments import MAX_SEED, MAX_STEPS
 from training.hyperparameters import Hyperparams
 
@@ -64,6 +65,8 @@ class RunPlan:
         tensorboard_log: the directory of the TensorBoard events (``training.logs``), or
             None for none; the CSV progress log is always written.
         progress_interval_s: seconds between progress lines when stdout is not a terminal.
+        residual: the reference and scale of a residual agent (``training.residual``), or
+            None for a plain one; single-agent envs only.
     """
 
     env_id: str
@@ -94,6 +97,7 @@ class RunPlan:
     overwrite: bool = False
     tensorboard_log: Path | None = None
     progress_interval_s: float = 60.0
+    residual: ResidualSpec | None = None
 
     def __post_init__(self) -> None:
         if self.algo not in TRAINING_ALGORITHMS:
@@ -117,6 +121,10 @@ class RunPlan:
                 and math.isfinite(self.progress_interval_s) and self.progress_interval_s > 0):
             raise UsageError(f"progress_interval_s must be a positive number of seconds, "
                              f"got {self.progress_interval_s!r}")
+        if self.residual is not None and (self.multi_agent
+                                          or not isinstance(self.residual, ResidualSpec)):
+            raise UsageError(f"residual must be a ResidualSpec of a single-agent run, got "
+                             f"{self.residual!r}")
         if self.checkpoint is None and self.resume_state is not None:
             raise UsageError("a training state needs the checkpoint it belongs to")
         if self.checkpoint is not None and self.checkpoint.num_timesteps > self.total_timesteps:

@@ -7,6 +7,9 @@ Usage::
     python -m training.train --env sc_envs/Slew-v0 --algo ppo --timesteps 1000000 \\
         --seed 0 --out runs/slew_ppo_0 --resume        # continue a killed run
 
+    python -m training.train --env sc_envs/Slew-v0 --algo ppo --residual-on eigenaxis-pd \\
+        --timesteps 200000 --seed 0 --out runs/slew_residual_0   # reference + correction
+
 ``--env`` is an env id of the sc-envs registry (``sc_envs.registry.ENVS``) or any other
 registered Gymnasium id; a multi-agent (PettingZoo) id of the registry
 (``areostationary_phasing_v0``) is trained with parameter sharing: one policy for all agents,
@@ -51,6 +54,14 @@ Exit status (``baselines.common.errors``): 0 done; 2 usage error (a bad flag, hy
 file or output directory), one line on stderr before any work starts; 1 training failed
 (diverged, env error), one line on stderr, the reason also in config.yml; 130 interrupted.
 
+``--residual-on POLICY [--residual-scale S]`` trains a residual agent (single-agent envs of
+the registry): the env action is the reference POLICY's (any name ``sc-baselines`` knows
+for the env) plus S times the agent's action, clipped to the action bounds, and the
+network's action output starts at zero, so the untrained agent flies the reference
+(``training.residual``, ``baselines.policies.residual``). config.yml and every saved model
+record the reference and S; ``sc-baselines evaluate --policy sb3:DIR/model.zip`` re-applies
+them.
+
 This module reads the command line into a ``training.plan.RunPlan`` (``prepare``); the run
 itself is ``training.runner``'s.
 """
@@ -72,6 +83,7 @@ from baselines.common.checkpoints import (
 from baselines.common.errors import EXIT_FAILED, ComputationFailed, UsageError, one_line
 from baselines.common.jsonio import dumps
 from baselines.common.preflight import check_output_dir
+from baselines.policies.residual import DEFAULT_RESIDUAL_SCALE
 from training import arguments
 from training.env_ids import is_multi_agent, unknown_env_message
 from training.hyperparameters import (
@@ -149,7 +161,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--verbose", type=int, default=0, choices=(0, 1, 2),
                         help="SB3's verbosity: 0 quiet (default), 1 its progress table on "
                         "stdout and evaluation results, 2 debug messages")
+    _add_agent_start_flags(parser)
     return parser
+
+
+def _add_agent_start_flags(parser: argparse.ArgumentParser) -> None:
+    """Flags that say what the agent starts from (a plain network by default)."""
+    parser.add_argument("--residual-on", default=None, metavar="POLICY",
+                        help="train a residual agent: the env action is POLICY's (a reference "
+                        "policy of the env, e.g. eigenaxis-pd, scp-lqr) plus the agent's "
+                        "correction, which starts at zero (training.residual)")
+    parser.add_argument("--residual-scale", type=arguments.residual_scale, default=None,
+                        metavar="S", help="bound of the correction in half-ranges of the action "
+                        f"box, in (0, 1] (default {DEFAULT_RESIDUAL_SCALE}); with --residual-on")
 
 
 def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
@@ -163,6 +187,12 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
     device = arguments.resolve_device(args.device)
     arguments.torch_threads(args.torch_threads)
     previous, overwrite = _previous_run(args)
+    if previous is None:
+        residual = arguments.residual_spec(args.env, args.residual_on, args.residual_scale,
+                                           multi_agent=is_multi_agent(args.env))
+    else:
+        residual = arguments.resumed_residual_spec(previous.get("residual"), args.residual_on,
+                                                   args.residual_scale)
     try:
         raw, key, path = _hyperparams_entry(args, previous)
         hyperparams = resolve_hyperparams(raw, args.algo)
@@ -203,7 +233,8 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
                    torch_threads=args.torch_threads, progress=not args.no_progress,
                    verbose=args.verbose, previous_config=previous, checkpoint=checkpoint,
                    resume_state=resume_state, overwrite=overwrite,
-                   tensorboard_log=tensorboard_log, progress_interval_s=args.progress_interval)
+                   tensorboard_log=tensorboard_log, progress_interval_s=args.progress_interval,
+                   residual=residual)
 
 
 def _tensorboard_log(flag: Path | None, hyperparams: Hyperparams) -> Path | None:

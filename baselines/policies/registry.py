@@ -7,7 +7,8 @@ policy of a name.
 Names: ``scp-openloop``, ``scp-lqr``, ``passivity``, ``eigenaxis-pd``, ``tangential-thrust``,
 ``random``, ``zero`` and ``sb3:PATH`` (a saved stable-baselines3 model, any env; on the
 multi-agent env every agent runs the same model on its own observation, the parameter
-sharing it was trained with).
+sharing it was trained with; a residual agent's model brings the name of its reference,
+which is made for the env too: ``baselines.policies.residual``).
 A name applies to an env when ``_FACTORIES`` has an entry for the pair and the modules the
 entry needs import. Adding a policy: write a class with ``reset(env, seed)`` and
 ``predict(...)`` (``baselines.policy.Policy``) and add one ``_FACTORIES`` line per env.
@@ -203,8 +204,8 @@ def make_policy(name: str, env_id: str, **kwargs) -> Policy:
     env_id = resolve_env_id(env_id)
     check_policy_name(name, env_id)
     if name.startswith(SB3_PREFIX):
-        factory = _Factory("baselines.policies.sb3:SB3Policy",
-                           (("path", name[len(SB3_PREFIX):]),))
+        factory = _Factory("baselines.policies.sb3:make_sb3_policy",
+                           (("path", name[len(SB3_PREFIX):]), ("env_id", env_id)))
     else:
         factory = _FACTORIES[(name, env_id)]
         if not factory.available():

@@ -20,6 +20,12 @@ If ``vecnormalize.pkl`` lies beside the model, its observation normalisation is 
 ``predict`` by the statistics' own ``VecNormalize.normalize_obs``, as the wrapper did in
 training; reward normalisation does not affect actions.
 
+A model trained as a residual agent (``training.train --residual-on POLICY``) carries its
+``baselines.policies.residual.ResidualSpec`` in the zip (the model attribute
+``RESIDUAL_ATTRIBUTE``): ``make_sb3_policy``, which ``sb3:PATH`` builds, then returns a
+``ResidualPolicy`` flying that reference of the evaluated env plus the model's correction; a
+plain model is an ``SB3Policy`` as before.
+
 stable-baselines3 (and torch) are imported only when such a policy is built.
 """
 
@@ -40,8 +46,9 @@ from baselines.common.checkpoints import (
     VECNORMALIZE_FILE,
 )
 from baselines.common.errors import one_line
+from baselines.policies.residual import RESIDUAL_ATTRIBUTE, ResidualPolicy, ResidualSpec
 
-__all__ = ["SB3Policy", "algorithm_classes", "detect_algorithm"]
+__all__ = ["SB3Policy", "algorithm_classes", "detect_algorithm", "make_sb3_policy"]
 
 
 def _model_path(path: str | Path) -> Path:
@@ -148,11 +155,15 @@ class SB3Policy:
         path: ``model.zip`` or a directory containing it.
         device: torch device for inference (default "cpu"), e.g. "cuda:0".
 
+    Attributes:
+        residual: the model's ``ResidualSpec`` if it was trained as a residual agent, else
+            None (``predict`` is then the correction c, not the env's action).
+
     Raises:
         ValueError: no model at ``path``, a file that does not load as a model of a known
             algorithm (or a ``vecnormalize.pkl`` that does not unpickle to VecNormalize
-            statistics), a device torch does not know, or stable-baselines3 not installed;
-            one line.
+            statistics, or a residual record that is not one), a device torch does not
+            know, or stable-baselines3 not installed; one line.
     """
 
     def __init__(self, path: str, device: str = "cpu") -> None:
@@ -172,6 +183,11 @@ class SB3Policy:
             raise ValueError(f"sb3 policy: {str(self.path)!r} does not load as a "
                              f"{self.algorithm} model ({type(exc).__name__}: "
                              f"{one_line(exc)})") from None
+        record = getattr(self.model, RESIDUAL_ATTRIBUTE, None)
+        try:
+            self.residual = None if record is None else ResidualSpec.from_record(record)
+        except ValueError as exc:
+            raise ValueError(f"sb3 policy: {str(self.path)!r}: {exc}") from None
         self.vec_normalize = None
         stats_path = self.path.parent / VECNORMALIZE_FILE
         if stats_path.is_file():
@@ -220,3 +236,25 @@ class SB3Policy:
         if isinstance(self.model.action_space, spaces.Box):
             action = np.asarray(action, dtype=np.float32)
         return action, state
+
+
+def make_sb3_policy(path: str, env_id: str, device: str = "cpu"):
+    """The policy ``sb3:PATH`` names on ``env_id``: the ``SB3Policy`` of the model, or, for a
+    residual agent, a ``ResidualPolicy`` of a fresh reference (its recorded name, made for
+    ``env_id``) and that model's correction.
+
+    Raises:
+        ValueError: as ``SB3Policy``, or a recorded reference that does not apply to
+            ``env_id``; one line.
+    """
+    from baselines.policies.registry import make_policy
+
+    model = SB3Policy(path, device=device)
+    if model.residual is None:
+        return model
+    try:
+        base = make_policy(model.residual.base_policy, env_id)
+    except ValueError as exc:  # UsageError: the recorded name does not apply to env_id
+        raise ValueError(f"sb3 policy: {str(model.path)!r} is a residual agent on "
+                         f"{model.residual.base_policy!r}: {exc}") from None
+    return ResidualPolicy(base, model, model.residual)
