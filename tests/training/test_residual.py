@@ -17,6 +17,7 @@ import yaml
 pytest.importorskip("stable_baselines3")  # optional: the `train` extra
 pytest.importorskip("torch")
 
+import torch
 from stable_baselines3 import PPO
 
 import baselines.ocp.slew.solve as slew_solve
@@ -24,7 +25,7 @@ import sc_envs
 from baselines.policies import make_policy
 from baselines.policies.residual import ResidualPolicy, ResidualSpec
 from baselines.policies.sb3 import SB3Policy
-from training import envs, train
+from training import callbacks, envs, train
 from training.residual import ResidualAction
 
 SLEW = "sc_envs/Slew-v0"
@@ -227,3 +228,42 @@ def test_the_run_records_the_reference_and_resume_keeps_it(tmp_path, capsys):
     with pytest.raises(SystemExit):
         train.main([*plain, "--timesteps", "128", "--resume", "--residual-on", "zero"])
     assert "--resume: the run was started with no --residual-on" in capsys.readouterr().err
+
+
+class _Killed(BaseException):
+    """Stands for the process dying: not an Exception, so nothing records or cleans up."""
+
+
+def test_a_residual_run_killed_after_a_checkpoint_resumes_to_the_same_weights(tmp_path,
+                                                                             monkeypatch):
+    """The reference's state (its plan and place in it) is part of the env state that
+    the checkpoint carries: the resumed run flies the same actions and ends with the
+    uninterrupted run's weights."""
+    table = {**TINY["ppo"], "n_envs": 2}
+    (tmp_path / "ppo.yml").write_text(yaml.safe_dump({"default": table}), encoding="utf-8")
+
+    def argv(out: str, *extra: str) -> list[str]:
+        return ["--env", SLEW, "--algo", "ppo", "--timesteps", "384", "--seed", "0",
+                "--out", str(tmp_path / out), "--hyperparams", str(tmp_path / "ppo.yml"),
+                "--no-progress", "--eval-freq", "0", "--checkpoint-freq", "128",
+                "--residual-on", "scp-openloop", *extra]
+
+    assert train.main(argv("a")) == 0
+    original = callbacks.AtomicCheckpointCallback._on_step
+
+    def dying_on_step(self):
+        if self.saved and self.model.num_timesteps >= 200:
+            raise _Killed
+        return original(self)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(callbacks.AtomicCheckpointCallback, "_on_step", dying_on_step)
+        with pytest.raises(_Killed):
+            train.main(argv("b"))
+    assert train.main(argv("b", "--resume")) == 0
+    runs = yaml.safe_load((tmp_path / "b" / "config.yml").read_text())["runs"]
+    assert [r["start_timesteps"] for r in runs] == [0, 128]
+    first = PPO.load(tmp_path / "a" / "model.zip", device="cpu").policy.state_dict()
+    second = PPO.load(tmp_path / "b" / "model.zip", device="cpu").policy.state_dict()
+    assert all(torch.equal(first[k], second[k]) for k in first)
+    assert not torch.equal(first["action_net.weight"], torch.zeros_like(first["action_net.weight"]))
