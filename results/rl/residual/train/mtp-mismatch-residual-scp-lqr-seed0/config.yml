@@ -2,7 +2,7 @@ env: sc_envs/MultiTargetPointing-v0
 algo: ppo
 multi_agent: false
 seed: 0
-total_timesteps: 600000
+total_timesteps: 1200000
 env_kwargs:
   inertia_mismatch: thesis
 eval_env_kwargs:
@@ -100,3 +100,20 @@ runs:
     platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36
   end_timesteps: 602112
   ended_utc: '2026-12-22T12:17:49+00:00'
+- started_utc: '2026-12-22T12:21:53+00:00'
+  start_timesteps: 602112
+  target_timesteps: 1200000
+  resumed_from: mtp_mismatch_residual_scp-lqr_0/checkpoints/rl_model_602112_steps.zip
+  device: cpu
+  status: done
+  versions:
+    python: 3.11.7
+    torch: 2.13.0+cpu
+    stable_baselines3: 2.9.2
+    gymnasium: 1.4.0
+    numpy: 2.4.6
+    pettingzoo: 1.28.0
+    sc_envs: 0.1.0
+    platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36
+  end_timesteps: 1200128
+  ended_utc: '2026-12-22T12:35:09+00:00'
