@@ -67,6 +67,9 @@ class RunPlan:
         progress_interval_s: seconds between progress lines when stdout is not a terminal.
         residual: the reference and scale of a residual agent (``training.residual``), or
             None for a plain one; single-agent envs only.
+        pretrain_bc: the dataset record of an agent started by behaviour cloning
+            (``training.bc.check_pretrain_dataset``; after the cloning, with its ``stats``),
+            or None.
     """
 
     env_id: str
@@ -98,6 +101,7 @@ class RunPlan:
     tensorboard_log: Path | None = None
     progress_interval_s: float = 60.0
     residual: ResidualSpec | None = None
+    pretrain_bc: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.algo not in TRAINING_ALGORITHMS:

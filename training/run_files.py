@@ -141,7 +141,8 @@ def finish_run(out_dir: Path, status: str, num_timesteps: int, message: str | No
 
 def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
     """Write ``config.yml``: arguments, the hyperparameter entry as read (reused on resume),
-    ``residual`` (a residual agent's reference and scale, or null), the entry's resolved
+    ``residual`` (a residual agent's reference and scale, or null), ``pretrain_bc`` (the
+    dataset a cloned agent started from and the cloning's stats, or null), the entry's resolved
     form (for reading), and the list of (re)starts."""
     hp = plan.hyperparams
     runs = [*(plan.previous_config or {}).get("runs", []), record]
@@ -157,6 +158,7 @@ def write_config(out_dir: Path, plan: RunPlan, record: dict[str, Any]) -> None:
         "hyperparams_key": plan.hyperparams_key,
         "hyperparams": plan.raw_hyperparams,
         "residual": None if plan.residual is None else plan.residual.as_record(),
+        "pretrain_bc": plan.pretrain_bc,
         "resolved": _plain({
             "policy": hp.policy,
             "n_envs": hp.n_envs,

@@ -15,6 +15,7 @@ up to whole rollouts, and a progress bar on a terminal or progress lines in a lo
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import torch
@@ -83,6 +84,30 @@ def _build(plan: RunPlan):
     return venv, eval_venv, model
 
 
+def _pretrain(plan: RunPlan, model) -> RunPlan:
+    """A new ``--pretrain-bc`` run: clone its dataset into ``model`` (``training.bc``) and
+    return the plan with the cloning's stats in its record. A resumed one: its VecNormalize
+    statistics stay frozen if the cloning froze them (``load_checkpoint`` sets training
+    mode), or the resumed part would undo the clone's input scaling."""
+    record = plan.pretrain_bc
+    if record is None:
+        return plan
+    if plan.checkpoint is not None:
+        vec_normalize = model.get_vec_normalize_env()
+        if vec_normalize is not None and (record.get("stats") or {}).get(
+                "normalization") == "frozen":
+            vec_normalize.training = False
+        return plan
+    from training.bc import pretrain_from_dataset
+    try:
+        stats = pretrain_from_dataset(
+            model, record["dataset_id"], seed=plan.seed, data_path=record.get("data_path"),
+            env_wrappers=plan.hyperparams.env_wrappers, env_id=plan.env_id)
+    except ValueError as exc:
+        raise UsageError(f"--pretrain-bc {record['dataset_id']}: {one_line(exc)}") from None
+    return dataclasses.replace(plan, pretrain_bc={**record, "stats": stats})
+
+
 def _callbacks(plan: RunPlan, model, eval_venv):
     out_dir = plan.out_dir
     companions = []
@@ -119,6 +144,11 @@ def run_plan(plan: RunPlan) -> RunResult:
     """Train ``plan`` to its ``total_timesteps``; see the module docstring for errors."""
     torch.set_num_threads(plan.torch_threads)
     venv, eval_venv, model = _build(plan)
+    try:
+        plan = _pretrain(plan, model)
+    except BaseException:
+        _close(venv, eval_venv)
+        raise
     out_dir = plan.out_dir
     start = model.num_timesteps
     if plan.checkpoint is not None and plan.resume_state is None:

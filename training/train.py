@@ -62,6 +62,13 @@ network's action output starts at zero, so the untrained agent flies the referen
 record the reference and S; ``sc-baselines evaluate --policy sb3:DIR/model.zip`` re-applies
 them.
 
+``--pretrain-bc DATASET_ID [--pretrain-data-path DIR]`` starts a plain PPO/A2C/TRPO agent
+from a Minari dataset of reference rollouts (``sc-baselines demos``): its policy is cloned
+on the dataset, its critic warmed up on the dataset's returns, its log-std set small, its
+VecNormalize statistics started from the dataset and frozen (``training.bc``), then RL
+fine-tunes it. The dataset must have been recorded on the run's env with its env kwargs;
+config.yml records it (id, policy, episodes, seeds) and the cloning's losses.
+
 This module reads the command line into a ``training.plan.RunPlan`` (``prepare``); the run
 itself is ``training.runner``'s.
 """
@@ -174,6 +181,13 @@ def _add_agent_start_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--residual-scale", type=arguments.residual_scale, default=None,
                         metavar="S", help="bound of the correction in half-ranges of the action "
                         f"box, in (0, 1] (default {DEFAULT_RESIDUAL_SCALE}); with --residual-on")
+    parser.add_argument("--pretrain-bc", default=None, metavar="DATASET_ID",
+                        help="start the agent from a Minari dataset of reference rollouts "
+                        "(sc-baselines demos): behaviour cloning, critic warm-up, then RL "
+                        "(training.bc; PPO, A2C, TRPO)")
+    parser.add_argument("--pretrain-data-path", type=Path, default=None, metavar="DIR",
+                        help="the datasets' root for --pretrain-bc (default: Minari's, "
+                        "MINARI_DATASETS_PATH or ~/.minari/datasets)")
 
 
 def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
@@ -193,6 +207,7 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
     else:
         residual = arguments.resumed_residual_spec(previous.get("residual"), args.residual_on,
                                                    args.residual_scale)
+    pretrain_bc = _pretrain_record(args, previous, residual)
     try:
         raw, key, path = _hyperparams_entry(args, previous)
         hyperparams = resolve_hyperparams(raw, args.algo)
@@ -234,7 +249,39 @@ def prepare(args: argparse.Namespace, argv: list[str]) -> RunPlan:
                    verbose=args.verbose, previous_config=previous, checkpoint=checkpoint,
                    resume_state=resume_state, overwrite=overwrite,
                    tensorboard_log=tensorboard_log, progress_interval_s=args.progress_interval,
-                   residual=residual)
+                   residual=residual, pretrain_bc=pretrain_bc)
+
+
+def _pretrain_record(args: argparse.Namespace, previous: dict[str, Any] | None,
+                     residual) -> dict[str, Any] | None:
+    """What ``--pretrain-bc`` starts the run from: for a new run, the dataset's record
+    (``training.bc.check_pretrain_dataset``: it loads, it was recorded on this env with these
+    env kwargs); on resume, the recorded one (the cloning is not redone). UsageError for an
+    algorithm that cannot be cloned into, a multi-agent env, a residual agent, or a resume
+    that names another dataset."""
+    if previous is not None:
+        record = previous.get("pretrain_bc")
+        recorded = None if record is None else record["dataset_id"]
+        if args.pretrain_bc is not None and args.pretrain_bc != recorded:
+            raise UsageError(f"--resume: the run in {args.out} was started "
+                             f"{'from ' + recorded if recorded else 'without --pretrain-bc'}")
+        return record
+    if args.pretrain_bc is None:
+        if args.pretrain_data_path is not None:
+            raise UsageError("--pretrain-data-path needs --pretrain-bc DATASET_ID")
+        return None
+    from training.bc import BC_ALGORITHMS, check_pretrain_dataset
+    if args.algo not in BC_ALGORITHMS:
+        raise UsageError(f"--pretrain-bc clones into an on-policy actor-critic "
+                         f"({', '.join(BC_ALGORITHMS)}), not {args.algo}")
+    if is_multi_agent(args.env) or residual is not None:
+        raise UsageError(f"--pretrain-bc is for a plain agent on a single-agent env, not "
+                         f"{'a residual agent' if residual is not None else args.env}")
+    record = check_pretrain_dataset(args.pretrain_bc, args.env,
+                                    data_path=args.pretrain_data_path,
+                                    env_kwargs=dict(args.env_kwargs or {}))
+    root = args.pretrain_data_path
+    return {**record, "data_path": None if root is None else str(root.resolve())}
 
 
 def _tensorboard_log(flag: Path | None, hyperparams: Hyperparams) -> Path | None:
