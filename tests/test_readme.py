@@ -3,7 +3,8 @@
 - Every ```python block runs (in a fresh namespace); a ``print(...)  # <number> ...`` line
   prints that number to the digits the comment gives.
 - Every line of the ```bash blocks is known here: ``sc-baselines`` and ``python -m
-  training.train`` lines parse with their command's own parser (subcommand, flags, values)
+  training.train`` / ``training.tune`` / ``training.pipeline`` lines parse with their
+  command's own parser (subcommand, flags, values)
   and their subcommand's ``--help`` prints; the cheap ones (``RUN``, a few seconds each) run
   in a scratch directory and must exit 0; ``pip install`` lines name extras that exist.
   A line of another kind fails the test until it is classified here.
@@ -48,7 +49,11 @@ RUN_TOGETHER = (
     "--out runs/slew-scp",
     "sc-baselines report --runs runs/ --out reports/",
 )
+#: ``python -m`` modules of the training package whose README lines parse with their parser.
+TRAINING_MODULES = ("training.train", "training.tune", "training.pipeline")
 NOT_RUN = {"python -m pytest -n 2": "the suite itself",
+           "python -m training.summary": "tests/training/test_summary.py builds the table",
+           "python benchmarks/scaling_on_paper.py": "a benchmark script, outside the suite",
            "mkdocs build --strict": "the site: .ci/run builds it, tests/test_docs.py checks it",
            "python -m sc_envs": "tests/test_package.py runs it",
            "ray start --head --port 6379": "starts a cluster (tests/baselines/test_backend_ray*)",
@@ -74,13 +79,14 @@ COMMANDS = shell_commands()
 
 def parser_of(command: str):
     """(the argparse parser of ``command``, its argv), or None for a command of another
-    kind: the ``sc-baselines`` console script's module or ``python -m training.train``."""
+    kind: the ``sc-baselines`` console script's module or a ``python -m`` module of
+    ``TRAINING_MODULES``."""
     words = shlex.split(command)
     if words[0] == SCRIPT:
         module = SCRIPT_TARGET.split(":")[0]
         return importlib.import_module(module).build_parser(), words[1:]
-    if words[:3] == ["python", "-m", "training.train"]:
-        return importlib.import_module("training.train").build_parser(), words[3:]
+    if words[:2] == ["python", "-m"] and len(words) > 2 and words[2] in TRAINING_MODULES:
+        return importlib.import_module(words[2]).build_parser(), words[3:]
     return None
 
 
