@@ -70,3 +70,12 @@ register_env(EnvEntry(
                            successful_only=False),
     trajectory=TrajectoryPlot(y="spacing_error_rad_absmax", log_y=True),
 ))
+register_env(EnvEntry(
+    id="areostationary_phasing_v1",
+    summary="areostationary phasing with a gated reward and a dead-zone thrust map (Ch. 6)",
+    kind="pettingzoo",
+    entry_point="sc_envs.areostationary_phasing_v1:parallel_env",
+    main_metric=MainMetric("time_to_tolerance_sols", lower_is_better=True,
+                           successful_only=False),
+    trajectory=TrajectoryPlot(y="spacing_error_rad_absmax", log_y=True),
+))

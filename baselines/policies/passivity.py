@@ -4,7 +4,10 @@
 once; both apply the law ``baselines.control.passivity.law.thrust_from_observation`` (6.10),
 (6.14), (6.34)-(6.35) to the env's local observations, with the gains of
 ``gains_for_constellation`` for the env's constellation size, and saturate the thrust to the
-per-axis bound. Notation as ``baselines.control.passivity.law``.
+per-axis bound. The action is the one the env maps to that thrust
+(``sc_envs.envs.areostationary_phasing.gated.action_from_thrust``: τ/τ_max on v0, the inverse
+of v1's dead-zone cubic map), so the law flies the same on both versions. Notation as
+``baselines.control.passivity.law``.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from baselines.control.passivity.law import (
     thrust_from_observation,
 )
 from sc_envs.envs.areostationary_phasing.core import AreostationaryParams
+from sc_envs.envs.areostationary_phasing.gated import action_from_thrust
 
 __all__ = ["PassivityController", "PassivityTeam"]
 
@@ -70,7 +74,7 @@ class PassivityController(_PassivityPolicyBase):
             raise RuntimeError("PassivityController.predict called before reset(env)")
         thrust = thrust_from_observation(observation, self.problem, self.gains)
         self.peak_command_N = np.maximum(self.peak_command_N, np.abs(thrust))
-        action = np.clip(thrust / self.problem.thrust_max_N, -1.0, 1.0).astype(np.float32)
+        action = action_from_thrust(self.problem, thrust).astype(np.float32)
         return action, state
 
 
@@ -90,7 +94,5 @@ class PassivityTeam(_PassivityPolicyBase):
             np.array([observations[a] for a in agents]), self.problem, self.gains
         )
         self.peak_command_N = np.maximum(self.peak_command_N, np.abs(thrust).max(axis=0))
-        # = np.clip(thrust / τ_max, -1, 1), without its Python-level dispatch
-        actions = np.minimum(np.maximum(thrust / self.problem.thrust_max_N, -1.0), 1.0)
-        actions = actions.astype(np.float32)
+        actions = action_from_thrust(self.problem, thrust).astype(np.float32)
         return dict(zip(agents, actions)), state

@@ -56,6 +56,7 @@ SLEW = "sc_envs/Slew-v0"
 ORBIT_RAISE = "sc_envs/OrbitRaise-v0"
 POINTING = "sc_envs/MultiTargetPointing-v0"
 PHASING = "areostationary_phasing_v0"
+PHASING_V1 = "areostationary_phasing_v1"
 POLICY_NAMES = ("scp-openloop", "scp-lqr", "passivity", "eigenaxis-pd", "tangential-thrust",
                 "random", "zero", "sb3:PATH")
 SB3_PREFIX = "sb3:"
@@ -124,6 +125,12 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
                                       "sc_envs.areostationary_phasing_v0")),
     ("random", PHASING): _Factory(f"{_H}:RandomPolicy", (), ("sc_envs.areostationary_phasing_v0",)),
     ("zero", PHASING): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.areostationary_phasing_v0",)),
+    ("passivity", PHASING_V1): _Factory("baselines.policies.passivity:PassivityController", (),
+                                        ("baselines.policies.passivity",
+                                         "sc_envs.areostationary_phasing_v1")),
+    ("random", PHASING_V1): _Factory(f"{_H}:RandomPolicy", (),
+                                     ("sc_envs.areostationary_phasing_v1",)),
+    ("zero", PHASING_V1): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.areostationary_phasing_v1",)),
 }
 
 

@@ -39,6 +39,7 @@ from sc_envs.dynamics.planar_chain import (
     rk4_columns,
     rk4_held_scalar,
 )
+from sc_envs.envs.areostationary_phasing.gated import eccentricities, in_gate
 from sc_envs.envs.areostationary_phasing.params import (
     AreostationaryParams,
     as_real_array,
@@ -49,7 +50,9 @@ from sc_envs.envs.areostationary_phasing.params import (
 
 __all__ = [
     "OBS_DIM",
+    "OBS_ECCENTRICITY",
     "OBS_HAS_AHEAD",
+    "OBS_IN_GATE",
     "OBS_HAS_BEHIND",
     "OBS_RADIAL_SPEED",
     "OBS_RADIUS_ERROR",
@@ -64,6 +67,7 @@ __all__ = [
     "local_observations",
     "lost_satellite_cost",
     "moon_specific_force",
+    "obs_dim",
     "propagate_columns",
     "propagate_step",
     "sample_initial_conditions",
@@ -83,7 +87,14 @@ OBS_SPACING_BEHIND = 4  # e of the link to the satellite behind, θ_i - θ_{i+1}
 OBS_HAS_AHEAD = 5  # 1 if that link exists (0 for the leading end of the chain)
 OBS_HAS_BEHIND = 6  # 1 if that link exists (0 for the trailing end)
 OBS_TIME_FRACTION = 7  # t / episode_duration_s
-OBS_DIM = 8
+OBS_DIM = 8  # v0; with orbit_observation (v1) two more entries:
+OBS_ECCENTRICITY = 8  # e / gate_eccentricity, e the osculating eccentricity (2.19)-(2.20)
+OBS_IN_GATE = 9  # 1 inside the reward gate of areostationary_phasing.gated, else 0
+
+
+def obs_dim(params: AreostationaryParams) -> int:
+    """Length of one local observation: ``OBS_DIM``, + 2 with ``orbit_observation``."""
+    return OBS_DIM + 2 if params.orbit_observation else OBS_DIM
 
 
 def moon_specific_force(
@@ -243,7 +254,8 @@ def local_observations(
 
     Row i holds satellite i's own state relative to the areostationary orbit (scaled), the
     spacing errors of its own links (0 and a 0 mask where the chain ends) and the time
-    fraction. Nothing else: the coordination law (6.14) needs only this.
+    fraction. Nothing else: the coordination law (6.14) needs only this. With
+    ``orbit_observation`` (v1) also its eccentricity over the gate's and its gate flag.
 
     Args:
         params: task parameters; states: (N, 4); t_s: time [s].
@@ -260,6 +272,10 @@ def local_observations(
     obs[1:, OBS_SPACING_AHEAD] = err
     obs[:-1, OBS_SPACING_BEHIND] = err
     obs[:, OBS_TIME_FRACTION] = t_s / params.episode_duration_s
+    if params.orbit_observation:
+        ecc = eccentricities(params, states)
+        obs[:, OBS_ECCENTRICITY] = ecc / params.gate_eccentricity
+        obs[:, OBS_IN_GATE] = in_gate(params, states, ecc)
     if clip:
         # = np.clip(obs, low, high, out=obs), without its Python-level dispatch
         np.minimum(np.maximum(obs, layout["low"], out=obs), layout["high"], out=obs)
@@ -284,14 +300,17 @@ def _layout(params: AreostationaryParams) -> dict:
 def _observation_layout(params: AreostationaryParams) -> dict:
     """Constant parts of ``local_observations`` for one parameter set (masks, scales, bounds)."""
     n = params.n_satellites
-    template = np.zeros((n, OBS_DIM))
+    template = np.zeros((n, obs_dim(params)))
     template[1:, OBS_HAS_AHEAD] = 1.0
     template[:-1, OBS_HAS_BEHIND] = 1.0
-    high = np.full(OBS_DIM, params.state_bound)
+    high = np.full(obs_dim(params), params.state_bound)
     high[[OBS_SPACING_AHEAD, OBS_SPACING_BEHIND]] = 2.0 * math.pi
     high[[OBS_HAS_AHEAD, OBS_HAS_BEHIND, OBS_TIME_FRACTION]] = 1.0
     low = -high
     low[[OBS_HAS_AHEAD, OBS_HAS_BEHIND, OBS_TIME_FRACTION]] = 0.0
+    if params.orbit_observation:
+        high[OBS_IN_GATE] = 1.0
+        low[[OBS_ECCENTRICITY, OBS_IN_GATE]] = 0.0
     links_per_agent = np.full(n, 2.0)
     links_per_agent[[0, -1]] = 1.0
     layout = {
@@ -310,8 +329,10 @@ def _observation_layout(params: AreostationaryParams) -> dict:
 
 
 def state_dim(params: AreostationaryParams) -> int:
-    """Length of ``global_state``: 3N scaled states, M errors, 2N and 4 angle cos/sin, time."""
-    return 5 * params.n_satellites + params.n_links + 5
+    """Length of ``global_state``: 3N scaled states, M errors, 2N and 4 angle cos/sin, time;
+    N eccentricities more with ``orbit_observation``."""
+    extra = params.n_satellites if params.orbit_observation else 0
+    return 5 * params.n_satellites + params.n_links + 5 + extra
 
 
 def global_state(
@@ -320,16 +341,18 @@ def global_state(
     """Global state for centralised critics, float64, shape (``state_dim``,).
 
     [scaled (r - r_d, v, ω - ω_d) of every satellite (3N), link errors e (M) [rad],
-    cos θ_i, sin θ_i (2N), cos/sin of the Phobos and Deimos angles (4), t / duration (1)].
+    cos θ_i, sin θ_i (2N), cos/sin of the Phobos and Deimos angles (4), t / duration (1)],
+    with ``orbit_observation`` then e_i / gate_eccentricity of every satellite (N).
     """
     local = local_observations(params, states, t_s)
     moons = np.array(moon_angles(t_s, moon_phases_rad[0], moon_phases_rad[1], params.mu_m3_s2))
     err = np.clip(spacing_errors(params, states), -2.0 * math.pi, 2.0 * math.pi)
     theta = states[:, 3]
-    return np.concatenate([
-        local[:, :3].ravel(), err, np.cos(theta), np.sin(theta), np.cos(moons), np.sin(moons),
-        [local[0, OBS_TIME_FRACTION]],
-    ])
+    parts = [local[:, :3].ravel(), err, np.cos(theta), np.sin(theta), np.cos(moons),
+             np.sin(moons), [local[0, OBS_TIME_FRACTION]]]
+    if params.orbit_observation:
+        parts.append(local[:, OBS_ECCENTRICITY])
+    return np.concatenate(parts)
 
 
 def lost_satellite_cost(params: AreostationaryParams, spacing_err_rad: np.ndarray,

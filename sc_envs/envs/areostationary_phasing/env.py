@@ -18,12 +18,12 @@ from pettingzoo import ParallelEnv
 from sc_envs.constants import SOL_S
 from sc_envs.envs._options import check_render_mode, reset_options, seed_or_none, unknown_options
 from sc_envs.envs.areostationary_phasing.core import (
-    OBS_DIM,
     AreostationaryParams,
     as_real_array,
     global_state,
     local_observations,
     lost_satellite_cost,
+    obs_dim,
     propagate_columns,
     propagate_step,
     sample_initial_conditions,
@@ -33,8 +33,16 @@ from sc_envs.envs.areostationary_phasing.core import (
     validate_moon_phases,
     validate_states,
 )
+from sc_envs.envs.areostationary_phasing.gated import (
+    V1_OPTIONS,
+    eccentricities,
+    gated_lost_cost,
+    gated_step_rewards,
+    in_gate,
+    thrust_from_action,
+)
 
-__all__ = ["AreostationaryPhasingEnv"]
+__all__ = ["AreostationaryPhasingEnv", "AreostationaryPhasingV1Env"]
 
 ENV_NAME = "areostationary_phasing_v0"
 _PARAM_NAMES = tuple(f.name for f in fields(AreostationaryParams))
@@ -110,7 +118,8 @@ class AreostationaryPhasingEnv(ParallelEnv):
     ``reference_problem()`` returns the ``AreostationaryParams`` a model-based controller needs.
 
     ## Version History
-    v0: initial version.
+    v0: initial version. v1 (``AreostationaryPhasingV1Env``): gated reward, dead-zone cubic
+    thrust map, orbit entries in the observation and the state.
 
     ## Example
     >>> from sc_envs import areostationary_phasing_v0
@@ -124,24 +133,27 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
     metadata: ClassVar[dict] = {"name": ENV_NAME, "render_modes": ["rgb_array"],
                                 "is_parallelizable": True, "render_fps": 10}
+    #: The version's defaults of ``AreostationaryParams`` fields (a keyword overrides them).
+    version_options: ClassVar[dict] = {}
 
     def __init__(self, render_mode: str | None = None, **param_kwargs: Any) -> None:
-        self.render_mode = check_render_mode(ENV_NAME, render_mode,
-                                             self.metadata["render_modes"])
-        unknown_options(ENV_NAME, param_kwargs, ("render_mode", *_PARAM_NAMES))
+        name = self.metadata["name"]
+        self.render_mode = check_render_mode(name, render_mode, self.metadata["render_modes"])
+        unknown_options(name, param_kwargs, ("render_mode", *_PARAM_NAMES))
         self._renderer = None
-        self.params = AreostationaryParams(**param_kwargs)
+        self.params = AreostationaryParams(**{**self.version_options, **param_kwargs})
         self.max_cycles = self.params.n_steps
         n = self.params.n_satellites
         self.possible_agents = [f"satellite_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._agent_set = frozenset(self.possible_agents)
-        bound = np.full(OBS_DIM, self.params.state_bound, dtype=np.float32)
+        bound = np.full(obs_dim(self.params), self.params.state_bound, dtype=np.float32)
         bound[3:5] = 2.0 * math.pi
         low = -bound
         low[5:] = 0.0
         high = bound.copy()
-        high[5:] = 1.0
+        high[5:8] = 1.0
+        high[9:] = 1.0  # the gate flag (v1; entry 8, e/gate_eccentricity, keeps the bound)
         self._observation_spaces = {
             a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents
         }
@@ -156,7 +168,9 @@ class AreostationaryPhasingEnv(ParallelEnv):
         state_high[:3 * n] = self.params.state_bound
         state_high[3 * n:3 * n + self.params.n_links] = 2.0 * math.pi
         state_low = -state_high
-        state_low[-1] = 0.0
+        state_low[5 * n + self.params.n_links + 4] = 0.0  # time fraction
+        state_high[5 * n + self.params.n_links + 5:] = self.params.state_bound
+        state_low[5 * n + self.params.n_links + 5:] = 0.0  # eccentricities (v1)
         self.state_space = spaces.Box(state_low, state_high, dtype=np.float32)
         self.np_random, self.np_random_seed = seeding.np_random(None)
         self._states = np.zeros((n, 4))
@@ -179,7 +193,7 @@ class AreostationaryPhasingEnv(ParallelEnv):
     # --- API ----------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
         states_option, phases_option = self._reset_options(options)
-        seed = seed_or_none(ENV_NAME, seed)
+        seed = seed_or_none(self.metadata["name"], seed)
         if seed is not None:
             self.np_random, self.np_random_seed = seeding.np_random(seed)
         # drawn even when options replace them, so the generator advances the same way
@@ -204,12 +218,13 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
     def step(self, actions: dict):
         if not self.agents:
-            raise RuntimeError(f"{ENV_NAME}: step() called after the episode ended; reset()")
+            raise RuntimeError(f"{self.metadata['name']}: step() called after the episode "
+                               f"ended; reset()")
         action, clipped = self._action_array(actions)
         params = self.params
         # clipping only when needed: a within-bounds action is used as is (same values)
         scaled = np.minimum(np.maximum(action, -1.0), 1.0) if any(clipped) else action
-        thrust = scaled * params.thrust_max_N
+        thrust = thrust_from_action(params, scaled)
         self._n_clipped = [n + c for n, c in zip(self._n_clipped, clipped)]
         try:
             states = propagate_step(params, self._states, thrust, self._t_s, self._moon_phases)
@@ -234,10 +249,18 @@ class AreostationaryPhasingEnv(ParallelEnv):
         np.maximum(self._max_thrust, abs_thrust, out=self._max_thrust)
         err = spacing_errors(params, states)
         within = self._check_tolerance(err)
-        reward = step_rewards(params, err, thrust)
         lost = bool(np.any(np.abs(states[:, 0] - params.radius_desired_m) > params.radius_band_m))
-        if lost:
-            reward = reward + lost_satellite_cost(params, err, self._t_s)
+        gate = None
+        if params.gated_reward:
+            ecc = eccentricities(params, states)
+            gate = in_gate(params, states, ecc).tolist()
+            reward = gated_step_rewards(params, states, err, thrust, ecc)
+            if lost:
+                reward = reward + gated_lost_cost(params, self._t_s)
+        else:
+            reward = step_rewards(params, err, thrust)
+            if lost:
+                reward = reward + lost_satellite_cost(params, err, self._t_s)
         reward = reward.tolist()
         done = lost or self._step_count >= self.max_cycles
         agents = self.agents
@@ -251,6 +274,9 @@ class AreostationaryPhasingEnv(ParallelEnv):
             for a, thrust_i, link_err_i, c, n in zip(
                 agents, thrust, self._agent_errors(err), clipped, self._n_clipped)
         }
+        if gate is not None:
+            for a, g in zip(agents, gate):
+                infos[a]["in_gate"] = g
         if done:
             for i, a in enumerate(agents):
                 infos[a].update(self._episode_metrics(err, i), satellite_lost=lost)
@@ -287,36 +313,38 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
     def _reset_options(self, options) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Checked ``reset`` options: (states or None, moon phases or None)."""
-        options = reset_options(ENV_NAME, options, _RESET_OPTIONS,
+        name = self.metadata["name"]
+        options = reset_options(name, options, _RESET_OPTIONS,
                                 ignored=_IGNORED_RESET_OPTIONS)
         states = phases = None
         if "states" in options:
             states = validate_states(self.params, options["states"],
-                                     f"{ENV_NAME}.reset: options['states']")
+                                     f"{name}.reset: options['states']")
         if "moon_phases_rad" in options:
             phases = validate_moon_phases(options["moon_phases_rad"],
-                                          f"{ENV_NAME}.reset: options['moon_phases_rad']")
+                                          f"{name}.reset: options['moon_phases_rad']")
         return states, phases
 
     def _action_array(self, actions) -> tuple[np.ndarray, list[bool]]:
         """(N, 2) float64 actions in agent order and, per agent, whether |a| > 1 anywhere."""
+        name = self.metadata["name"]
         if not isinstance(actions, Mapping):
-            raise ValueError(f"{ENV_NAME}: actions must be a dict {{agent: action}}, got "
+            raise ValueError(f"{name}: actions must be a dict {{agent: action}}, got "
                              f"{type(actions).__name__}")
         if actions.keys() != self._agent_set:
             missing = [a for a in self.agents if a not in actions]
             extra = [a for a in actions if a not in self.agents]
-            raise ValueError(f"{ENV_NAME}: actions must have one entry per live agent; "
+            raise ValueError(f"{name}: actions must have one entry per live agent; "
                              f"missing {missing}, unexpected {extra}")
         values = [actions[a] for a in self.possible_agents]
         for i, value in enumerate(values):
             # arrays of real numbers pass as they are; anything else is converted or refused
             if type(value) is not np.ndarray or value.dtype.kind not in "fiub":
-                values[i] = as_real_array(value, f"{ENV_NAME}: action of "
+                values[i] = as_real_array(value, f"{name}: action of "
                                                  f"{self.possible_agents[i]}")
         for agent, value in zip(self.possible_agents, values):
             if value.shape != (2,):
-                raise ValueError(f"{ENV_NAME}: action of {agent} must have shape (2,) "
+                raise ValueError(f"{name}: action of {agent} must have shape (2,) "
                                  f"[radial, tangential], got {value.shape}")
         out = np.array(values, dtype=np.float64)
         # the row maximum of |a| is NaN or inf iff the row has a non-finite entry
@@ -326,7 +354,7 @@ class AreostationaryPhasingEnv(ParallelEnv):
                 bad = ~np.isfinite(value)
                 if bad.any():
                     names = [n for n, b in zip(("radial", "tangential"), bad) if b]
-                    raise ValueError(f"{ENV_NAME}: non-finite action for {agent}: components "
+                    raise ValueError(f"{name}: non-finite action for {agent}: components "
                                      f"{names} = {value[bad].tolist()}")
         return out, [p > 1.0 for p in peak]
 
@@ -357,3 +385,38 @@ class AreostationaryPhasingEnv(ParallelEnv):
             "delta_v_m_s": float(self._abs_thrust_sum[i].sum() * self.params.control_step_s
                                  / self.params.mass_kg),
         }
+
+
+class AreostationaryPhasingV1Env(AreostationaryPhasingEnv):
+    """``areostationary_phasing_v1``: the v0 task (same plant, start, episode end, infos) with
+    what makes it learnable; the v0 shell and core, parametrised by ``V1_OPTIONS`` of
+    ``areostationary_phasing.gated`` (any of them may still be passed as a keyword).
+
+    ## Action Space
+    Per agent ``Box(-1, 1, (2,), float32)`` as v0, mapped per axis by
+    ``gated.thrust_from_action``: |a| <= 0.1 is zero thrust, beyond it τ = τ_max sign(a)
+    ((|a| - 0.1)/0.9)^3 (zero is a region, not a point, and small thrusts are fine-grained).
+
+    ## Observation Space
+    Per agent ``Box((10,), float32)``: the v0 entries 0-7, then 8 e/0.01 (the osculating
+    eccentricity (2.19)-(2.20) over the gate's) and 9 the gate flag (0/1). ``state()`` has
+    N more entries than v0's: every satellite's e/0.01.
+
+    ## Rewards
+    ``gated.gated_step_rewards``: per step (h/sol) [g_i max(0, 1 - s_i/θ_d) - 0.1 (|r - r_d|/
+    50 km + e/0.01)] - 0.01 Δv_i, the gate g_i = (|r - r_d| <= 50 km and e <= 0.01): the
+    spacing score counts only inside the gate. A lost satellite costs every agent the largest
+    orbit term, 0.1 (40 + 40) per remaining sol (``gated.gated_lost_cost``). Infos add
+    ``in_gate`` per agent and step.
+
+    ## Example
+    >>> from sc_envs import areostationary_phasing_v1
+    >>> env = areostationary_phasing_v1.parallel_env(n_satellites=4, episode_sols=1.0)
+    >>> obs, infos = env.reset(seed=0)
+    >>> obs["satellite_0"].shape
+    (10,)
+    """
+
+    metadata: ClassVar[dict] = {**AreostationaryPhasingEnv.metadata,
+                                "name": "areostationary_phasing_v1"}
+    version_options: ClassVar[dict] = V1_OPTIONS

@@ -60,7 +60,8 @@ _POSITIVE = ("control_step_s", "episode_sols", "spacing_tolerance_rad", "radius_
              "radius_scale_m", "radial_speed_scale_m_s", "rate_scale_rad_s", "state_bound",
              "mu_m3_s2", "radius_desired_m", "r0_mean_m")
 _NON_NEGATIVE = ("r0_halfwidth_m", "v0_halfwidth_m_s", "omega0_halfwidth_rad_s",
-                 "theta0_halfwidth_rad", "delta_v_weight_per_m_s")
+                 "theta0_halfwidth_rad", "delta_v_weight_per_m_s", "orbit_cost_weight")
+_V1_POSITIVE = ("gate_radius_m", "gate_eccentricity")
 _FINITE = ("v0_mean_m_s", "omega0_mean_rad_s", "theta0_mean_rad")
 
 
@@ -114,6 +115,18 @@ class AreostationaryParams:
             values beyond it are clipped, far outside the operating envelope).
         mu_m3_s2: Mars' gravitational parameter [m^3/s^2].
         radius_desired_m: r_d [m].
+        thrust_dead_zone: δ in [0, 1), the part of each action axis mapped to zero thrust
+            (``areostationary_phasing.gated.thrust_from_action``); v0: 0.
+        thrust_exponent: p >= 1, thrust = τ_max sign(a) ((|a| - δ)/(1 - δ))^p beyond the dead
+            zone; v0: 1 (linear).
+        gated_reward: the v1 reward (``areostationary_phasing.gated``): the spacing term counts
+            only while the satellite is inside the radius/eccentricity gate; v0: False.
+        orbit_observation: append e/gate_eccentricity and the gate flag to each local
+            observation and e/gate_eccentricity of every satellite to the global state.
+        gate_radius_m: gate tolerance on |r - r_d| [m] (v1: 50 km).
+        gate_eccentricity: gate tolerance on the osculating eccentricity (2.19)-(2.20) (v1: 0.01;
+            the passivity controller peaks at 0.0087 holding r = r_d while ω ≠ ω_d).
+        orbit_cost_weight: w_o, the weight of the orbit term of the gated reward per sol.
     """
 
     n_satellites: int = 10
@@ -142,6 +155,13 @@ class AreostationaryParams:
     state_bound: float = 1.0e4
     mu_m3_s2: float = MU_MARS_M3_S2
     radius_desired_m: float = R_AREOSTATIONARY_M
+    thrust_dead_zone: float = 0.0
+    thrust_exponent: float = 1.0
+    gated_reward: bool = False
+    orbit_observation: bool = False
+    gate_radius_m: float = 50.0e3
+    gate_eccentricity: float = 0.01
+    orbit_cost_weight: float = 0.1
 
     def __post_init__(self) -> None:
         name = type(self).__name__
@@ -155,10 +175,11 @@ class AreostationaryParams:
             fail("n_substeps", "be an integer >= 1")
         if not isinstance(self.vehicle, AreostationarySmallsat):
             fail("vehicle", "be an AreostationarySmallsat")
-        for flag in ("moons", "moon_force_per_stage"):
+        for flag in ("moons", "moon_force_per_stage", "gated_reward", "orbit_observation"):
             if not isinstance(getattr(self, flag), bool | np.bool_):
                 fail(flag, "be a bool")
-        for group, test, what in ((_POSITIVE, lambda v: v > 0, "be a positive number"),
+        for group, test, what in ((_POSITIVE + _V1_POSITIVE, lambda v: v > 0,
+                                   "be a positive number"),
                                   (_NON_NEGATIVE, lambda v: v >= 0, "be a number >= 0"),
                                   (_FINITE, lambda v: True, "be a finite number")):
             for field_name in group:
@@ -174,6 +195,10 @@ class AreostationaryParams:
         if not 1e-9 < steps <= MAX_EPISODE_STEPS:  # n_steps = ceil(steps - 1e-9) in [1, max]
             fail("episode_sols", f"cover between one and {MAX_EPISODE_STEPS:g} control steps "
                  f"of control_step_s = {self.control_step_s:g} s (got {steps:.4g})")
+        if not (_is_number(self.thrust_dead_zone) and 0.0 <= self.thrust_dead_zone < 1.0):
+            fail("thrust_dead_zone", "be a number in [0, 1)")
+        if not (_is_number(self.thrust_exponent) and 1.0 <= self.thrust_exponent <= 10.0):
+            fail("thrust_exponent", "be a number in [1, 10]")
         if self.state_bound > _MAX_STATE_BOUND:
             fail("state_bound", f"be at most {_MAX_STATE_BOUND:g}")
         if self.delta_v_weight_per_m_s > _MAX_DELTA_V_WEIGHT:
