@@ -60,7 +60,8 @@ def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any], wrappers: tuple
 
 def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], *,
                            multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = (),
-                           resumable: bool = False) -> VecEnv:
+                           resumable: bool = False, global_state: bool = False,
+                           residual_on: str | None = None) -> VecEnv:
     """``n_envs`` monitored copies of the env, seeded ``seed, seed + 1, ...`` at the first
     reset (for a multi-agent env, copy k gets ``seed + k * n_agents``), each wrapped in
     ``wrappers`` ((class, kwargs), innermost first; single-agent envs only) and, with
@@ -69,7 +70,8 @@ def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict
         if wrappers:
             raise ValueError("env_wrapper is not available for multi-agent envs")
         factory = partial(make_parallel_env, env_id, **env_kwargs)
-        venv: VecEnv = VecMonitor(ParallelEnvVecEnv([factory] * n_envs))
+        venv: VecEnv = VecMonitor(ParallelEnvVecEnv([factory] * n_envs, global_state=global_state,
+                                                    residual_on=residual_on))
     else:
         factories = [partial(_make_monitored_env, env_id, env_kwargs, wrappers,
                              vec_env if resumable else None)
@@ -85,7 +87,12 @@ def make_training_env(plan: RunPlan) -> VecEnv:
     return make_monitored_vec_env(plan.env_id, plan.hyperparams.n_envs, plan.seed,
                                   plan.env_kwargs, multi_agent=plan.multi_agent,
                                   vec_env=plan.vec_env, wrappers=plan.hyperparams.env_wrappers,
-                                  resumable=True)
+                                  resumable=True, **_multi_agent_options(plan))
+
+
+def _multi_agent_options(plan: RunPlan) -> dict[str, Any]:
+    """MAPPO's global state and a residual reference for the multi-agent adapter."""
+    return {"global_state": plan.algo == "mappo", "residual_on": plan.hyperparams.residual_on}
 
 
 def make_eval_env(plan: RunPlan) -> VecEnv:
@@ -95,7 +102,7 @@ def make_eval_env(plan: RunPlan) -> VecEnv:
     training."""
     venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
                                   plan.eval_env_kwargs, multi_agent=plan.multi_agent,
-                                  vec_env=plan.vec_env)
+                                  vec_env=plan.vec_env, **_multi_agent_options(plan))
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:
         venv = VecNormalize(venv, training=False, norm_reward=False,
@@ -117,7 +124,7 @@ def buffer_bytes(plan: RunPlan, venv: VecEnv) -> int:
     obs_size = int(np.prod(venv.observation_space.shape or (1,)))
     act_size = int(np.prod(venv.action_space.shape or (1,)))
     kwargs = plan.hyperparams.algo_kwargs
-    if plan.algo == "ppo":
+    if plan.algo in ("ppo", "mappo"):
         rows = int(kwargs.get("n_steps", 2048)) * venv.num_envs
         return rows * 4 * (obs_size + act_size + 6)
     rows = max(int(kwargs.get("buffer_size", 1_000_000)) // venv.num_envs, 1) * venv.num_envs

@@ -56,7 +56,7 @@ HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 
 _SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
 _CONTROL_KEYS = ("n_envs", "n_timesteps", "policy", "policy_kwargs", "normalize", "noise_type",
-                 "noise_std", "env_wrapper")
+                 "noise_std", "env_wrapper", "residual_on")
 # Constructor arguments that the training script sets itself.
 _SCRIPT_KEYS = ("env", "action_noise", "seed", "verbose", "device", "_init_setup_model")
 _NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
@@ -98,6 +98,7 @@ class Hyperparams:
     noise_std: float | None = None
     env_wrappers: tuple = ()
     raw: dict[str, Any] = field(default_factory=dict)
+    residual_on: str | None = None  # multi-agent residual reference (training.multiagent)
 
     def action_noise(self, n_actions: int):
         """The SB3 action-noise object for an action vector of ``n_actions``, or None."""
@@ -119,9 +120,13 @@ def default_hyperparams_path(algo: str) -> Path:
 
 
 def algorithm_class(algo: str):
-    """The SB3 class of ``algo`` (``ppo``, ``sac`` or ``td3``)."""
+    """The SB3 class of ``algo`` (``ppo``, ``sac``, ``td3``; ``mappo``: ``training.mappo``)."""
     import stable_baselines3
 
+    if algo == "mappo":
+        from training.mappo import MAPPO
+
+        return MAPPO
     if algo not in TRAINING_ALGORITHMS:
         raise HyperparamsError(f"unknown algorithm {algo!r}; choose from "
                                f"{', '.join(TRAINING_ALGORITHMS)}")
@@ -210,7 +215,8 @@ def resolve_hyperparams(raw: Mapping[str, Any], algo: str) -> Hyperparams:
     return Hyperparams(policy=policy, algo_kwargs=algo_kwargs, n_envs=n_envs,
                        n_timesteps=n_timesteps, normalize_kwargs=normalize_kwargs,
                        noise_type=noise_type, noise_std=None if noise_std is None
-                       else float(noise_std), env_wrappers=env_wrappers, raw=dict(raw))
+                       else float(noise_std), env_wrappers=env_wrappers, raw=dict(raw),
+                       residual_on=entry.get("residual_on"))
 
 
 def parse_env_wrappers(value: Any, gamma: float | None = None) -> tuple:

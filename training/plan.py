@@ -143,4 +143,4 @@ def newest_checkpoint(out_dir: Path, hyperparams: Hyperparams, algo: str) -> Che
     statistics if the entry normalizes, with a replay buffer for off-policy algorithms."""
     return latest_checkpoint(out_dir / CHECKPOINT_DIR,
                              needs_vecnormalize=hyperparams.normalize_kwargs is not None,
-                             needs_replay_buffer=algo != "ppo")
+                             needs_replay_buffer=algo not in ("ppo", "mappo"))

@@ -37,7 +37,7 @@ __all__ = [
 
 #: The algorithms ``python -m training.train --algo`` trains (and a bench training item's
 #: ``train:`` names).
-TRAINING_ALGORITHMS = ("ppo", "sac", "td3")
+TRAINING_ALGORITHMS = ("ppo", "sac", "td3", "mappo")
 #: The algorithm classes of stable-baselines3, and of sb3-contrib (used when installed):
 #: every one a saved model may hold (``baselines.policies.sb3``).
 SB3_ALGORITHMS = ("A2C", "DDPG", "DQN", "PPO", "SAC", "TD3")
