@@ -23,7 +23,7 @@ agent's deterministic output is exactly 0 and the composed action is the referen
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
@@ -123,7 +123,7 @@ class MAPPO(PPO):
     ``local_dim``/``state_dim`` are read from the adapter (and ``zero_init_action`` set when
     it composes residual actions); every PPO argument as SB3's."""
 
-    policy_aliases = {"MlpPolicy": MAPPOPolicy, "MAPPOPolicy": MAPPOPolicy}
+    policy_aliases: ClassVar[dict] = {"MlpPolicy": MAPPOPolicy, "MAPPOPolicy": MAPPOPolicy}
 
     def _setup_model(self) -> None:
         if self.env is not None:  # a new model, or one loaded to resume (not for evaluation)

@@ -156,7 +156,7 @@ def test_residual_adapter_with_zero_corrections_flies_the_passivity_law():
     team = PassivityTeam()
     team.reset(env)
     for _ in range(20):
-        obs, rewards, dones, _ = venv.step(np.zeros((3, 2), np.float32))
+        obs, rewards, _, _ = venv.step(np.zeros((3, 2), np.float32))
         actions, _ = team.predict(observations)
         observations, expected, _, _, _ = env.step(actions)
         np.testing.assert_array_equal(rewards, np.float32(list(expected.values())))

@@ -79,7 +79,7 @@ def test_thrust_map_dead_zone_cube_and_inverse():
 def test_zero_and_dead_zone_actions_apply_zero_thrust(action):
     env = areostationary_phasing_v1.parallel_env(n_satellites=3, episode_sols=0.5)
     env.reset(seed=0)
-    _, rewards, _, _, infos = env.step({a: np.full(2, action, np.float32) for a in env.agents})
+    _, _, _, _, infos = env.step({a: np.full(2, action, np.float32) for a in env.agents})
     for agent in env.possible_agents:
         np.testing.assert_array_equal(infos[agent]["thrust_N"], [0.0, 0.0])
 
