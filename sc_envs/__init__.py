@@ -60,22 +60,17 @@ register_env(EnvEntry(
     main_metric=MainMetric("final_time_h", lower_is_better=True, successful_only=True),
     trajectory=TrajectoryPlot(y="a_error_km", x="time_h"),
 ))
-register_env(EnvEntry(
-    id="areostationary_phasing_v0",
-    summary="distributed phasing of an areostationary constellation around Mars (Ch. 6)",
-    kind="pettingzoo",
-    entry_point="sc_envs.areostationary_phasing_v0:parallel_env",
-    # Empty (never within tolerance) rows have no value and drop out.
-    main_metric=MainMetric("time_to_tolerance_sols", lower_is_better=True,
-                           successful_only=False),
-    trajectory=TrajectoryPlot(y="spacing_error_rad_absmax", log_y=True),
-))
-register_env(EnvEntry(
-    id="areostationary_phasing_v1",
-    summary="areostationary phasing with a gated reward and a dead-zone thrust map (Ch. 6)",
-    kind="pettingzoo",
-    entry_point="sc_envs.areostationary_phasing_v1:parallel_env",
-    main_metric=MainMetric("time_to_tolerance_sols", lower_is_better=True,
-                           successful_only=False),
-    trajectory=TrajectoryPlot(y="spacing_error_rad_absmax", log_y=True),
-))
+for _version, _summary in (
+        ("v0", "distributed phasing of an areostationary constellation around Mars (Ch. 6)"),
+        ("v1", "areostationary phasing with a gated reward and a dead-zone thrust map (Ch. 6)")):
+    register_env(EnvEntry(
+        id=f"areostationary_phasing_{_version}",
+        summary=_summary,
+        kind="pettingzoo",
+        entry_point=f"sc_envs.areostationary_phasing_{_version}:parallel_env",
+        # Empty (never within tolerance) rows have no value and drop out.
+        main_metric=MainMetric("time_to_tolerance_sols", lower_is_better=True,
+                               successful_only=False),
+        trajectory=TrajectoryPlot(y="spacing_error_rad_absmax", log_y=True),
+    ))
+del _version, _summary

@@ -155,13 +155,14 @@ class AreostationaryParams:
     state_bound: float = 1.0e4
     mu_m3_s2: float = MU_MARS_M3_S2
     radius_desired_m: float = R_AREOSTATIONARY_M
+    # v1 (areostationary_phasing.gated.V1_OPTIONS); these defaults are v0's
     thrust_dead_zone: float = 0.0
     thrust_exponent: float = 1.0
     gated_reward: bool = False
-    orbit_observation: bool = False
     gate_radius_m: float = 50.0e3
     gate_eccentricity: float = 0.01
     orbit_cost_weight: float = 0.1
+    orbit_observation: bool = False
 
     def __post_init__(self) -> None:
         name = type(self).__name__
