@@ -178,3 +178,13 @@ def test_adapter_refuses_an_unknown_residual_reference():
     with pytest.raises(ValueError, match="residual_on"):
         ParallelEnvVecEnv([lambda: areostationary_phasing_v1.parallel_env(**SMALL)],
                           residual_on="scp-lqr")
+
+
+def test_mappo_on_a_single_agent_env_is_a_usage_error(tmp_path, capsys):
+    argv = ["--env", "Pendulum-v1", "--algo", "mappo", "--timesteps", "64",
+            "--out", str(tmp_path / "run"), "--eval-freq", "0", "--no-progress"]
+    with pytest.raises(SystemExit) as exit_info:
+        train.main(argv)
+    assert exit_info.value.code == 2
+    assert "MAPPO needs the multi-agent adapter" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

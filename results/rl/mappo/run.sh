@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
-# The committed MAPPO runs on areostationary_phasing_v1: from scratch (training/hyperparams/
-# mappo.yml) and residual on passivity (results/rl/mappo/residual.yml), 3 seeds each, each
-# seed trained then evaluated on the reference run's episode (seed 0, 1 episode). Two
-# streams at a time (bash results/rl/mappo/run.sh scratch & bash results/rl/mappo/run.sh
-# residual); STEPS agent-steps per seed (default 600000).
+# The committed MAPPO runs on areostationary_phasing_v1 (results/rl/mappo/README.md): the zero
+# and passivity references, then from scratch (training/hyperparams/mappo.yml) and residual on
+# passivity (results/rl/mappo/residual.yml), 3 training seeds each, all six side by side; each
+# trained for STEPS agent-steps (default 409600, 40 updates) and evaluated on the reference
+# run's episode (seed 0, 1 episode).
+#   bash results/rl/mappo/run.sh              # everything
+#   bash results/rl/mappo/run.sh seed KIND S  # one training seed (KIND scratch or residual)
 set -euo pipefail
-kind=${1:?scratch or residual}
-steps=${STEPS:-600000}
 root=results/rl/mappo
 env=areostationary_phasing_v1
-for seed in 0 1 2; do
-  run=$root/train/mappo-$kind-seed$seed
-  if [ "$kind" = residual ]; then hp=(--hyperparams $root/residual.yml); else hp=(); fi
+steps=${STEPS:-409600}
+
+one_seed() {
+  local kind=$1 seed=$2 run=$root/train/mappo-$1-seed$2 hp=()
+  if [ "$kind" = residual ]; then hp=(--hyperparams $root/residual.yml); fi
   nice -n 5 python -m training.train --env $env --algo mappo "${hp[@]}" --timesteps "$steps" \
     --seed "$seed" --out "$run" --eval-freq 0 --checkpoint-freq 200000 --progress-interval 120
   if [ "$kind" = residual ]; then
@@ -21,4 +23,14 @@ for seed in 0 1 2; do
     nice -n 5 sc-baselines evaluate --env $env --policy "sb3:$run/model.zip" --episodes 1 \
       --seed 0 --out $root/eval/mappo-$kind-seed$seed
   fi
+}
+
+if [ "${1:-}" = seed ]; then one_seed "$2" "$3"; exit; fi
+for policy in passivity zero; do
+  nice -n 5 sc-baselines evaluate --env $env --policy $policy --episodes 1 --seed 0 \
+    --out $root/eval/$policy
 done
+for kind in scratch residual; do
+  for seed in 0 1 2; do one_seed $kind $seed & done
+done
+wait
