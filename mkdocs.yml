@@ -22,6 +22,7 @@ nav:
       - envs/MultiTargetPointing-v0.md
       - envs/OrbitRaise-v0.md
       - envs/areostationary_phasing_v0.md
+      - envs/areostationary_phasing_v1.md
   - Reference policies: policies.md
   - Thesis problems: problems.md
   - Evaluation, bench and reports: evaluation.md

@@ -388,26 +388,53 @@ class AreostationaryPhasingEnv(ParallelEnv):
 
 
 class AreostationaryPhasingV1Env(AreostationaryPhasingEnv):
-    """``areostationary_phasing_v1``: the v0 task (same plant, start, episode end, infos) with
-    what makes it learnable; the v0 shell and core, parametrised by ``V1_OPTIONS`` of
-    ``areostationary_phasing.gated`` (any of them may still be passed as a keyword).
+    """Distributed phasing of N small satellites into an equally spaced areostationary
+    constellation (thesis Ch. 6), with a reward and a thrust map an agent can learn from.
+
+    ## Description
+    The v0 task (``AreostationaryPhasingEnv``: same plant (6.7) with the moons (6.32), chain
+    of links (6.9), start, episode end and infos), on the v0 shell and core parametrised by
+    ``V1_OPTIONS`` of ``areostationary_phasing.gated`` (each may still be passed as a keyword).
+    What v0's agents learned (burn retrograde, drift, lose a satellite) is ruled out by
+    rewarding the orbit first and the spacing only on the orbit.
 
     ## Action Space
-    Per agent ``Box(-1, 1, (2,), float32)`` as v0, mapped per axis by
+    Per agent ``Box(-1, 1, (2,), float32)``: [radial, tangential], mapped per axis by
     ``gated.thrust_from_action``: |a| <= 0.1 is zero thrust, beyond it τ = τ_max sign(a)
-    ((|a| - 0.1)/0.9)^3 (zero is a region, not a point, and small thrusts are fine-grained).
+    ((|a| - 0.1)/0.9)^3 with τ_max = 100 mN (zero is a region, not a point, and small thrusts
+    are fine-grained). Bad actions are refused as in v0.
 
     ## Observation Space
-    Per agent ``Box((10,), float32)``: the v0 entries 0-7, then 8 e/0.01 (the osculating
-    eccentricity (2.19)-(2.20) over the gate's) and 9 the gate flag (0/1). ``state()`` has
-    N more entries than v0's: every satellite's e/0.01.
+    Per agent ``Box((10,), float32)``, local information only:
+    0 (r - r_d)/1 km, 1 v/(1 m/s), 2 (ω - ω_d)/(1e-7 rad/s) (clipped to ±1e4),
+    3 θ_{i-1} - θ_i - 2π/N [rad] (link ahead), 4 θ_i - θ_{i+1} - 2π/N [rad] (link behind)
+    (both clipped to ±2π, 0 where the link does not exist), 5-6 masks of those links (0/1),
+    7 elapsed fraction of the episode in [0, 1], 8 e/0.01 in [0, 1e4] (the osculating
+    eccentricity (2.19)-(2.20) over the gate's), 9 the gate flag (0/1).
+    ``state()`` (``state_space``) is v0's global state followed by every satellite's e/0.01.
 
     ## Rewards
-    ``gated.gated_step_rewards``: per step (h/sol) [g_i max(0, 1 - s_i/θ_d) - 0.1 (|r - r_d|/
-    50 km + e/0.01)] - 0.01 Δv_i, the gate g_i = (|r - r_d| <= 50 km and e <= 0.01): the
-    spacing score counts only inside the gate. A lost satellite costs every agent the largest
-    orbit term, 0.1 (40 + 40) per remaining sol (``gated.gated_lost_cost``). Infos add
-    ``in_gate`` per agent and step.
+    ``gated.gated_step_rewards``: per agent and step (h/sol) [g_i max(0, 1 - s_i/θ_d) -
+    0.1 (|r - r_d|/50 km + e/0.01)] - 0.01 Δv_i, s_i the mean |spacing error| of the agent's
+    links, θ_d = 2π/N, each orbit part capped at 40, the gate g_i = (|r - r_d| <= 50 km and
+    e <= 0.01): the spacing score counts only inside the gate.
+
+    ## Starting State
+    As v0 (Sec. 6.5, uniform within the stated ± bounds; ``reset(options=...)`` takes
+    ``states`` and ``moon_phases_rad``).
+
+    ## Episode End
+    As v0 (truncated after 355 sols; terminated when a satellite leaves the 2000 km band), but
+    a lost satellite costs every agent the largest orbit term, 0.1 (40 + 40) per remaining sol
+    (``gated.gated_lost_cost``). Infos as v0's, plus ``in_gate`` per agent and step.
+
+    ## Arguments
+    As v0; also ``thrust_dead_zone=0.1``, ``thrust_exponent=3.0``, ``gated_reward=True``,
+    ``orbit_observation=True``, ``gate_radius_m=50e3``, ``gate_eccentricity=0.01``,
+    ``orbit_cost_weight=0.1``.
+
+    ## Version History
+    v1: gated reward, dead-zone cubic thrust map, orbit entries in the observation and state.
 
     ## Example
     >>> from sc_envs import areostationary_phasing_v1
