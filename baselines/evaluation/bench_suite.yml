@@ -82,3 +82,14 @@ entries:
     policies:
       - passivity
       - zero
+
+  # v1 (gated reward, dead-zone thrust map), the same task and costs as v0.
+  - env: areostationary_phasing_v1
+    episodes: 1
+    metrics: [final_spacing_err_deg_max, time_to_tolerance_sols, delta_v_m_s, delta_v_m_s_max,
+              max_thrust_N_absmax]
+    main_metric: final_spacing_err_deg_max
+    quick: {episodes: 1, env_kwargs: {episode_sols: 20.0}}
+    policies:
+      - passivity
+      - zero

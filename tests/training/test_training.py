@@ -425,8 +425,11 @@ def test_bad_entries_are_rejected(raw, match):
 def test_shipped_hyperparameter_files_cover_the_envs(algo):
     path = default_hyperparams_path(algo)
     text = path.read_text()
-    for env_id in ("default", "sc_envs/Slew-v0", "sc_envs/MultiTargetPointing-v0",
-                   "sc_envs/OrbitRaise-v0", "areostationary_phasing_v0"):
+    covered = ("default", "sc_envs/Slew-v0", "sc_envs/MultiTargetPointing-v0",
+               "sc_envs/OrbitRaise-v0", "areostationary_phasing_v0")
+    if algo == "mappo":  # multi-agent envs only
+        covered = ("default", "areostationary_phasing_v1")
+    for env_id in covered:
         if env_id != "default":  # each entry says whether it was tuned, in the comment above
             comment = text.split(f"\n{env_id}:")[0].rsplit("\n\n", 1)[-1]
             assert ("TUNED" in comment) if algo == "ppo" else ("NOT YET TUNED" in text)

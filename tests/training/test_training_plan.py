@@ -78,9 +78,9 @@ def test_env_ids_come_from_the_sc_envs_registry():
     message = env_ids.unknown_env_message("sc_envs/Slwe-v0")
     assert message.startswith(registry.unknown_env_message("sc_envs/Slwe-v0"))
     assert message.endswith("(or any registered Gymnasium id)")
-    (multi,) = registry.env_ids("pettingzoo")
-    env = env_ids.make_parallel_env(multi)
-    assert type(env) is type(registry.make(multi))
+    for multi in registry.env_ids("pettingzoo"):
+        env = env_ids.make_parallel_env(multi)
+        assert type(env) is type(registry.make(multi))
     with pytest.raises(ValueError, match="not a multi-agent env"):
         env_ids.make_parallel_env("sc_envs/Slew-v0")
 

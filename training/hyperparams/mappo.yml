@@ -25,8 +25,8 @@ default:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[128, 128]), activation_fn=nn.Tanh,
     log_std_init=-1.0)"
 
-# 10 satellites x 1 copy: 10 240 agent-steps per update. UNTUNED: the budget of the one run
-# this session had time for (results/rl/mappo/README.md).
+# 10 satellites x 1 copy: 10 240 agent-steps per update. NOT YET TUNED: the committed runs
+# (results/rl/mappo/README.md) used 409 600 agent-steps per seed, what the CPU allowed.
 areostationary_phasing_v1:
   n_envs: 1
   n_timesteps: !!float 4e6
