@@ -160,8 +160,9 @@ def residual_scale(text: str) -> float:
 def residual_spec(env_id: str, name: str | None, scale: float | None, *, multi_agent: bool):
     """The ``ResidualSpec`` of ``--residual-on NAME [--residual-scale S]`` for a new run on
     ``env_id``, or None for a plain agent. ``UsageError`` (naming the env's reference
-    policies) for a name that is not one of ``env_id``'s, a multi-agent env, an env the
-    sc-envs registry does not hold, or a scale without a name."""
+    policies) for a name that is not one of ``env_id``'s, an env the sc-envs registry does
+    not hold, or a scale without a name. On a multi-agent env the reference is the passivity
+    law and the bound fixed (``baselines.policies.residual_multiagent``)."""
     from baselines.policies.registry import applicable_policies, make_policy, resolve_env_id
     from baselines.policies.residual import DEFAULT_RESIDUAL_SCALE, ResidualSpec
 
@@ -170,8 +171,15 @@ def residual_spec(env_id: str, name: str | None, scale: float | None, *, multi_a
             raise UsageError("--residual-scale needs --residual-on POLICY")
         return None
     if multi_agent:
-        raise UsageError(f"--residual-on is not available for the multi-agent env {env_id} "
-                         f"yet (single-agent envs only)")
+        from baselines.policies.residual_multiagent import RESIDUAL_BASES, RESIDUAL_BOUND
+        if name not in RESIDUAL_BASES:
+            raise UsageError(f"--residual-on: on the multi-agent env {env_id} the reference is "
+                             f"one of {', '.join(RESIDUAL_BASES)}, not {name!r}")
+        if scale is not None:
+            raise UsageError(f"--residual-scale: on the multi-agent env {env_id} the correction "
+                             f"is fixed at {RESIDUAL_BOUND} of the thrust bound "
+                             f"(baselines.policies.residual_multiagent)")
+        return ResidualSpec(name, RESIDUAL_BOUND)
     try:
         env_id = resolve_env_id(env_id)
     except UsageError:

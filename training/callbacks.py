@@ -137,8 +137,8 @@ def check_finite(model) -> None:
                                     f"finite at {model.num_timesteps} steps")
     vec_normalize = model.get_vec_normalize_env()
     if vec_normalize is not None:
-        obs_rms = vec_normalize.obs_rms
-        statistics = [("observation", rms) for rms in (
+        obs_rms = getattr(vec_normalize, "obs_rms", None)  # absent with norm_obs=False
+        statistics = [] if obs_rms is None else [("observation", rms) for rms in (
             obs_rms.values() if isinstance(obs_rms, dict) else [obs_rms])]
         for label, rms in [*statistics, ("return", vec_normalize.ret_rms)]:
             if not (np.all(np.isfinite(rms.mean)) and np.all(np.isfinite(rms.var))):

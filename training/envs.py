@@ -27,7 +27,8 @@ from stable_baselines3.common.vec_env import (
     VecNormalize,
 )
 
-from baselines.policies.residual import RESIDUAL_ATTRIBUTE
+from baselines.policies.residual import RESIDUAL_ATTRIBUTE, ResidualSpec
+from baselines.policies.residual_multiagent import RESIDUAL_BOUND
 from training.env_ids import make_parallel_env
 from training.hyperparameters import algorithm_class
 from training.multiagent import ParallelEnvVecEnv
@@ -65,7 +66,8 @@ def _make_monitored_env(env_id: str, env_kwargs: dict[str, Any], wrappers: tuple
 
 def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], *,
                            multi_agent: bool, vec_env: str = "dummy", wrappers: tuple = (),
-                           resumable: bool = False) -> VecEnv:
+                           resumable: bool = False, global_state: bool = False,
+                           residual_on: str | None = None) -> VecEnv:
     """``n_envs`` monitored copies of the env, seeded ``seed, seed + 1, ...`` at the first
     reset (for a multi-agent env, copy k gets ``seed + k * n_agents``), each wrapped in
     ``wrappers`` ((class, kwargs), innermost first; single-agent envs only) and, with
@@ -74,7 +76,8 @@ def make_monitored_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict
         if wrappers:
             raise ValueError("env_wrapper is not available for multi-agent envs")
         factory = partial(make_parallel_env, env_id, **env_kwargs)
-        venv: VecEnv = VecMonitor(ParallelEnvVecEnv([factory] * n_envs))
+        venv: VecEnv = VecMonitor(ParallelEnvVecEnv([factory] * n_envs, global_state=global_state,
+                                                    residual_on=residual_on))
     else:
         factories = [partial(_make_monitored_env, env_id, env_kwargs, wrappers,
                              vec_env if resumable else None)
@@ -91,8 +94,21 @@ def make_training_env(plan: RunPlan) -> VecEnv:
                                   plan.env_kwargs, multi_agent=plan.multi_agent,
                                   vec_env=plan.vec_env,
                                   wrappers=(*plan.hyperparams.env_wrappers,
-                                            *residual_wrappers(plan.env_id, plan.residual)),
-                                  resumable=True)
+                                            *_residual_wrappers(plan)),
+                                  resumable=True, **_multi_agent_options(plan))
+
+
+def _residual_wrappers(plan: RunPlan) -> tuple:
+    """A single-agent residual run's ``ResidualAction`` wrapper (a multi-agent one composes
+    its corrections in the adapter: ``_multi_agent_options``)."""
+    return () if plan.multi_agent else residual_wrappers(plan.env_id, plan.residual)
+
+
+def _multi_agent_options(plan: RunPlan) -> dict[str, Any]:
+    """MAPPO's global state and a residual reference for the multi-agent adapter."""
+    residual_on = plan.hyperparams.residual_on if plan.residual is None \
+        else plan.residual.base_policy
+    return {"global_state": plan.algo == "mappo", "residual_on": residual_on}
 
 
 def make_eval_env(plan: RunPlan) -> VecEnv:
@@ -104,7 +120,7 @@ def make_eval_env(plan: RunPlan) -> VecEnv:
     venv = make_monitored_vec_env(plan.env_id, 1, plan.seed + EVAL_SEED_OFFSET,
                                   plan.eval_env_kwargs, multi_agent=plan.multi_agent,
                                   vec_env=plan.vec_env,
-                                  wrappers=residual_wrappers(plan.env_id, plan.residual))
+                                  wrappers=_residual_wrappers(plan), **_multi_agent_options(plan))
     normalize = plan.hyperparams.normalize_kwargs
     if normalize is not None:
         venv = VecNormalize(venv, training=False, norm_reward=False,
@@ -126,7 +142,7 @@ def buffer_bytes(plan: RunPlan, venv: VecEnv) -> int:
     obs_size = int(np.prod(venv.observation_space.shape or (1,)))
     act_size = int(np.prod(venv.action_space.shape or (1,)))
     kwargs = plan.hyperparams.algo_kwargs
-    if plan.algo == "ppo":
+    if plan.algo in ("ppo", "mappo"):
         rows = int(kwargs.get("n_steps", 2048)) * venv.num_envs
         return rows * 4 * (obs_size + act_size + 6)
     rows = max(int(kwargs.get("buffer_size", 1_000_000)) // venv.num_envs, 1) * venv.num_envs
@@ -147,9 +163,12 @@ def new_model(plan: RunPlan, venv: VecEnv):
         kwargs["action_noise"] = hp.action_noise(int(np.prod(venv.action_space.shape)))
     model = algorithm_class(plan.algo)(hp.policy, venv, seed=plan.seed, device=plan.device,
                                        verbose=plan.verbose, **kwargs)
-    if plan.residual is not None:
+    spec = plan.residual
+    if spec is None and plan.multi_agent and hp.residual_on is not None:  # the entry's key
+        spec = ResidualSpec(hp.residual_on, RESIDUAL_BOUND)
+    if spec is not None:
         zero_action_output(model)
-        setattr(model, RESIDUAL_ATTRIBUTE, plan.residual.as_record())  # saved in its zips
+        setattr(model, RESIDUAL_ATTRIBUTE, spec.as_record())  # saved in its zips
     return model
 
 

@@ -22,6 +22,7 @@ from baselines.common.checkpoints import (
 )
 from baselines.common.errors import UsageError
 from baselines.policies.residual import ResidualSpec
+from baselines.policies.residual_multiagent import RESIDUAL_BASES
 from training.arguments import MAX_SEED, MAX_STEPS
 from training.hyperparameters import Hyperparams
 
@@ -66,7 +67,8 @@ class RunPlan:
             None for none; the CSV progress log is always written.
         progress_interval_s: seconds between progress lines when stdout is not a terminal.
         residual: the reference and scale of a residual agent (``training.residual``), or
-            None for a plain one; single-agent envs only.
+            None for a plain one (on a multi-agent env: the passivity law, corrected per agent
+            by ``training.multiagent``).
         pretrain_bc: the dataset record of an agent started by behaviour cloning
             (``training.bc.check_pretrain_dataset``; after the cloning, with its ``stats``),
             or None.
@@ -125,10 +127,11 @@ class RunPlan:
                 and math.isfinite(self.progress_interval_s) and self.progress_interval_s > 0):
             raise UsageError(f"progress_interval_s must be a positive number of seconds, "
                              f"got {self.progress_interval_s!r}")
-        if self.residual is not None and (self.multi_agent
-                                          or not isinstance(self.residual, ResidualSpec)):
-            raise UsageError(f"residual must be a ResidualSpec of a single-agent run, got "
-                             f"{self.residual!r}")
+        if self.residual is not None and (
+                not isinstance(self.residual, ResidualSpec)
+                or (self.multi_agent and self.residual.base_policy not in RESIDUAL_BASES)):
+            raise UsageError(f"residual must be a ResidualSpec (on a multi-agent run, of "
+                             f"{', '.join(RESIDUAL_BASES)}), got {self.residual!r}")
         if self.checkpoint is None and self.resume_state is not None:
             raise UsageError("a training state needs the checkpoint it belongs to")
         if self.checkpoint is not None and self.checkpoint.num_timesteps > self.total_timesteps:
@@ -155,4 +158,4 @@ def newest_checkpoint(out_dir: Path, hyperparams: Hyperparams, algo: str) -> Che
     statistics if the entry normalizes, with a replay buffer for off-policy algorithms."""
     return latest_checkpoint(out_dir / CHECKPOINT_DIR,
                              needs_vecnormalize=hyperparams.normalize_kwargs is not None,
-                             needs_replay_buffer=algo != "ppo")
+                             needs_replay_buffer=algo not in ("ppo", "mappo"))

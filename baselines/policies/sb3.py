@@ -47,6 +47,7 @@ from baselines.common.checkpoints import (
 )
 from baselines.common.errors import one_line
 from baselines.policies.residual import RESIDUAL_ATTRIBUTE, ResidualPolicy, ResidualSpec
+from sc_envs.registry import env_ids
 
 __all__ = ["SB3Policy", "algorithm_classes", "detect_algorithm", "make_sb3_policy"]
 
@@ -241,7 +242,8 @@ class SB3Policy:
 def make_sb3_policy(path: str, env_id: str, device: str = "cpu"):
     """The policy ``sb3:PATH`` names on ``env_id``: the ``SB3Policy`` of the model, or, for a
     residual agent, a ``ResidualPolicy`` of a fresh reference (its recorded name, made for
-    ``env_id``) and that model's correction.
+    ``env_id``) and that model's correction; on a multi-agent env, the per-agent
+    ``ResidualPassivityController`` of the passivity law and that correction.
 
     Raises:
         ValueError: as ``SB3Policy``, or a recorded reference that does not apply to
@@ -252,6 +254,15 @@ def make_sb3_policy(path: str, env_id: str, device: str = "cpu"):
     model = SB3Policy(path, device=device)
     if model.residual is None:
         return model
+    if env_id in env_ids("pettingzoo"):  # each agent: its passivity command + correction
+        from baselines.policies.residual_multiagent import (
+            RESIDUAL_BASES,
+            ResidualPassivityController,
+        )
+        if model.residual.base_policy not in RESIDUAL_BASES:
+            raise ValueError(f"sb3 policy: {str(model.path)!r} is a residual agent on "
+                             f"{model.residual.base_policy!r}, which {env_id} does not have")
+        return ResidualPassivityController(model, bound=model.residual.scale)
     try:
         base = make_policy(model.residual.base_policy, env_id)
     except ValueError as exc:  # UsageError: the recorded name does not apply to env_id

@@ -183,8 +183,9 @@ def test_a_planning_reference_replans_per_episode_and_reuses_a_repeated_task(mon
      "--residual-on: takes a reference policy, not a trained model"),
     ("not a registry env", ("Pendulum-v1", "--residual-on", "zero"),
      "--residual-on needs an env of the sc-envs registry"),
-    ("multi-agent", ("areostationary_phasing_v0", "--residual-on", "passivity"),
-     "--residual-on is not available for the multi-agent env areostationary_phasing_v0 yet"),
+    ("multi-agent, not the law", ("areostationary_phasing_v0", "--residual-on", "zero"),
+     "--residual-on: on the multi-agent env areostationary_phasing_v0 the reference is one "
+     "of passivity, not 'zero'"),
     ("scale alone", (SLEW, "--residual-scale", "0.1"),
      "--residual-scale needs --residual-on POLICY"),
     ("scale zero", (SLEW, "--residual-on", "zero", "--residual-scale", "0"),
