@@ -74,10 +74,17 @@ def copy_tree(dest: Path) -> None:
         shutil.copy2(ROOT / rel, target)
 
 
-def clean_env() -> dict:
+def clean_env(deselect: list[str] | None = None) -> dict:
+    """The environment of mutmut and pytest: no PYTHONPATH, a fixed hash seed, and the
+    group's ``deselect`` tests left out through PYTEST_ADDOPTS (mutmut does not hash the
+    environment into its config fingerprint, so deselecting a slow test keeps the verdicts
+    it has stored)."""
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
+    env.pop("PYTEST_ADDOPTS", None)
     env["PYTHONHASHSEED"] = "0"
+    if deselect:
+        env["PYTEST_ADDOPTS"] = " ".join(f"--deselect={t}" for t in deselect)
     return env
 
 
@@ -101,12 +108,13 @@ def setup_cfg(group: dict, tests: list[str], cfg: dict) -> str:
     )
 
 
-def mutmut_run(cwd: Path, log: Path, budget_s: float | None) -> None:
+def mutmut_run(cwd: Path, log: Path, budget_s: float | None,
+               deselect: list[str] | None = None) -> None:
     """``mutmut run`` on one worker; past ``budget_s`` it is interrupted (SIGINT, as Ctrl-C:
     mutmut keeps the verdicts it has, and ``run`` later carries on from there)."""
     cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", "1"]
     with open(log, "a", encoding="utf-8") as fh:
-        proc = subprocess.Popen(cmd, cwd=cwd, env=clean_env(), stdout=fh,
+        proc = subprocess.Popen(cmd, cwd=cwd, env=clean_env(deselect), stdout=fh,
                                 stderr=subprocess.STDOUT)
         try:
             proc.wait(timeout=budget_s)
@@ -146,7 +154,8 @@ def collect(group: dict, wd: Path, tests: list[str], seconds: float) -> dict:
                          cwd=wd, env=clean_env(), capture_output=True, text=True, check=True)
     found = json.loads(out.stdout.strip().splitlines()[-1])
     return {"group": group["name"], "files": group["files"], "tests": tests,
-            "seconds": round(seconds, 1), "status": dict(sorted(found["status"].items())),
+            "deselect": group.get("deselect", []), "seconds": round(seconds, 1),
+            "status": dict(sorted(found["status"].items())),
             "survivors": dict(sorted(found["survivors"].items()))}
 
 
@@ -159,10 +168,11 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
         tests = existing(group["tests"], wd)
         (wd / "setup.cfg").write_text(setup_cfg(group, tests, cfg), "utf-8")
         print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: mutmut on {group['files']} "
-              f"with {tests} (log {wd / 'mutmut.log'})", flush=True)
+              f"with {tests}, deselected {group.get('deselect', [])} "
+              f"(log {wd / 'mutmut.log'})", flush=True)
         start = time.monotonic()
         if not args.collect_only:
-            mutmut_run(wd, wd / "mutmut.log", args.budget)
+            mutmut_run(wd, wd / "mutmut.log", args.budget, group.get("deselect"))
         result = collect(group, wd, tests, time.monotonic() - start)
         raw_path = RAW / f"{group['name']}.json"
         if raw_path.exists():  # a resumed group: add up its time, keep its recheck
@@ -365,8 +375,11 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                          f"{c['killed_now']} | {c['survived']} | {c['no_tests']} | "
                          f"{c['not_run']} | "
                          f"{run_score:.1f} % | {now_score:.1f} % |")
+        left_out = raw.get("deselect") or group.get("deselect")
         details.append(f"\n## {group['name']}\n\nTests: {', '.join(raw['tests'])} "
-                       f"({raw['seconds']} s)." + (
+                       f"({raw['seconds']} s)."
+                       + (f" Deselected: {', '.join(left_out)}." if left_out else "")
+                       + (f" {group['note']}" if group.get("note") else "") + (
                            f" Added since: {', '.join(raw['recheck']['tests'])}."
                            if raw.get("recheck", {}).get("tests") else ""))
         for name, diff in raw["survivors"].items():
