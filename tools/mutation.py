@@ -7,7 +7,7 @@ mutants (module constants and dataclass defaults, which mutmut leaves alone) are
 tools/mutation.toml; verdicts on the survivors are in results/mutation/notes.toml.
 
     python tools/mutation.py run [--group NAME ...] [--budget S]      # resumable
-    python tools/mutation.py hand                                      # hand mutants
+    python tools/mutation.py hand [--hand REGEX]                       # hand mutants
     python tools/mutation.py recheck [--group NAME ...]   # survivors vs tests added since
     python tools/mutation.py report                       # results/mutation/REPORT.md
 
@@ -215,20 +215,31 @@ def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
     RAW.mkdir(parents=True, exist_ok=True)
     wd = args.workdir / "hand"
     copy_tree(wd)
-    results = []
+    hand_path = RAW / "hand.json"
+    done = {h["name"]: h for h in loads(hand_path.read_text("utf-8"))["hand"]} if (
+        hand_path.exists() and args.hand) else {}
     for hand in cfg.get("hand", []):
+        if args.hand and not re.search(args.hand, hand["name"]):
+            continue
         path = wd / hand["file"]
         original = path.read_text("utf-8")
-        if original.count(hand["old"]) != 1:
-            raise SystemExit(f"hand mutant {hand['name']}: {hand['old']!r} must occur once")
-        path.write_text(original.replace(hand["old"], hand["new"]), "utf-8")
+        # `old` / `new`: one replacement, or lists of them (one change made in the scalar
+        # and the batched form of a kernel at once); each `old` must occur once.
+        olds, news = (h if isinstance(h, list) else [h] for h in (hand["old"], hand["new"]))
+        mutated = original
+        for old, new in zip(olds, news, strict=True):
+            if mutated.count(old) != 1:
+                raise SystemExit(f"hand mutant {hand['name']}: {old!r} must occur once")
+            mutated = mutated.replace(old, new)
+        path.write_text(mutated, "utf-8")
         try:
             verdict, test = run_pytest(hand["tests"], wd, hand["timeout"])
         finally:
             path.write_text(original, "utf-8")
         print(f"{hand['name']}: {verdict} {test}", flush=True)
-        results.append({**hand, "status": verdict, "killed_by": test})
-    write_json(RAW / "hand.json", {"hand": results})
+        done[hand["name"]] = {**hand, "status": verdict, "killed_by": test}
+    order = [h["name"] for h in cfg.get("hand", [])]
+    write_json(hand_path, {"hand": [done[n] for n in order if n in done]})
     return 0
 
 
@@ -397,7 +408,9 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
     if hand_path.exists():
         details.append("\n## Hand mutants (module constants and dataclass defaults)\n")
         for h in loads(hand_path.read_text("utf-8"))["hand"]:
-            details.append(f"- `{h['name']}` ({h['file']}: `{h['old']}` -> `{h['new']}`), "
+            olds, news = (x if isinstance(x, list) else [x] for x in (h["old"], h["new"]))
+            change = "; ".join(f"`{o}` -> `{n}`" for o, n in zip(olds, news))
+            details.append(f"- `{h['name']}` ({h['file']}: {change}), "
                            f"tests {', '.join(h['tests'])}: **{h['status']}**"
                            + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
     lines.append("")
@@ -435,6 +448,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fresh", action="store_true", help="recopy the tree (run only)")
     parser.add_argument("--budget", type=float, default=None,
                         help="run: seconds per group before it is interrupted (resumable)")
+    parser.add_argument("--hand", help="hand: run only the hand mutants whose name matches "
+                        "this regex (the others keep their stored verdict)")
     parser.add_argument("--skip", help="recheck: skip survivors whose name matches this regex")
     parser.add_argument("--collect-only", action="store_true",
                         help="run: only read the verdicts mutmut has stored so far")

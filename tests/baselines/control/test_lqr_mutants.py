@@ -1,0 +1,55 @@
+"""Contracts of the LQR design (B.27), (B.33)-(B.34) that the mutation run found unchecked:
+every inconsistent shape and every non-increasing time grid is refused, not only the ones
+that numpy itself trips over.
+Written against the survivors of results/mutation/REPORT.md, group lqr."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from baselines.control.lqr import discretize_error_dynamics, riccati_gains
+from sc_envs.spacecraft import AgileImager
+
+N, n, m = 3, 4, 2
+
+
+def _problem():
+    rng = np.random.default_rng(7)
+    A = np.eye(n) + 0.1 * rng.standard_normal((N, n, n))
+    B = rng.standard_normal((N, n, m))
+    Q = np.broadcast_to(np.eye(n), (N + 1, n, n)).copy()
+    return A, B, Q, np.eye(m)
+
+
+@pytest.mark.parametrize("which", ["A", "Q", "R"])
+def test_riccati_refuses_each_inconsistent_shape_alone(which):
+    """One operand at a time is given a wrong shape that numpy would broadcast or index
+    without complaint (Q with N nodes instead of N + 1 runs to the end otherwise)."""
+    A, B, Q, R = _problem()
+    if which == "A":
+        A = A[:, :, :1].repeat(n, axis=2)[: N - 1]
+    elif which == "Q":
+        Q = Q[:N]
+    else:
+        R = np.eye(1)
+    with pytest.raises(ValueError, match="riccati_gains: inconsistent shapes"):
+        riccati_gains(A, B, Q, R)
+
+
+def test_riccati_accepts_the_consistent_shapes():
+    gains, P = riccati_gains(*_problem())
+    assert gains.shape == (N, m, n) and P.shape == (N + 1, n, n)
+    np.testing.assert_array_equal(P[-1], np.eye(n))
+
+
+@pytest.mark.parametrize("t_s", [[0.0], [0.0, 1.0, 1.0], [0.0, 2.0, 1.0]],
+                         ids=["one-node", "repeated", "decreasing"])
+def test_discretisation_refuses_node_times_that_are_not_increasing(t_s):
+    """(B.27) is discretised over intervals t_k < t_k+1: a single node or a non-increasing
+    grid is refused before any integration."""
+    k = len(t_s)
+    x_ref = np.zeros((k, 11))
+    x_ref[:, 3] = 1.0
+    with pytest.raises(ValueError, match="t_s must be increasing with >= 2 nodes"):
+        discretize_error_dynamics(np.array(t_s), x_ref, np.zeros((k, 4)), AgileImager())
