@@ -53,3 +53,35 @@ def test_discretisation_refuses_node_times_that_are_not_increasing(t_s):
     x_ref[:, 3] = 1.0
     with pytest.raises(ValueError, match="t_s must be increasing with >= 2 nodes"):
         discretize_error_dynamics(np.array(t_s), x_ref, np.zeros((k, 4)), AgileImager())
+
+
+def _two_node_reference(k=3):
+    x_ref = np.zeros((k, 11))
+    x_ref[:, 3] = 1.0
+    return np.arange(float(k)), x_ref, np.zeros((k, 4))
+
+
+@pytest.mark.parametrize("which", ["states", "inputs"])
+def test_discretisation_refuses_a_node_count_mismatch_in_either_array(which):
+    t_s, x_ref, u_ref = _two_node_reference()
+    if which == "states":
+        x_ref = x_ref[:-1]
+    else:
+        u_ref = u_ref[:-1]
+    with pytest.raises(ValueError, match="3 times, [23] states and [23] inputs"):
+        discretize_error_dynamics(t_s, x_ref, u_ref, AgileImager())
+
+
+@pytest.mark.parametrize("substeps", [0, 1.5, 2.5])
+def test_discretisation_refuses_a_substep_count_that_is_not_a_positive_integer(substeps):
+    with pytest.raises(ValueError, match="substeps must be a positive integer"):
+        discretize_error_dynamics(*_two_node_reference(), AgileImager(), substeps)
+
+
+def test_one_substep_is_accepted_and_is_one_rk4_step():
+    """substeps = 1 is the smallest valid count (one RK4 step per interval); on a resting
+    reference (Â constant, B̂ constant) it differs from 10 substeps only at RK4 truncation."""
+    one = discretize_error_dynamics(*_two_node_reference(), AgileImager(), 1)
+    ten = discretize_error_dynamics(*_two_node_reference(), AgileImager(), 10)
+    for a, b in zip(one, ten):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
