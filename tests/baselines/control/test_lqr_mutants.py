@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.control.lqr import discretize_error_dynamics, riccati_gains
+from baselines.control.lqr import discretize_error_dynamics, error_jacobians, riccati_gains
 from sc_envs.spacecraft import AgileImager
 
 N, n, m = 3, 4, 2
@@ -85,3 +85,22 @@ def test_one_substep_is_accepted_and_is_one_rk4_step():
     ten = discretize_error_dynamics(*_two_node_reference(), AgileImager(), 10)
     for a, b in zip(one, ten):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+
+
+def test_error_jacobians_broadcast_over_any_leading_shape():
+    """(B.28)-(B.29) for a (2, 3) grid of reference states equal those of each state alone
+    (the docstring's shapes (..., n, n), (..., n, n_r))."""
+    rng = np.random.default_rng(3)
+    x = np.zeros((2, 3, 11))
+    q = rng.standard_normal((2, 3, 4))
+    x[..., :4] = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    x[..., 4:] = 0.05 * rng.standard_normal((2, 3, 7))
+    u = 0.01 * rng.standard_normal((2, 3, 4))
+    A, B = error_jacobians(x, u, AgileImager())
+    assert A.shape == (2, 3, 10, 10) and B.shape == (2, 3, 10, 4)
+    for i in range(2):
+        for j in range(3):
+            A_ij, B_ij = error_jacobians(x[i, j], u[i, j], AgileImager())
+            # batched products may round differently in the last bit
+            np.testing.assert_allclose(A[i, j], A_ij, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(B[i, j], B_ij, rtol=1e-12, atol=1e-15)
