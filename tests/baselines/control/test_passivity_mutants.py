@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.control.passivity.law import PassivityGains
+from baselines.control.passivity.law import PassivityGains, gains_for_constellation
 
 FIELDS = ("k_r", "k_v", "k_omega", "k_c_initial", "k_c_final", "c_decay", "formation_time_s")
 
@@ -27,3 +27,16 @@ def test_each_gain_takes_an_integer_or_a_numpy_scalar(name):
         assert getattr(PassivityGains(**{name: value}), name) == value
     if name not in ("k_c_initial", "k_c_final"):  # (6.20) ties the two k_c
         assert getattr(PassivityGains(**{name: 7}), name) == 7
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -0.01, float("inf"), float("nan")])
+def test_the_size_rule_refuses_a_formation_tolerance_that_is_not_positive_and_finite(
+        tolerance):
+    with pytest.raises(ValueError, match="spacing_tolerance_rad must be positive"):
+        gains_for_constellation(4, spacing_tolerance_rad=tolerance)
+
+
+def test_the_size_rule_takes_a_tolerance_other_than_the_thesis_one():
+    """A tolerance other than the thesis' 0.5 deg is accepted, and the gains keep (6.20)."""
+    gains = gains_for_constellation(4, spacing_tolerance_rad=np.radians(2.0))
+    assert gains.k_c_initial >= gains.k_c_final > 0
