@@ -1,0 +1,87 @@
+"""Contracts of the dynamics kernels that the mutation run found unchecked (results/mutation/
+REPORT.md, group dynamics_other): every orbit-geometry function and Jacobian takes any
+leading batch shape (the module docstring's (..., 3)), not only one axis of states; the
+planar design model (6.8) takes one state or a grid and its own μ; the scalar moon kernel
+has the thesis' default (no indirect term) of the array kernels."""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+
+from sc_envs.constants import MU_EARTH_M3_S2, R_AREOSTATIONARY_M, R_EARTH_M
+from sc_envs.dynamics import orbit_geometry as og
+from sc_envs.dynamics.orbit_elements import elements_to_rv
+from sc_envs.dynamics.planar import moon_perturbation_accel, planar_rhs, reduced_planar_rhs
+from sc_envs.dynamics.planar_chain import moon_accel_columns, moon_accel_scalar
+
+MU = MU_EARTH_M3_S2
+
+
+def _states(shape, seed=3):
+    rng = np.random.default_rng(seed)
+    n = int(np.prod(shape))
+    e = rng.uniform(0.001, 0.3, n)
+    a = (R_EARTH_M + rng.uniform(300e3, 2000e3, n)) / (1.0 - e)
+    i = np.deg2rad(rng.uniform(1.0, 179.0, n))
+    raan, argp, nu = (rng.uniform(0.0, 2.0 * np.pi, n) for _ in range(3))
+    r, v = elements_to_rv(a, e, i, raan, argp, nu, MU)
+    return r.reshape(*shape, 3), v.reshape(*shape, 3)
+
+
+def _call(name, r, v):
+    """og.<name> with r, v (or the semi-major axis, or a vector to rotate) and μ."""
+    func = getattr(og, name)
+    args = []
+    for param in inspect.signature(func).parameters:
+        if param == "a":
+            args.append(og.semi_major_axis(r, v, MU))
+        elif param in ("x_inertial", "x_rtn"):
+            args.append(v - 0.5 * r / og.radius(r)[..., None] * og.radius(v)[..., None])
+        else:
+            args.append({"r": r, "v": v, "mu": MU}[param])
+    return func(*args)
+
+
+@pytest.mark.parametrize("name", og.__all__)
+def test_every_orbit_geometry_function_takes_a_grid_of_states(name):
+    r, v = _states((3, 4))
+    batched = _call(name, r, v)
+    assert batched.shape[:2] == (3, 4)
+    for idx in np.ndindex(3, 4):
+        np.testing.assert_allclose(batched[idx], _call(name, r[idx], v[idx]),
+                                   rtol=1e-13, atol=1e-300)
+
+
+def test_the_scalar_moon_kernel_defaults_to_the_thesis_force_like_the_array_kernels():
+    """(6.32) without the indirect term is the thesis' model and the default of every form."""
+    rng = np.random.default_rng(8)
+    r = R_AREOSTATIONARY_M + rng.normal(0.0, 1e4, 5)
+    theta = rng.uniform(0.0, 2.0 * np.pi, 5)
+    phases, t = (0.4, 2.9), 3.3e5
+    scalar = np.array(moon_accel_scalar(r.tolist(), theta.tolist(), t, phases))
+    columns = np.column_stack(moon_accel_columns(r, theta, t, phases))
+    array = moon_perturbation_accel(r, theta, t, theta0_phobos_rad=phases[0],
+                                    theta0_deimos_rad=phases[1])
+    indirect = np.array(moon_accel_scalar(r.tolist(), theta.tolist(), t, phases,
+                                          include_indirect=True))
+    np.testing.assert_allclose(scalar, columns, rtol=1e-12)
+    np.testing.assert_allclose(scalar, array, rtol=1e-12)
+    assert np.abs(indirect - scalar).max() > 1e-3 * np.abs(scalar).max()
+
+
+@pytest.mark.parametrize("shape", [(), (2, 3)])
+def test_the_reduced_planar_model_takes_one_state_or_a_grid_and_its_own_mu(shape):
+    """(6.8) is the planar model (6.4) without θ: for any leading shape and a μ other than
+    Mars', its rows are those of planar_rhs on [r, v, ω, 0]."""
+    rng = np.random.default_rng(9)
+    x3 = np.stack([7e6 + rng.normal(0.0, 1e4, shape), rng.normal(0.0, 5.0, shape),
+                   1e-3 + rng.normal(0.0, 1e-5, shape)], axis=-1)
+    thrust = rng.normal(0.0, 0.05, (*shape, 2))
+    got = reduced_planar_rhs(x3, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)
+    x4 = np.concatenate([x3, np.zeros((*shape, 1))], axis=-1)
+    expected = planar_rhs(x4, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)[..., :3]
+    assert got.shape == (*shape, 3)
+    np.testing.assert_array_equal(got, expected)
