@@ -2,7 +2,8 @@
 REPORT.md, group dynamics_other): every orbit-geometry function and Jacobian takes any
 leading batch shape (the module docstring's (..., 3)), not only one axis of states; the
 planar design model (6.8) takes one state or a grid and its own μ; the scalar moon kernel
-has the thesis' default (no indirect term) of the array kernels."""
+has the thesis' default (no indirect term) of the array kernels; the batched low-thrust
+bounds accept and refuse exactly what their scalar forms do."""
 
 from __future__ import annotations
 
@@ -13,9 +14,16 @@ import pytest
 
 from sc_envs.constants import MU_EARTH_M3_S2, R_AREOSTATIONARY_M, R_EARTH_M
 from sc_envs.dynamics import orbit_geometry as og
+from sc_envs.dynamics.low_thrust import (
+    edelbaum_delta_v,
+    edelbaum_delta_v_batch,
+    rocket_burn_time_s,
+    rocket_burn_time_s_batch,
+)
 from sc_envs.dynamics.orbit_elements import elements_to_rv
 from sc_envs.dynamics.planar import moon_perturbation_accel, planar_rhs, reduced_planar_rhs
 from sc_envs.dynamics.planar_chain import moon_accel_columns, moon_accel_scalar
+from sc_envs.spacecraft import LowThrustSmallsat
 
 MU = MU_EARTH_M3_S2
 
@@ -85,3 +93,44 @@ def test_the_reduced_planar_model_takes_one_state_or_a_grid_and_its_own_mu(shape
     expected = planar_rhs(x4, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)[..., :3]
     assert got.shape == (*shape, 3)
     np.testing.assert_array_equal(got, expected)
+
+
+def _scalar_or_error(func, *args):
+    try:
+        return func(*args)
+    except ValueError:
+        return "ValueError"
+
+
+def _batch_or_error(func, *args):
+    try:
+        return func(*args).tolist()
+    except ValueError:
+        return "ValueError"
+
+
+@pytest.mark.parametrize(("r0", "r1", "di"), [
+    (7e6, 7e6, 0.0), (0.5, 7e6, 0.1), (7e6, 0.5, 0.1), (0.0, 7e6, 0.0), (7e6, 0.0, 0.0),
+    (-1.0, 7e6, 0.0), (np.nan, 7e6, 0.0), (7e6, np.inf, 0.0), (7e6, 8e6, np.inf)])
+def test_batched_edelbaum_accepts_and_refuses_what_the_scalar_form_does(r0, r1, di):
+    """Element for element the scalar Edelbaum delta-v (2.14), including at the edges of
+    its domain (a zero delta-v for equal orbits, tiny radii, the r = +inf limit)."""
+    expected = _scalar_or_error(edelbaum_delta_v, r0, r1, di)
+    got = _batch_or_error(edelbaum_delta_v_batch, np.array([r0]), np.array([r1]),
+                          np.array([di]))
+    assert got == (expected if expected == "ValueError" else [expected])
+    if (r0, r1, di) == (7e6, 7e6, 0.0):
+        assert got == [0.0]
+
+
+@pytest.mark.parametrize(("dv", "mass"), [
+    (0.0, 90.0), (0.5, 90.0), (np.inf, 90.0), (10.0, 0.5), (-0.1, 90.0), (10.0, 0.0),
+    (10.0, np.inf), (np.nan, 90.0), (10.0, np.nan)])
+def test_batched_burn_time_accepts_and_refuses_what_the_scalar_form_does(dv, mass):
+    """Element for element the scalar burn time of the rocket equation with (2.35)."""
+    vehicle = LowThrustSmallsat()
+    expected = _scalar_or_error(rocket_burn_time_s, dv, mass, vehicle)
+    got = _batch_or_error(rocket_burn_time_s_batch, np.array([dv]), np.array([mass]), vehicle)
+    assert got == (expected if expected == "ValueError" else [expected])
+    if dv == 0.0:
+        assert got == [0.0]
