@@ -22,7 +22,13 @@ from sc_envs.dynamics.low_thrust import (
 )
 from sc_envs.dynamics.orbit_elements import elements_to_rv
 from sc_envs.dynamics.planar import moon_perturbation_accel, planar_rhs, reduced_planar_rhs
-from sc_envs.dynamics.planar_chain import moon_accel_columns, moon_accel_scalar
+from sc_envs.dynamics.planar_chain import (
+    moon_accel_columns,
+    moon_accel_scalar,
+    planar_rhs_columns,
+    rk4_columns,
+    rk4_held_scalar,
+)
 from sc_envs.spacecraft import LowThrustSmallsat
 
 MU = MU_EARTH_M3_S2
@@ -134,3 +140,16 @@ def test_batched_burn_time_accepts_and_refuses_what_the_scalar_form_does(dv, mas
     assert got == (expected if expected == "ValueError" else [expected])
     if dv == 0.0:
         assert got == [0.0]
+
+
+def test_the_held_force_scalar_step_defaults_to_one_rk4_step_like_the_column_form():
+    """rk4_held_scalar equals rk4_columns on planar_rhs_columns bit for bit, defaults included
+    (one RK4 step over the whole step)."""
+    state = np.array([R_AREOSTATIONARY_M + 300.0, 0.2, 7.09e-5, 0.3])
+    a_r, a_t = 2e-4, -3e-4
+
+    def rhs(x, t, out):
+        return planar_rhs_columns(x, a_r, a_t, out=out)
+
+    columns = rk4_columns(rhs, state[:, None].copy(), 0.0, 600.0)[:, 0]
+    assert list(rk4_held_scalar(tuple(state.tolist()), a_r, a_t, 600.0)) == columns.tolist()
