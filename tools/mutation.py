@@ -1,23 +1,19 @@
-"""Mutation testing of the physics kernels, the PTR discretisation and the controllers.
+"""Mutation testing of the physics kernels, the PTR engine and the controllers.
 
 Slow, so outside CI. It runs mutmut 3.8 (``pip install -e '.[mutation]'``) one group of
-modules at a time, each against the fast tests that exercise it, on one worker, in a scratch
-copy of the tree (the working tree is never mutated). The groups, their tests and the hand
-mutants (module constants and dataclass defaults, which mutmut leaves alone) are in
-tools/mutation.toml; verdicts on the survivors are in results/mutation/notes.toml.
+modules at a time against the fast tests that exercise it, on one worker, in a scratch copy
+of the tree (the working tree is never mutated); the groups, their tests and the hand
+mutants (what mutmut leaves alone: constants, defaults, decorated functions) are in
+tools/mutation.toml, the verdicts on survivors in results/mutation/notes.toml.
 
-    python tools/mutation.py run [--group NAME ...] [--budget S]      # resumable
-    python tools/mutation.py hand [--hand REGEX]                       # hand mutants
+    python tools/mutation.py run [--group NAME ...] [--budget S]   # resumable, --fresh
+    python tools/mutation.py hand [--hand REGEX]                    # hand mutants
     python tools/mutation.py recheck [--group NAME ...]   # survivors vs tests added since
     python tools/mutation.py report                       # results/mutation/REPORT.md
 
-``run --collect-only`` writes the raw file from the verdicts stored so far (a partial
-group lists its untested mutants as "not checked").
-
-``run`` keeps mutmut's per-mutant results in <workdir>/<group>/mutants/; run it again after
-an interruption and it carries on with the mutants that have no result yet. ``--fresh``
-recopies the tree first (and so starts that group again). Each step writes
-results/mutation/raw/<group>.json as it finishes a group.
+``run`` keeps mutmut's verdicts in <workdir>/<group>/mutants/ and carries on from them after
+an interruption (``--fresh`` recopies the tree and starts again; ``--collect-only`` only
+rewrites results/mutation/raw/<group>.json, listing untested mutants as "not checked").
 """
 
 from __future__ import annotations
@@ -31,6 +27,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 try:
@@ -181,16 +178,8 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
             if "recheck" in old:
                 result["recheck"] = old["recheck"]
         write_json(raw_path, result)
-        counts = tally(result["status"])
-        print(f"    {counts}", flush=True)
+        print(f"    {dict(Counter(result['status'].values()))}", flush=True)
     return 0
-
-
-def tally(status: dict) -> dict:
-    counts: dict[str, int] = {}
-    for s in status.values():
-        counts[s] = counts.get(s, 0) + 1
-    return counts
 
 
 def run_pytest(tests: list[str], cwd: Path, timeout: float) -> tuple[str, str]:
@@ -206,9 +195,8 @@ def run_pytest(tests: list[str], cwd: Path, timeout: float) -> tuple[str, str]:
         return "timed out", f"no result within {timeout} s"
     if proc.returncode == 0:
         return "survived", ""
-    failed = re.findall(r"^FAILED (\S+)", proc.stdout, flags=re.M)
-    errors = re.findall(r"^ERROR (\S+)", proc.stdout, flags=re.M)
-    return "killed", (failed or errors or [f"pytest exit {proc.returncode}"])[0]
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", proc.stdout, flags=re.M)
+    return "killed", (failed or [f"pytest exit {proc.returncode}"])[0]
 
 
 def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
@@ -223,8 +211,7 @@ def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
             continue
         path = wd / hand["file"]
         original = path.read_text("utf-8")
-        # `old` / `new`: one replacement, or lists of them (one change made in the scalar
-        # and the batched form of a kernel at once); each `old` must occur once.
+        # `old` / `new`: a string each or lists (one change in several places); each once
         olds, news = (h if isinstance(h, list) else [h] for h in (hand["old"], hand["new"]))
         mutated = original
         for old, new in zip(olds, news, strict=True):
@@ -244,11 +231,8 @@ def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
 
 
 def apply_diff(name: str, diff: str, cwd: Path) -> bool:
-    """Write mutmut's mutant (a one-hunk diff of one function) into the copy at ``cwd``.
-
-    The hunk's line numbers count from the function, so the hunk is located by its text,
-    searched from the function's ``def``.
-    """
+    """Write mutmut's mutant (a one-hunk diff of one function) into the copy at ``cwd``; the
+    hunk's line numbers count from the function, so it is found by its text after the def."""
     lines = diff.splitlines()
     path = cwd / lines[0].removeprefix("--- ").strip()
     body = [ln for ln in lines[2:] if not ln.startswith("@@")]
@@ -363,16 +347,10 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                 "mutants": 0, "killed": 0, "killed_now": 0, "survived": 0, "no_tests": 0,
                 "not_run": 0})
             mod["mutants"] += 1
-            if status in KILLED:
-                mod["killed"] += 1
-            elif status == "no tests":
-                mod["no_tests"] += 1
-            elif status == "not checked":
-                mod["not_run"] += 1
-            elif recheck.get(name, ["survived"])[0] in KILLED:
-                mod["killed_now"] += 1
-            else:
-                mod["survived"] += 1
+            mod["killed" if status in KILLED else "no_tests" if status == "no tests"
+                else "not_run" if status == "not checked"
+                else "killed_now" if recheck.get(name, ["survived"])[0] in KILLED
+                else "survived"] += 1
         for mod, c in sorted(per_module.items()):
             tested = c["mutants"] - c["no_tests"] - c["not_run"]
             run_score = 100.0 * c["killed"] / tested if tested else 0.0
@@ -384,8 +362,11 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                                "mutants not run")
             lines.append(f"| {group['name']} | {mod} | {c['mutants']} | {c['killed']} | "
                          f"{c['killed_now']} | {c['survived']} | {c['no_tests']} | "
-                         f"{c['not_run']} | "
-                         f"{run_score:.1f} % | {now_score:.1f} % |")
+                         f"{c['not_run']} | {run_score:.1f} % | {now_score:.1f} % |")
+        for path in group["files"]:  # e.g. every function decorated: see the hand mutants
+            if path.removesuffix(".py").replace("/", ".") not in per_module:
+                lines.append(f"| {group['name']} | {path} | 0 (no function mutmut mutates: "
+                             "see the hand mutants) | | | | | | | |")
         left_out = raw.get("deselect") or group.get("deselect")
         details.append(f"\n## {group['name']}\n\nTests: {', '.join(raw['tests'])} "
                        f"({raw['seconds']} s)."
