@@ -390,7 +390,7 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
         details.append("\n## Hand mutants (module constants and dataclass defaults)\n")
         for h in loads(hand_path.read_text("utf-8"))["hand"]:
             olds, news = (x if isinstance(x, list) else [x] for x in (h["old"], h["new"]))
-            change = "; ".join(f"`{o}` -> `{n}`" for o, n in zip(olds, news))
+            change = h.get("change") or "; ".join(f"`{o}` -> `{n}`" for o, n in zip(olds, news))
             details.append(f"- `{h['name']}` ({h['file']}: {change}), "
                            f"tests {', '.join(h['tests'])}: **{h['status']}**"
                            + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
