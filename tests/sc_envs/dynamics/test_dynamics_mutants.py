@@ -3,7 +3,9 @@ REPORT.md, group dynamics_other): every orbit-geometry function and Jacobian tak
 leading batch shape (the module docstring's (..., 3)), not only one axis of states; the
 planar design model (6.8) takes one state or a grid and its own μ; the scalar moon kernel
 has the thesis' default (no indirect term) of the array kernels; the batched low-thrust
-bounds accept and refuse exactly what their scalar forms do."""
+bounds accept and refuse exactly what their scalar forms do; the column RK4 evaluates its
+stages at their times and uses a given first derivative; the element angles wrap into
+[0, 2π) at the rounding edge."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import inspect
 import numpy as np
 import pytest
 
-from sc_envs.constants import MU_EARTH_M3_S2, R_AREOSTATIONARY_M, R_EARTH_M
+from sc_envs.constants import MU_EARTH_M3_S2, MU_MARS_M3_S2, R_AREOSTATIONARY_M, R_EARTH_M
 from sc_envs.dynamics import orbit_geometry as og
 from sc_envs.dynamics.low_thrust import (
     edelbaum_delta_v,
@@ -20,8 +22,13 @@ from sc_envs.dynamics.low_thrust import (
     rocket_burn_time_s,
     rocket_burn_time_s_batch,
 )
-from sc_envs.dynamics.orbit_elements import elements_to_rv
-from sc_envs.dynamics.planar import moon_perturbation_accel, planar_rhs, reduced_planar_rhs
+from sc_envs.dynamics.orbit_elements import elements_to_rv, rv_to_elements
+from sc_envs.dynamics.planar import (
+    areostationary_state,
+    moon_perturbation_accel,
+    planar_rhs,
+    reduced_planar_rhs,
+)
 from sc_envs.dynamics.planar_chain import (
     moon_accel_columns,
     moon_accel_scalar,
@@ -153,3 +160,56 @@ def test_the_held_force_scalar_step_defaults_to_one_rk4_step_like_the_column_for
 
     columns = rk4_columns(rhs, state[:, None].copy(), 0.0, 600.0)[:, 0]
     assert list(rk4_held_scalar(tuple(state.tolist()), a_r, a_t, 600.0)) == columns.tolist()
+
+
+def _time_dependent_rhs(calls=None):
+    """x' = -x + cos t, a (4, N) rhs that writes into ``out`` as the protocol says; exact
+    x(t) = C e^{-t} + (cos t + sin t)/2."""
+    def rhs(x, t, out):
+        if calls is not None:
+            calls.append(t)
+        np.multiply(x, -1.0, out=out)
+        out += np.cos(t)
+        return out
+    return rhs
+
+
+def _exact(x0, t0, t1):
+    part = lambda t: 0.5 * (np.cos(t) + np.sin(t))  # noqa: E731
+    return (x0 - part(t0)) * np.exp(-(t1 - t0)) + part(t1)
+
+
+def test_column_rk4_follows_a_time_dependent_field_over_substeps():
+    """Stage times t, t + h/2, t + h/2, t + h of every sub-step: against the exact solution
+    of x' = -x + cos t from t_s = 1 (RK4 error ~h^5/120 a sub-step, 5e-7 over six of
+    h = 0.1; a stage at the wrong time is off by ~1e-3)."""
+    x0 = np.array([[0.3, -0.2], [1.0, 0.0], [0.5, 0.5], [-1.0, 2.0]])
+    got = rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 6)
+    np.testing.assert_allclose(got, _exact(x0, 1.0, 1.6), rtol=0, atol=2e-6)
+    assert np.array_equal(x0[0], [0.3, -0.2])  # not modified
+
+
+def test_column_rk4_uses_a_given_first_derivative_once_and_defaults_to_one_step():
+    x0 = np.array([[0.3], [1.0], [0.5], [-1.0]])
+    calls = []
+    k1 = _time_dependent_rhs()(x0, 1.0, np.empty_like(x0))
+    with_k1 = rk4_columns(_time_dependent_rhs(calls), x0, 1.0, 0.6, 3, k1=k1)
+    assert len(calls) == 3 * 4 - 1  # k1 of the first sub-step is the one given
+    np.testing.assert_array_equal(with_k1, rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 3))
+    default = rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6)
+    np.testing.assert_array_equal(default, rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 1))
+    assert not np.array_equal(default, rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 2))
+
+
+def test_orbital_angles_of_a_tiny_negative_value_wrap_to_zero_not_two_pi():
+    """A node direction a hair below the x axis (atan2 = -1e-296): mod 2π of it rounds to
+    exactly 2π, which must be reported as 0, inside [0, 2π)."""
+    r = np.array([7e6, 0.0, 1e-290])
+    v = np.array([0.0, 7.5e3, 1e3])
+    raan = rv_to_elements(r, v, MU).raan
+    assert 0.0 <= raan < 1e-12
+
+
+def test_the_default_areostationary_state_is_the_equilibrium_at_zero_angle():
+    omega = np.sqrt(MU_MARS_M3_S2 / R_AREOSTATIONARY_M**3)
+    np.testing.assert_array_equal(areostationary_state(), [R_AREOSTATIONARY_M, 0.0, omega, 0.0])
