@@ -241,14 +241,17 @@ def apply_diff(name: str, diff: str, cwd: Path) -> bool:
     func = re.split(r"\.x[_ǁ]", re.split(r"__mutmut_\d+$", name)[0], maxsplit=1)[1]
     func = func.rsplit("ǁ", 1)[-1]
     text = path.read_text("utf-8")
-    start = max(text.find(f"def {func}("), 0)
-    for indent in ("", "    "):  # a method's hunk is shown without its class indentation
-        old_i, new_i = (re.sub(r"(?m)^(?=.)", indent, b) for b in (old, new))
-        at = text.find(old_i, start)
-        if at >= 0:
-            path.write_text(text[:at] + new_i + text[at + len(old_i):], "utf-8")
-            return True
-    return False
+    start = text.rfind("\n", 0, max(text.find(f"def {func}("), 0)) + 1  # the def's line
+    # line by line, any indentation: a method's hunk is dedented, its continuation lines not
+    found = re.compile("(?m)^" + "\n".join(r"[ \t]*" + re.escape(ln.lstrip())
+                                           for ln in old.split("\n"))).search(text, start)
+    if not found:
+        return False
+    first = found.group(0)
+    indent = " " * (len(first) - len(first.lstrip(" ")) - (len(old) - len(old.lstrip(" "))))
+    new = re.sub(r"(?m)^(?=.)", indent, new)
+    path.write_text(text[:found.start()] + new + text[found.end():], "utf-8")
+    return True
 
 
 def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
@@ -262,14 +265,13 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
         copy_tree(wd)
         new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]]
         previous = raw.get("recheck", {}).get("status", {})
-        recheck = {"tests": new_tests, "status": dict(previous)}
+        recheck = raw["recheck"] = {"tests": new_tests, "status": dict(previous)}
         rules, mutant_notes = load_notes()
         for name, diff in raw["survivors"].items():
             # Survivors with a verdict in notes.toml (equivalent / harmless) are not rerun.
-            if not new_tests or verdict_for(name, diff, rules, mutant_notes) != "UNEXPLAINED":
-                continue
-            if previous.get(name, ["survived"])[0] in KILLED or (
-                    args.skip and re.search(args.skip, name)):
+            if (not new_tests or verdict_for(name, diff, rules, mutant_notes) != "UNEXPLAINED"
+                    or previous.get(name, ["survived"])[0] in KILLED
+                    or (args.skip and re.search(args.skip, name))):
                 continue
             files = {f: (wd / f).read_text("utf-8") for f in group["files"]}
             try:
@@ -280,9 +282,7 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
                 for f, text in files.items():
                     (wd / f).write_text(text, "utf-8")
             print(f"{name}: {recheck['status'][name]}", flush=True)
-            raw["recheck"] = recheck
             write_json(raw_path, raw)  # after each mutant, so an interrupted recheck resumes
-        raw["recheck"] = recheck
         write_json(raw_path, raw)
     return 0
 
