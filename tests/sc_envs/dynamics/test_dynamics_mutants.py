@@ -213,3 +213,14 @@ def test_orbital_angles_of_a_tiny_negative_value_wrap_to_zero_not_two_pi():
 def test_the_default_areostationary_state_is_the_equilibrium_at_zero_angle():
     omega = np.sqrt(MU_MARS_M3_S2 / R_AREOSTATIONARY_M**3)
     np.testing.assert_array_equal(areostationary_state(), [R_AREOSTATIONARY_M, 0.0, omega, 0.0])
+
+
+def test_a_circular_orbit_has_zero_argument_of_periapsis_and_nu_equal_to_u():
+    """The convention of the module docstring for e = 0: ω = 0, ν = u (the eccentricity
+    vector of a circular state is rounding noise, ~1e-16, and no direction)."""
+    r, v = elements_to_rv(7.1e6, 0.0, 0.9, 0.4, 1.0, 0.5, MU)
+    el = rv_to_elements(r, v, MU)
+    assert el.e < 1e-11
+    assert el.argp == 0.0
+    assert el.nu == el.u
+    np.testing.assert_allclose([el.raan, el.u], [0.4, 1.5], rtol=0, atol=1e-12)
