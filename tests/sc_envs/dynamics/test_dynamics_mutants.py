@@ -27,6 +27,7 @@ from sc_envs.dynamics.planar import (
     areostationary_state,
     moon_perturbation_accel,
     planar_rhs,
+    planar_rhs_with_moons,
     reduced_planar_rhs,
 )
 from sc_envs.dynamics.planar_chain import (
@@ -224,3 +225,26 @@ def test_a_circular_orbit_has_zero_argument_of_periapsis_and_nu_equal_to_u():
     assert el.argp == 0.0
     assert el.nu == el.u
     np.testing.assert_allclose([el.raan, el.u], [0.4, 1.5], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("include_indirect", [False, True])
+def test_the_simulation_model_is_the_planar_model_plus_the_moon_forces(include_indirect):
+    """Sec. 6.6's model (6.7) + (6.32), with its own μ (which also sets the moons' phase
+    rates) and the indirect term only when asked (the default is the thesis' model)."""
+    rng = np.random.default_rng(12)
+    x = np.column_stack([R_AREOSTATIONARY_M + rng.normal(0.0, 1e4, 6), rng.normal(0.0, 1.0, 6),
+                         np.full(6, 7.09e-5), rng.uniform(0.0, 2.0 * np.pi, 6)])
+    thrust = rng.normal(0.0, 0.05, (6, 2))
+    mu, t = 1.05 * MU_MARS_M3_S2, 7.7e5
+    kwargs = dict(theta0_phobos_rad=0.4, theta0_deimos_rad=2.9)
+    moons = moon_perturbation_accel(x[:, 0], x[:, 3], t, mu=mu,
+                                    include_indirect=include_indirect, **kwargs)
+    expected = planar_rhs(x, thrust, mass_kg=100.0, mu=mu, accel_pert=moons)
+    got = planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu,
+                                include_indirect=include_indirect, **kwargs)
+    np.testing.assert_array_equal(got, expected)
+    without = planar_rhs(x, thrust, mass_kg=100.0, mu=mu)
+    assert np.abs(got - without).max() > 1e-9  # the moons are in
+    if not include_indirect:
+        np.testing.assert_array_equal(
+            planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs), got)
