@@ -26,6 +26,9 @@ from sc_envs.dynamics.orbit_elements import elements_to_rv, rv_to_elements
 from sc_envs.dynamics.planar import (
     areostationary_state,
     moon_perturbation_accel,
+    moon_perturbation_jacobian,
+    planar_jacobians,
+    planar_jacobians_with_moons,
     planar_rhs,
     planar_rhs_with_moons,
     reduced_planar_rhs,
@@ -248,3 +251,16 @@ def test_the_simulation_model_is_the_planar_model_plus_the_moon_forces(include_i
     if not include_indirect:
         np.testing.assert_array_equal(
             planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs), got)
+    # and its Jacobians are those of the planar model with the moon force and its Jacobian
+    moons_jac = moon_perturbation_jacobian(x[:, 0], x[:, 3], t, mu=mu,
+                                           include_indirect=include_indirect, **kwargs)
+    expected_jac = planar_jacobians(x, thrust, mass_kg=100.0, mu=mu, accel_pert=moons,
+                                    accel_pert_jac=moons_jac)
+    got_jac = planar_jacobians_with_moons(t, x, thrust, mass_kg=100.0, mu=mu,
+                                          include_indirect=include_indirect, **kwargs)
+    default_jac = planar_jacobians_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs)
+    bare_a, _ = planar_jacobians(x, thrust, mass_kg=100.0, mu=mu)
+    for got_m, expected_m in zip(got_jac, expected_jac):
+        np.testing.assert_array_equal(got_m, expected_m)
+    assert np.abs(got_jac[0] - bare_a).max() > 0.0
+    assert np.array_equal(default_jac[0], got_jac[0]) == (not include_indirect)
