@@ -16,6 +16,7 @@ import pytest
 
 from sc_envs.constants import MU_EARTH_M3_S2, MU_MARS_M3_S2, R_AREOSTATIONARY_M, R_EARTH_M
 from sc_envs.dynamics import orbit_geometry as og
+from sc_envs.dynamics.integrators import rk4, rk4_step
 from sc_envs.dynamics.low_thrust import (
     edelbaum_delta_v,
     edelbaum_delta_v_batch,
@@ -264,3 +265,12 @@ def test_the_simulation_model_is_the_planar_model_plus_the_moon_forces(include_i
         np.testing.assert_array_equal(got_m, expected_m)
     assert np.abs(got_jac[0] - bare_a).max() > 0.0
     assert np.array_equal(default_jac[0], got_jac[0]) == (not include_indirect)
+
+
+def test_the_rk4_stepper_defaults_to_one_step_of_the_whole_interval():
+    def f(x, u):
+        return -x * x + u
+
+    x, u = np.array([0.9, -0.3]), np.array([0.2, 0.1])
+    np.testing.assert_array_equal(rk4(f, 0.5)(x, u), rk4_step(f, x, u, 0.5))
+    assert not np.array_equal(rk4(f, 0.5, 2)(x, u), rk4_step(f, x, u, 0.5))
