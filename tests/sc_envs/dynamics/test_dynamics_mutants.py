@@ -14,7 +14,17 @@ import inspect
 import numpy as np
 import pytest
 
-from sc_envs.constants import MU_EARTH_M3_S2, MU_MARS_M3_S2, R_AREOSTATIONARY_M, R_EARTH_M
+from sc_envs.constants import (
+    MU_DEIMOS_M3_S2,
+    MU_EARTH_M3_S2,
+    MU_MARS_M3_S2,
+    MU_PHOBOS_M3_S2,
+    R_AREOSTATIONARY_M,
+    R_DEIMOS_ORBIT_M,
+    R_EARTH_M,
+    R_PHOBOS_ORBIT_M,
+    SOL_S,
+)
 from sc_envs.dynamics import orbit_geometry as og
 from sc_envs.dynamics.integrators import rk4, rk4_step
 from sc_envs.dynamics.low_thrust import (
@@ -32,6 +42,7 @@ from sc_envs.dynamics.planar import (
     planar_jacobians_with_moons,
     planar_rhs,
     planar_rhs_with_moons,
+    point_mass_perturbation_accel,
     reduced_planar_rhs,
 )
 from sc_envs.dynamics.planar_chain import (
@@ -274,3 +285,44 @@ def test_the_rk4_stepper_defaults_to_one_step_of_the_whole_interval():
     x, u = np.array([0.9, -0.3]), np.array([0.2, 0.1])
     np.testing.assert_array_equal(rk4(f, 0.5)(x, u), rk4_step(f, x, u, 0.5))
     assert not np.array_equal(rk4(f, 0.5, 2)(x, u), rk4_step(f, x, u, 0.5))
+
+
+def _moon_case(seed=21):
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(0.8, 1.1, 7) * R_AREOSTATIONARY_M
+    theta = rng.uniform(0.0, 2.0 * np.pi, 7)
+    return r, theta, rng.uniform(0.0, 4.0 * SOL_S, 7)
+
+
+@pytest.mark.parametrize("include_indirect", [False, True])
+def test_the_moon_force_is_phobos_plus_deimos_on_their_circular_orbits(include_indirect):
+    """(6.32) with θ_p(t) = θ_p(0) + sqrt(μ/r_p^3) t, for a μ other than Mars' (the moons'
+    mean motions follow it)."""
+    r, theta, t = _moon_case()
+    mu = 1.05 * MU_MARS_M3_S2
+    expected = sum(point_mass_perturbation_accel(
+        r, theta, r_p, th0 + np.sqrt(mu / r_p**3) * t, mu_p, include_indirect=include_indirect)
+        for r_p, th0, mu_p in ((R_PHOBOS_ORBIT_M, 0.4, MU_PHOBOS_M3_S2),
+                               (R_DEIMOS_ORBIT_M, 2.9, MU_DEIMOS_M3_S2)))
+    got = moon_perturbation_accel(r, theta, t, theta0_phobos_rad=0.4, theta0_deimos_rad=2.9,
+                                  mu=mu, include_indirect=include_indirect)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("include_indirect", [None, False, True])
+def test_the_moon_force_jacobian_is_its_central_difference(include_indirect):
+    """∂[a_r, a_θ]/∂[r, θ] against central differences (steps 10 m, 1e-6 rad), NaN-safe,
+    with a μ other than Mars'; ``None`` is the default (False, the thesis' model)."""
+    r, theta, t = _moon_case(22)
+    kwargs = dict(theta0_phobos_rad=0.4, theta0_deimos_rad=2.9, mu=1.05 * MU_MARS_M3_S2)
+    flag = {} if include_indirect is None else {"include_indirect": include_indirect}
+    jac = moon_perturbation_jacobian(r, theta, t, **kwargs, **flag)
+    if include_indirect is None:
+        np.testing.assert_array_equal(jac, moon_perturbation_jacobian(
+            r, theta, t, **kwargs, include_indirect=False))
+    for column, (dr, dth) in enumerate(((10.0, 0.0), (0.0, 1e-6))):
+        plus = moon_perturbation_accel(r + dr, theta + dth, t, **kwargs, **flag)
+        minus = moon_perturbation_accel(r - dr, theta - dth, t, **kwargs, **flag)
+        fd = (plus - minus) / (2.0 * (dr + dth))
+        scale = np.abs(fd).max()
+        np.testing.assert_allclose(jac[:, :, column], fd, rtol=0.0, atol=1e-5 * scale)
