@@ -326,3 +326,23 @@ def test_the_moon_force_jacobian_is_its_central_difference(include_indirect):
         fd = (plus - minus) / (2.0 * (dr + dth))
         scale = np.abs(fd).max()
         np.testing.assert_allclose(jac[:, :, column], fd, rtol=0.0, atol=1e-5 * scale)
+
+
+@pytest.mark.parametrize("batched", ["state", "thrust", "mass"])
+def test_planar_jacobians_broadcast_state_thrust_and_mass(batched):
+    """A and B over the broadcast of x, the thrust and the mass (as planar_rhs does): one of
+    them batched (5,), the others single, equals the explicitly broadcast batch."""
+    rng = np.random.default_rng(14)
+    x = np.column_stack([7e6 + rng.normal(0.0, 1e4, 5), rng.normal(0.0, 5.0, 5),
+                         1e-3 + rng.normal(0.0, 1e-5, 5), rng.uniform(0.0, 6.0, 5)])
+    thrust, mass = rng.normal(0.0, 0.05, (5, 2)), rng.uniform(80.0, 100.0, 5)
+    single = {"state": x[0], "thrust": thrust[0], "mass": mass[0]}
+    args = {k: (full if k == batched else single[k])
+            for k, full in (("state", x), ("thrust", thrust), ("mass", mass))}
+    A, B = planar_jacobians(args["state"], args["thrust"], mass_kg=args["mass"])
+    full = {k: np.broadcast_to(v, (5, *np.shape(v)[int(k == batched):]))
+            for k, v in args.items()}
+    A_full, B_full = planar_jacobians(full["state"], full["thrust"], mass_kg=full["mass"])
+    assert A.shape == (5, 4, 4) and B.shape == (5, 4, 2)
+    np.testing.assert_array_equal(A, A_full)
+    np.testing.assert_array_equal(B, B_full)
