@@ -346,3 +346,40 @@ def test_planar_jacobians_broadcast_state_thrust_and_mass(batched):
     assert A.shape == (5, 4, 4) and B.shape == (5, 4, 2)
     np.testing.assert_array_equal(A, A_full)
     np.testing.assert_array_equal(B, B_full)
+
+
+def _fd_check(jacobian, f, z, steps):
+    """Every column of ``jacobian`` (n_f, n_z) times its step against the central difference
+    of f, each row against the largest change of that row: NaN fails, unlike a max()."""
+    deltas = []
+    for j, h in enumerate(steps):
+        dz = np.zeros_like(z)
+        dz[j] = h
+        deltas.append(0.5 * (f(z + dz) - f(z - dz)))
+    deltas = np.stack(deltas, axis=-1)
+    predicted = jacobian * np.asarray(steps)
+    bound = 1e-6 * np.abs(deltas).max(axis=-1, keepdims=True)
+    assert np.all(np.abs(predicted - deltas) <= bound), (predicted, deltas)
+
+
+@pytest.mark.parametrize("moons", [False, True])
+def test_planar_jacobians_are_the_central_differences_of_the_model(moons):
+    """A = ∂f/∂x and B = ∂f/∂τ of (6.7), with or without the moon force (6.32), at states
+    near the areostationary orbit, for a μ other than Mars'."""
+    rng = np.random.default_rng(15)
+    mu = 1.05 * MU_MARS_M3_S2
+    kwargs = dict(theta0_phobos_rad=0.4, theta0_deimos_rad=2.9, mu=mu, include_indirect=True)
+    for _ in range(4):
+        x = np.array([R_AREOSTATIONARY_M * rng.uniform(0.9, 1.1), rng.normal(0.0, 3.0),
+                      7.09e-5 * rng.uniform(0.9, 1.1), rng.uniform(0.0, 2.0 * np.pi)])
+        thrust, t = rng.normal(0.0, 0.05, 2), rng.uniform(0.0, 3.0 * SOL_S)
+
+        def rhs(x_, u_, t=t):
+            if moons:
+                return planar_rhs_with_moons(t, x_, u_, mass_kg=95.0, **kwargs)
+            return planar_rhs(x_, u_, mass_kg=95.0, mu=mu)
+
+        A, B = (planar_jacobians_with_moons(t, x, thrust, mass_kg=95.0, **kwargs) if moons
+                else planar_jacobians(x, thrust, mass_kg=95.0, mu=mu))
+        _fd_check(A, lambda z, u=thrust: rhs(z, u), x, [10.0, 1e-3, 1e-9, 1e-6])
+        _fd_check(B, lambda z, x0=x: rhs(x0, z), thrust, [1e-4, 1e-4])
