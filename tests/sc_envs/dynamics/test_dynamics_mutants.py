@@ -33,7 +33,7 @@ from sc_envs.dynamics.low_thrust import (
     rocket_burn_time_s,
     rocket_burn_time_s_batch,
 )
-from sc_envs.dynamics.orbit_elements import elements_to_rv, rv_to_elements
+from sc_envs.dynamics.orbit_elements import circular_elements_to_rv, elements_to_rv, rv_to_elements
 from sc_envs.dynamics.planar import (
     areostationary_state,
     moon_perturbation_accel,
@@ -43,6 +43,7 @@ from sc_envs.dynamics.planar import (
     planar_rhs,
     planar_rhs_with_moons,
     point_mass_perturbation_accel,
+    point_mass_perturbation_jacobian,
     reduced_planar_rhs,
 )
 from sc_envs.dynamics.planar_chain import (
@@ -383,3 +384,40 @@ def test_planar_jacobians_are_the_central_differences_of_the_model(moons):
                 else planar_jacobians(x, thrust, mass_kg=95.0, mu=mu))
         _fd_check(A, lambda z, u=thrust: rhs(z, u), x, [10.0, 1e-3, 1e-9, 1e-6])
         _fd_check(B, lambda z, x0=x: rhs(x0, z), thrust, [1e-4, 1e-4])
+
+
+def test_a_circular_orbit_from_its_argument_of_latitude():
+    """circular_elements_to_rv puts the state at argument of latitude u from the node."""
+    r, v = circular_elements_to_rv(7.1e6, 0.9, 0.4, 1.3, MU)
+    el = rv_to_elements(r, v, MU)
+    np.testing.assert_allclose([el.a, el.i, el.raan, el.u], [7.1e6, 0.9, 0.4, 1.3],
+                               rtol=1e-12, atol=1e-12)
+    assert el.e < 1e-11
+
+
+@pytest.mark.parametrize(("r0", "r1", "di"), [(0.0, 7e6, 0.0), (7e6, 0.0, 0.0), (-1.0, 7e6, 0.0),
+                                             (7e6, -1.0, 0.0), (7e6, 8e6, np.nan),
+                                             (7e6, 8e6, np.inf)])
+def test_edelbaum_refuses_a_radius_that_is_not_positive_or_a_plane_change_that_is_not_finite(
+        r0, r1, di):
+    with pytest.raises(ValueError, match="radii must be positive and delta_i finite"):
+        edelbaum_delta_v(r0, r1, di)
+
+
+def test_edelbaum_takes_any_positive_radii():
+    """(2.14) for radii of 0.5 m and 7000 km (any positive radius is in the domain)."""
+    v0, v1 = np.sqrt(MU / 0.5), np.sqrt(MU / 7e6)
+    assert edelbaum_delta_v(0.5, 7e6, 0.0) == pytest.approx(v0 - v1, rel=1e-12)
+    assert edelbaum_delta_v(7e6, 0.5, 0.0) == pytest.approx(v0 - v1, rel=1e-12)
+
+
+def test_the_point_mass_force_and_its_jacobian_default_to_the_thesis_model():
+    """The indirect term is off by default in the point-mass kernels too."""
+    r, theta = np.array([2.0e7, 2.1e7]), np.array([0.3, 2.0])
+    args = (r, theta, R_PHOBOS_ORBIT_M, 0.5, MU_PHOBOS_M3_S2)
+    np.testing.assert_array_equal(point_mass_perturbation_accel(*args),
+                                  point_mass_perturbation_accel(*args, include_indirect=False))
+    np.testing.assert_array_equal(point_mass_perturbation_jacobian(*args),
+                                  point_mass_perturbation_jacobian(*args, include_indirect=False))
+    assert not np.array_equal(point_mass_perturbation_jacobian(*args),
+                              point_mass_perturbation_jacobian(*args, include_indirect=True))
