@@ -1,13 +1,23 @@
 """Contracts of the PTR engine's pieces that the mutation run found unchecked (results/
 mutation/REPORT.md, group scp_other and the hand mutants of the properties mutmut does not
-mutate): which subproblem outcomes the engine may use, and the wall-time split of a run."""
+mutate): which subproblem outcomes the engine may use (an iteration-limit iterate only when
+feasible), the wall-time split of a run, the identity scaling."""
 
 from __future__ import annotations
 
+import cvxpy as cp
+import numpy as np
 import pytest
 
-from baselines.scp.conic import SolveAttempt, SubproblemSolve
+from baselines.scp.conic import (
+    USABLE_VIOLATION,
+    SolveAttempt,
+    SubproblemSolve,
+    default_options,
+    solve_with_fallback,
+)
 from baselines.scp.results import SCPResult
+from baselines.scp.subproblem import Scaling
 
 
 @pytest.mark.parametrize(("status", "ok"), [
@@ -24,3 +34,38 @@ def test_a_usable_iterate_is_accepted_like_an_optimal_one(status, ok):
 def test_the_solve_time_excludes_compile_and_defect_check():
     result = SCPResult("converged", True, "", 3, compile_s=1.5, total_s=10.0, defect_s=2.0)
     assert result.solve_s == pytest.approx(6.5, abs=1e-12)
+
+
+def _small_socp():
+    x = cp.Variable(3)
+    return cp.Problem(cp.Minimize(cp.sum(x)), [x >= 1, cp.norm(x) <= 10]), x
+
+
+def test_an_iteration_limit_iterate_that_is_feasible_is_used_and_flagged_usable():
+    """Step 3 of the policy: QOCO stopped after 3 interior-point iterations (its iterate
+    x = 1.08 (1, 1, 1) already satisfies every constraint) and no fallback."""
+    problem, x = _small_socp()
+    options = {**default_options("QOCO", 1e-7), "max_iters": 3}
+    result = solve_with_fallback(problem, "QOCO", options, None, {}, set())
+    assert [a.status for a in result.attempts] == [cp.USER_LIMIT]
+    assert result.status == "usable" and result.ok
+    assert np.all(x.value >= 1.0 - USABLE_VIOLATION) and np.linalg.norm(x.value) <= 10.0
+    assert np.all(x.value > 1.0 + 1e-3)  # not converged: it is the stopped iterate
+
+
+def test_an_iteration_limit_iterate_that_violates_the_constraints_is_a_failure():
+    """After one iteration QOCO's iterate is x = 0, which violates x >= 1 by 1: not usable."""
+    problem, _ = _small_socp()
+    options = {**default_options("QOCO", 1e-7), "max_iters": 1}
+    result = solve_with_fallback(problem, "QOCO", options, None, {}, set())
+    assert result.status == cp.SOLVER_ERROR and not result.ok
+    assert "QOCO user_limit (QOCO_MAX_ITER) after 1 iterations" in result.describe()
+
+
+def test_the_identity_scaling_is_the_identity_in_states_inputs_and_time():
+    scaling = Scaling.identity(3, 2)
+    x, u = np.array([1.5, -2.0, 7.0]), np.array([0.3, -0.1])
+    np.testing.assert_array_equal(scaling.scale_x(x), x)
+    np.testing.assert_array_equal(scaling.unscale_x(x), x)
+    np.testing.assert_array_equal(scaling.scale_u(u), u)
+    assert scaling.time_scale_s == 1.0
