@@ -17,7 +17,7 @@ from baselines.scp.conic import (
     solve_with_fallback,
 )
 from baselines.scp.results import SCPResult
-from baselines.scp.subproblem import Scaling
+from baselines.scp.subproblem import ConvexSubproblem, Scaling
 
 
 @pytest.mark.parametrize(("status", "ok"), [
@@ -69,3 +69,10 @@ def test_the_identity_scaling_is_the_identity_in_states_inputs_and_time():
     np.testing.assert_array_equal(scaling.unscale_x(x), x)
     np.testing.assert_array_equal(scaling.scale_u(u), u)
     assert scaling.time_scale_s == 1.0
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0, np.inf, np.nan])
+def test_the_subproblem_refuses_an_objective_scale_that_is_not_positive_and_finite(scale):
+    """Checked before the problem is read (None here)."""
+    with pytest.raises(ValueError, match="objective_scale must be positive"):
+        ConvexSubproblem(None, objective_scale=scale)
