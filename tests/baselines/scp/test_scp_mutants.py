@@ -1,7 +1,7 @@
 """Contracts of the PTR engine's pieces that the mutation run found unchecked (results/
 mutation/REPORT.md, group scp_other and the hand mutants of the properties mutmut does not
 mutate): which subproblem outcomes the engine may use (an iteration-limit iterate only when
-feasible), the wall-time split of a run, the identity scaling."""
+feasible), the wall-time split of a run, the identity scaling, dynamics split into blocks."""
 
 from __future__ import annotations
 
@@ -16,8 +16,10 @@ from baselines.scp.conic import (
     default_options,
     solve_with_fallback,
 )
+from baselines.scp.engine import PTRSettings, solve_ptr
 from baselines.scp.results import SCPResult
 from baselines.scp.subproblem import ConvexSubproblem, Scaling
+from tests.baselines.scp.test_scp_engine import DoubleIntegrator
 
 
 @pytest.mark.parametrize(("status", "ok"), [
@@ -76,3 +78,14 @@ def test_the_subproblem_refuses_an_objective_scale_that_is_not_positive_and_fini
     """Checked before the problem is read (None here)."""
     with pytest.raises(ValueError, match="objective_scale must be positive"):
         ConvexSubproblem(None, objective_scale=scale)
+
+
+def test_chunked_dynamics_blocks_give_the_unchunked_solution():
+    """40 intervals in blocks of 7 (six blocks, the last one partial) and in one block of
+    50: the same subproblems, so the same converged minimum-energy transfer."""
+    problem = DoubleIntegrator(1.0, nodes=41, t_f=3.0, free_final_time=False)
+    whole = solve_ptr(problem, PTRSettings())
+    chunked = solve_ptr(problem, PTRSettings(chunk_nodes=7))
+    assert whole.converged and chunked.converged, (whole.message, chunked.message)
+    np.testing.assert_allclose(chunked.u, whole.u, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(chunked.x, whole.x, rtol=0, atol=1e-6)
