@@ -8,6 +8,7 @@ from __future__ import annotations
 import cvxpy as cp
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from baselines.scp.conic import (
     USABLE_VIOLATION,
@@ -16,7 +17,7 @@ from baselines.scp.conic import (
     default_options,
     solve_with_fallback,
 )
-from baselines.scp.engine import PTRSettings, solve_ptr
+from baselines.scp.engine import Guess, PTRSettings, solve_ptr
 from baselines.scp.results import SCPResult
 from baselines.scp.subproblem import ConvexSubproblem, Scaling
 from tests.baselines.scp.test_scp_engine import DoubleIntegrator
@@ -89,3 +90,61 @@ def test_chunked_dynamics_blocks_give_the_unchunked_solution():
     assert whole.converged and chunked.converged, (whole.message, chunked.message)
     np.testing.assert_allclose(chunked.u, whole.u, rtol=0, atol=1e-6)
     np.testing.assert_allclose(chunked.x, whole.x, rtol=0, atol=1e-6)
+
+
+class _Spring(DoubleIntegrator):
+    """p'' = -p + u: a linear system whose ∂ṗ'/∂p = -1 couples the state columns (the double
+    integrator's A has no such entry), rest to rest from 0 to 0.5 in 3 s, |u| <= 1."""
+
+    def dynamics(self, x, u):
+        return np.concatenate([x[..., 1:2], -x[..., 0:1] + u[..., 0:1]], axis=-1)
+
+    def jacobians(self, x, u):
+        a, b = super().jacobians(x, u)
+        a[..., 1, 0] = -1.0
+        return a, b
+
+
+class _TwoInputSpring(_Spring):
+    """p'' = -p + u_0 + 0.5 u_1: two inputs into one row, minimum Σ (u_0² + u_1²)."""
+
+    nu = 2
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.scaling = Scaling.identity(2, 2)
+
+    def dynamics(self, x, u):
+        return np.concatenate([x[..., 1:2], -x[..., 0:1] + u[..., 0:1] + 0.5 * u[..., 1:2]],
+                              axis=-1)
+
+    def jacobians(self, x, u):
+        a, b = super().jacobians(x, u[..., :1])
+        return a, np.concatenate([b, 0.5 * b], axis=-1)
+
+    def build(self, v):
+        _, cons, target = super().build(v)
+        return cp.sum(cp.square(v.u)), cons, target
+
+    def initial_guess(self):
+        guess = super().initial_guess()
+        return Guess(guess.x, np.zeros((self.nodes, 2)), guess.t_f)
+
+
+@pytest.mark.parametrize("system", [_Spring, _TwoInputSpring])
+def test_the_converged_plan_of_a_coupled_linear_system_follows_its_true_dynamics(system):
+    """For a linear system FOH is exact, so the converged nodes equal an accurate
+    propagation of the FOH input from x_0 (each state and input column enters every row
+    with its own coefficient; the double integrator has no such coupling)."""
+    problem = system(0.5, nodes=21, t_f=3.0, free_final_time=False)
+    result = solve_ptr(problem, PTRSettings())
+    assert result.converged, result.message
+
+    def rhs(t, x):
+        return problem.dynamics(x, np.array([np.interp(t, result.t, column)
+                                             for column in result.u.T]))
+
+    sol = solve_ivp(rhs, (0.0, 3.0), result.x[0], t_eval=result.t, rtol=1e-11, atol=1e-12,
+                    max_step=0.05)
+    np.testing.assert_allclose(sol.y.T, result.x, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(result.x[-1], [0.5, 0.0], atol=1e-7)
