@@ -148,3 +148,38 @@ def test_the_converged_plan_of_a_coupled_linear_system_follows_its_true_dynamics
                     max_step=0.05)
     np.testing.assert_allclose(sol.y.T, result.x, rtol=0, atol=1e-6)
     np.testing.assert_allclose(result.x[-1], [0.5, 0.0], atol=1e-7)
+
+
+@pytest.mark.parametrize("free_final_time", [False, True])
+def test_the_trust_region_term_holds_one_iteration_near_its_reference(free_final_time):
+    """(2.116): with w_tr large against the objective, the first PTR iterate stays near the
+    guess it linearised about (states, inputs and, when free, the final time); with w_tr
+    small it goes most of the way to the optimum."""
+    def first_step(w_tr):
+        problem = DoubleIntegrator(1.0, nodes=21, t_f=3.0, free_final_time=free_final_time)
+        guess = problem.initial_guess()
+        result = solve_ptr(problem, PTRSettings(w_tr=w_tr, max_iterations=1))
+        return (np.abs(result.x - guess.x).max(), np.abs(result.u - guess.u).max(),
+                abs(result.t_f - guess.t_f))
+
+    held, free = first_step(1e6), first_step(1e-3)
+    assert held[0] < 0.05 * free[0] and held[1] < 0.05 * free[1]
+    if free_final_time:
+        assert held[2] < 0.05 * free[2]
+
+
+def test_the_build_variables_carry_the_problem_scaling_to_physical_units():
+    """What a problem's build() receives: the scaled variables and its own Scaling, so that
+    x_physical = s_x ⊙ x̄ + c_x, u_physical likewise, t_f = s_t t̄_f."""
+    problem = DoubleIntegrator(1.0, nodes=5)
+    problem.scaling = Scaling(np.array([2.0, 3.0]), np.array([0.5, -1.0]), np.array([4.0]),
+                              np.array([0.25]), 7.0)
+    v = ConvexSubproblem(problem).variables
+    assert v.scaling is problem.scaling
+    v.x.value = np.arange(10.0).reshape(5, 2)
+    v.u.value = np.arange(5.0).reshape(5, 1)
+    v.tf.value = 1.5
+    np.testing.assert_allclose(v.x_physical().value, v.x.value * [2.0, 3.0] + [0.5, -1.0])
+    np.testing.assert_allclose(v.x_physical(slice(1, 3), 1).value, v.x.value[1:3, 1] * 3.0 - 1.0)
+    np.testing.assert_allclose(v.u_physical().value, v.u.value * 4.0 + 0.25)
+    assert v.tf_physical().value == pytest.approx(10.5)
