@@ -107,8 +107,8 @@ def setup_cfg(group: dict, tests: list[str], cfg: dict) -> str:
 
 def mutmut_run(cwd: Path, log: Path, budget_s: float | None,
                deselect: list[str] | None = None) -> None:
-    """``mutmut run`` on one worker; past ``budget_s`` it is interrupted (SIGINT, as Ctrl-C:
-    mutmut keeps the verdicts it has, and ``run`` later carries on from there)."""
+    """``mutmut run`` on one worker; past ``budget_s``, SIGINT, then a kill (the verdicts so
+    far are kept: ``run`` later carries on from there)."""
     cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", "1"]
     with open(log, "a", encoding="utf-8") as fh:
         proc = subprocess.Popen(cmd, cwd=cwd, env=clean_env(deselect), stdout=fh,
@@ -164,9 +164,8 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
             copy_tree(wd)
         tests = existing(group["tests"], wd)
         (wd / "setup.cfg").write_text(setup_cfg(group, tests, cfg), "utf-8")
-        print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: mutmut on {group['files']} "
-              f"with {tests}, deselected {group.get('deselect', [])} "
-              f"(log {wd / 'mutmut.log'})", flush=True)
+        print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: {group['files']} with {tests}, "
+              f"deselected {group.get('deselect', [])} (log {wd / 'mutmut.log'})", flush=True)
         start = time.monotonic()
         if not args.collect_only:
             mutmut_run(wd, wd / "mutmut.log", args.budget, group.get("deselect"))
@@ -238,10 +237,12 @@ def apply_diff(name: str, diff: str, cwd: Path) -> bool:
     body = [ln for ln in lines[2:] if not ln.startswith("@@")]
     old = "\n".join(ln[1:] for ln in body if ln[:1] in (" ", "-"))
     new = "\n".join(ln[1:] for ln in body if ln[:1] in (" ", "+"))
+    lead = len(old) - len(old.lstrip("\n"))  # blank context lines above the def
+    old, new = old[lead:], new[lead:]
     func = re.split(r"\.x[_ǁ]", re.split(r"__mutmut_\d+$", name)[0], maxsplit=1)[1]
     func = func.rsplit("ǁ", 1)[-1]
     text = path.read_text("utf-8")
-    start = text.rfind("\n", 0, max(text.find(f"def {func}("), 0)) + 1  # the def's line
+    start = text.rfind("\n\n", 0, max(text.find(f"def {func}("), 0)) + 1  # and decorators
     # line by line, any indentation: a method's hunk is dedented, its continuation lines not
     found = re.compile("(?m)^" + "\n".join(r"[ \t]*" + re.escape(ln.lstrip())
                                            for ln in old.split("\n"))).search(text, start)
@@ -394,8 +395,7 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
             details.append(f"- `{h['name']}` ({h['file']}: {change}), "
                            f"tests {', '.join(h['tests'])}: **{h['status']}**"
                            + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
-    lines.append("")
-    lines.append(f"Survivors without a verdict: {unexplained}. Meaningful survivors not killed "
+    lines.append(f"\nSurvivors without a verdict: {unexplained}. Meaningful survivors not killed "
                  f"yet (marked MEANINGFUL, each with the test that would kill it): {open_kills}.")
     if partial:
         lines[2:2] = ["**Partial run.** Stopped by the session's time box: " + "; ".join(partial)
