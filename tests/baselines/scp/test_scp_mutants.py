@@ -1,7 +1,8 @@
 """Contracts of the PTR engine's pieces that the mutation run found unchecked (results/
 mutation/REPORT.md, group scp_other and the hand mutants of the properties mutmut does not
 mutate): which subproblem outcomes the engine may use (an iteration-limit iterate only when
-feasible), the wall-time split of a run, the identity scaling, dynamics split into blocks."""
+feasible), the wall-time split of a run, the identity scaling, dynamics split into blocks,
+the trust-region term and the rule that updates its weight."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from baselines.scp.conic import (
 from baselines.scp.engine import Guess, PTRSettings, solve_ptr
 from baselines.scp.results import SCPResult
 from baselines.scp.subproblem import ConvexSubproblem, Scaling
+from baselines.scp.trust_region import TrustRegionState, merit
 from tests.baselines.scp.test_scp_engine import DoubleIntegrator
 
 
@@ -183,3 +185,60 @@ def test_the_build_variables_carry_the_problem_scaling_to_physical_units():
     np.testing.assert_allclose(v.x_physical(slice(1, 3), 1).value, v.x.value[1:3, 1] * 3.0 - 1.0)
     np.testing.assert_allclose(v.u_physical().value, v.u.value * 4.0 + 0.25)
     assert v.tf_physical().value == pytest.approx(10.5)
+
+
+def test_the_merit_is_the_objective_plus_the_weighted_l1_defect():
+    defect = np.array([[1.0, -2.0], [0.5, 0.0]])
+    assert merit(2.0, 10.0, defect) == 37.0
+    assert merit(-1.0, 0.0, defect) == -1.0
+
+
+def _state(**kwargs):
+    # tolerance 2^-10: the prediction floor 10 * 2^-10 is exact in binary
+    return TrustRegionState(nominal=0.1, adaptive=True, max_factor=8.0, tolerance=2.0**-10,
+                            **kwargs)
+
+
+def test_the_trust_region_rule_grows_on_a_poor_ratio_up_to_its_cap():
+    """r < 1/4: w_tr doubles (FACTOR), capped at max_factor times the nominal weight; the
+    convergence test uses (w/w_nom) w ||Δz||² (module docstring)."""
+    state = _state()
+    assert state.weight == 0.1 and state.test_value(2.0) == pytest.approx(0.2)
+    for expected in (0.2, 0.4, 0.8, 0.8):
+        state.update(1.0, 0.0, 0.9)  # Δ_act 0.1 of Δ_pred 1: r = 0.1
+        assert state.weight == pytest.approx(expected)
+        assert state.last_ratio == pytest.approx(0.1)
+    assert state.test_value(2.0) == pytest.approx(8.0 * 0.8 * 2.0)
+
+
+def test_the_trust_region_rule_shrinks_on_a_good_ratio_down_to_the_nominal_weight():
+    state = _state()
+    state.weight = 0.4
+    for expected in (0.2, 0.1, 0.1):
+        state.update(1.0, 0.0, 0.05)  # r = 0.95 > 0.7
+        assert state.weight == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("new", [0.75, 0.5, 0.3])  # r = 0.25, 0.5, 0.7: the band's edges
+def test_the_trust_region_rule_keeps_the_weight_for_a_ratio_in_the_band(new):
+    state = _state()
+    state.weight = 0.4
+    state.update(1.0, 0.0, new)
+    assert state.weight == 0.4
+    assert state.last_ratio == pytest.approx(1.0 - new)
+
+
+@pytest.mark.parametrize(("ref", "model"),
+                         [(None, 0.0), (1.0, 0.991), (1.0, 1.0 - 10 * 2.0**-10)])
+def test_no_ratio_is_judged_without_a_reference_or_below_the_prediction_floor(ref, model):
+    """The floor is PREDICTION_FLOOR (ε_vc + ε_tr) = 0.0098 here; Δ_pred = 0.009 and exactly
+    the floor are not judged."""
+    state = _state()
+    state.update(ref, model, 5.0)  # a terrible step, were it judged
+    assert state.weight == 0.1 and np.isnan(state.last_ratio)
+
+
+def test_the_fixed_rule_never_changes_the_weight():
+    state = TrustRegionState(nominal=0.1, adaptive=False, max_factor=8.0, tolerance=1e-3)
+    state.update(1.0, 0.0, 5.0)
+    assert state.weight == 0.1 and np.isnan(state.last_ratio)
