@@ -242,3 +242,43 @@ def test_the_fixed_rule_never_changes_the_weight():
     state = TrustRegionState(nominal=0.1, adaptive=False, max_factor=8.0, tolerance=1e-3)
     state.update(1.0, 0.0, 5.0)
     assert state.weight == 0.1 and np.isnan(state.last_ratio)
+
+
+def test_for_a_linear_system_the_adaptive_ratio_is_one():
+    """With linear dynamics FOH is exact, so the defect of a new iterate is its virtual
+    control and the actual merit reduction equals the predicted one: r = 1 at every judged
+    iteration (measured 1 - 1e-5), and the weight stays nominal."""
+    problem = _Spring(0.5, nodes=21, t_f=3.0, free_final_time=False)
+    result = solve_ptr(problem, PTRSettings(trust_region_update="adaptive", w_tr=10.0,
+                                            max_iterations=5))
+    ratios = [h.ratio for h in result.history if not np.isnan(h.ratio)]
+    assert len(ratios) >= 3
+    np.testing.assert_allclose(ratios, 1.0, atol=1e-3)
+    assert all(h.w_tr == 10.0 for h in result.history)
+
+
+class _CustomDefect(DoubleIntegrator):
+    """A problem that measures its own defect: 1000 x the velocity error, signed."""
+
+    def defect(self, x_propagated, x_plan):
+        return 1000.0 * (x_propagated[:, 1] - x_plan[:, 1]) + 42.0
+
+
+def test_a_problem_defect_replaces_the_default_scaled_state_difference():
+    problem = _CustomDefect(1.0, nodes=21, t_f=3.0, free_final_time=False)
+    result = solve_ptr(problem, PTRSettings())
+    assert result.converged, result.message
+    expected = np.max(1000.0 * (result.x_propagated[:, 1] - result.x[:, 1]) + 42.0)
+    assert result.max_defect == expected
+    assert abs(result.max_defect - 42.0) < 1e-2  # the plan is dynamically exact
+
+
+def test_a_scaling_maps_to_and_from_scaled_units():
+    """x = s_x ⊙ x̄ + c_x and u = s_u ⊙ ū + c_u (2.84)-(2.94), and back."""
+    scaling = Scaling(np.array([2.0, 0.5]), np.array([1.0, -3.0]), np.array([4.0]),
+                      np.array([0.25]), 7.0)
+    x_bar, u_bar = np.array([[1.0, 2.0], [-1.0, 0.5]]), np.array([[0.5], [-2.0]])
+    np.testing.assert_array_equal(scaling.unscale_x(x_bar), x_bar * [2.0, 0.5] + [1.0, -3.0])
+    np.testing.assert_array_equal(scaling.unscale_u(u_bar), u_bar * 4.0 + 0.25)
+    np.testing.assert_allclose(scaling.scale_x(scaling.unscale_x(x_bar)), x_bar, rtol=1e-15)
+    np.testing.assert_allclose(scaling.scale_u(scaling.unscale_u(u_bar)), u_bar, rtol=1e-15)
