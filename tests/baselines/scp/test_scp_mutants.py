@@ -282,3 +282,21 @@ def test_a_scaling_maps_to_and_from_scaled_units():
     np.testing.assert_array_equal(scaling.unscale_u(u_bar), u_bar * 4.0 + 0.25)
     np.testing.assert_allclose(scaling.scale_x(scaling.unscale_x(x_bar)), x_bar, rtol=1e-15)
     np.testing.assert_allclose(scaling.scale_u(scaling.unscale_u(u_bar)), u_bar, rtol=1e-15)
+
+
+def test_the_ratio_divides_the_actual_by_the_predicted_reduction():
+    """Δ_pred = 2, Δ_act = 1.2: r = 0.6, inside the band (a product would give 2.4)."""
+    state = _state()
+    state.weight = 0.4
+    state.update(2.0, 0.0, 0.8)
+    assert state.last_ratio == pytest.approx(0.6) and state.weight == 0.4
+
+
+@pytest.mark.parametrize("field", ["x_scale", "x_offset", "u_scale", "u_offset"])
+@pytest.mark.parametrize("bad", ["2-D", "nan"])
+def test_a_scaling_refuses_arrays_that_are_not_finite_and_one_dimensional(field, bad):
+    args = {"x_scale": np.ones(2), "x_offset": np.zeros(2), "u_scale": np.ones(1),
+            "u_offset": np.zeros(1)}
+    args[field] = np.ones((2, 2)) if bad == "2-D" else np.full(args[field].size, np.nan)
+    with pytest.raises(ValueError, match=f"Scaling.{field} must be a finite 1-D array"):
+        Scaling(**args)
