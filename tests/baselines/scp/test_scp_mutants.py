@@ -300,3 +300,43 @@ def test_a_scaling_refuses_arrays_that_are_not_finite_and_one_dimensional(field,
     args[field] = np.ones((2, 2)) if bad == "2-D" else np.full(args[field].size, np.nan)
     with pytest.raises(ValueError, match=f"Scaling.{field} must be a finite 1-D array"):
         Scaling(**args)
+
+
+class _PhysicalSpring(_Spring):
+    """_Spring with its constraints and objective written in physical units (through
+    SubproblemVariables' *_physical), so that any Scaling describes the same problem."""
+
+    def cache_key(self):  # build bakes the scaling in as constants
+        s = self.scaling
+        arrays = (s.x_scale, s.x_offset, s.u_scale, s.u_offset)
+        return (*(tuple(a) for a in arrays), s.time_scale_s)
+
+    def build(self, v):
+        target = cp.Parameter(2)
+        u = v.u_physical(slice(None), 0)
+        cons = [v.x_physical(0) == 0, v.x_physical(self.nodes - 1) == target, cp.abs(u) <= 1,
+                v.tf_physical() >= 0.1]
+        if self.free_final_time:
+            return v.tf_physical(), cons, target
+        weights = np.ones(self.nodes)
+        weights[[0, -1]] = 0.5
+        return cp.sum(cp.multiply(weights, cp.square(u))), cons, target
+
+
+@pytest.mark.parametrize("free_final_time", [False, True])
+def test_a_scaled_problem_has_the_physical_solution_of_the_unscaled_one(free_final_time):
+    """(2.84)-(2.94): the subproblem in scaled units (states, inputs, time, with offsets)
+    converges to the same physical plan; only the units the solver sees change."""
+    def solve(scaling):
+        problem = _PhysicalSpring(0.5, nodes=21, t_f=3.0, free_final_time=free_final_time)
+        if scaling is not None:
+            problem.scaling = scaling
+        return solve_ptr(problem, PTRSettings(w_tr=1e-2))
+
+    plain = solve(None)
+    scaled = solve(Scaling(np.array([0.5, 2.0]), np.array([0.2, -0.1]), np.array([0.8]),
+                           np.array([0.1]), 1.5))
+    assert plain.converged and scaled.converged, (plain.message, scaled.message)
+    assert scaled.t_f == pytest.approx(plain.t_f, rel=1e-5)
+    np.testing.assert_allclose(scaled.x, plain.x, rtol=0, atol=1e-4)
+    np.testing.assert_allclose(scaled.u, plain.u, rtol=0, atol=1e-3)
