@@ -18,7 +18,7 @@ from baselines.scp.conic import (
     default_options,
     solve_with_fallback,
 )
-from baselines.scp.engine import Guess, PTRSettings, solve_ptr
+from baselines.scp.engine import Guess, PTRSettings, clear_subproblem_cache, solve_ptr
 from baselines.scp.results import SCPResult
 from baselines.scp.subproblem import ConvexSubproblem, Scaling
 from baselines.scp.trust_region import TrustRegionState, merit
@@ -340,3 +340,26 @@ def test_a_scaled_problem_has_the_physical_solution_of_the_unscaled_one(free_fin
     assert scaled.t_f == pytest.approx(plain.t_f, rel=1e-5)
     np.testing.assert_allclose(scaled.x, plain.x, rtol=0, atol=1e-4)
     np.testing.assert_allclose(scaled.u, plain.u, rtol=0, atol=1e-3)
+
+
+class _Unbounded(DoubleIntegrator):
+    """Minimum time to 1 m, no position bound (position_bound stays None)."""
+
+
+class _Bounded(DoubleIntegrator):
+    """The same key fields as _Unbounded, but build adds p <= 0.6 (and cannot reach 1)."""
+
+    def build(self, v):
+        objective, cons, target = super().build(v)
+        return objective, [*cons, v.x[:, 0] <= 0.6], target
+
+
+def test_compiled_subproblems_are_not_shared_across_classes_or_final_time_modes():
+    """The cache key holds the problem class and whether t_f is free: a class with another
+    build, or the fixed-time variant of a class, gets its own subproblem."""
+    clear_subproblem_cache()
+    assert solve_ptr(_Unbounded(1.0, nodes=21), PTRSettings(w_tr=1e-2)).converged
+    bounded = solve_ptr(_Bounded(1.0, nodes=21), PTRSettings(w_tr=1e-2))
+    assert not bounded.converged  # its own constraint p <= 0.6 makes p(T) = 1 unreachable
+    fixed = solve_ptr(_Unbounded(1.0, nodes=21, t_f=3.0, free_final_time=False), PTRSettings())
+    assert fixed.converged and fixed.t_f == pytest.approx(3.0, abs=1e-7)
