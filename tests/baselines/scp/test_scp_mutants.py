@@ -363,3 +363,54 @@ def test_compiled_subproblems_are_not_shared_across_classes_or_final_time_modes(
     assert not bounded.converged  # its own constraint p <= 0.6 makes p(T) = 1 unreachable
     fixed = solve_ptr(_Unbounded(1.0, nodes=21, t_f=3.0, free_final_time=False), PTRSettings())
     assert fixed.converged and fixed.t_f == pytest.approx(3.0, abs=1e-7)
+
+
+class _Exploding(DoubleIntegrator):
+    """Dynamics that turn non-finite: the FOH discretisation fails."""
+
+    def dynamics(self, x, u):
+        return super().dynamics(x, u) * np.nan
+
+
+def test_non_finite_dynamics_are_a_discretization_error_status():
+    result = solve_ptr(_Exploding(1.0, nodes=11), PTRSettings())
+    assert isinstance(result, SCPResult)
+    assert result.status == "discretization_error" and not result.converged
+    assert "non-finite discrete dynamics" in result.message
+
+
+class _RecordingReference(DoubleIntegrator):
+    """Keeps the reference each update() receives."""
+
+    def update(self, target, reference):
+        self.references = [*getattr(self, "references", []), reference]
+        super().update(target, reference)
+
+
+def test_three_nodes_and_settings_reach_the_solve():
+    """K = 3 is the smallest grid; the first update gets the guess as its reference; no
+    fallback solver; the solver options given are the ones used (one QOCO iteration)."""
+    problem = _RecordingReference(1.0, nodes=3, t_f=3.0, free_final_time=False)
+    assert solve_ptr(problem, PTRSettings(fallback_solver=None)).converged
+    np.testing.assert_array_equal(problem.references[0].x, problem.initial_guess().x)
+    with pytest.raises(ValueError, match="need at least 3 nodes"):
+        solve_ptr(DoubleIntegrator(1.0, nodes=2), PTRSettings())
+    limited = solve_ptr(DoubleIntegrator(1.0, nodes=11, t_f=3.0, free_final_time=False),
+                        PTRSettings(fallback_solver=None, solver_options={"max_iters": 1}))
+    assert not limited.converged  # every subproblem stops after one interior-point step
+    both = solve_ptr(DoubleIntegrator(1.0, nodes=11, t_f=3.0, free_final_time=False),
+                     PTRSettings(solver_options={"max_iters": 1},
+                                 fallback_solver_options={"max_iter": 1}))
+    assert not both.converged  # and so does the fallback's with its own options
+    assert solve_ptr(DoubleIntegrator(1.0, nodes=11, t_f=3.0, free_final_time=False),
+                     PTRSettings(solver_options={"max_iters": 1})).converged  # fallback
+
+
+def test_the_rk4_substeps_setting_reaches_the_discretisation():
+    """One RK4 step per interval instead of ten moves the FOH matrices of a spring (RK4
+    error ~(Δt)^5), so the converged plan moves too, slightly."""
+    def plan(substeps):
+        problem = _Spring(0.5, nodes=11, t_f=3.0, free_final_time=False)
+        return solve_ptr(problem, PTRSettings(rk4_substeps=substeps)).u
+    difference = np.abs(plan(1) - plan(10)).max()
+    assert 1e-9 < difference < 1e-2
