@@ -26,7 +26,8 @@ from sc_envs.constants import (
     SOL_S,
 )
 from sc_envs.dynamics import orbit_geometry as og
-from sc_envs.dynamics.integrators import rk4, rk4_step
+from sc_envs.dynamics.atmosphere import HARRIS_PRIESTER_ALTITUDE_M, density_and_derivative
+from sc_envs.dynamics.integrators import propagate, rk4, rk4_step
 from sc_envs.dynamics.low_thrust import (
     edelbaum_delta_v,
     edelbaum_delta_v_batch,
@@ -421,3 +422,21 @@ def test_the_point_mass_force_and_its_jacobian_default_to_the_thesis_model():
                                   point_mass_perturbation_jacobian(*args, include_indirect=False))
     assert not np.array_equal(point_mass_perturbation_jacobian(*args),
                               point_mass_perturbation_jacobian(*args, include_indirect=True))
+
+
+def test_at_a_table_height_the_density_derivative_is_that_of_the_layer_above():
+    """As the docstring says: at h_i the derivative is -ρ_i/H_i of layer [h_i, h_i+1), the
+    limit from above (leo_rtn reads the scale heights from it)."""
+    inner = HARRIS_PRIESTER_ALTITUDE_M[1:-1]
+    drho = density_and_derivative(inner)[1]
+    above = density_and_derivative(inner + 1e-3)[1]
+    below = density_and_derivative(inner - 1e-3)[1]
+    np.testing.assert_allclose(drho, above, rtol=1e-6)
+    assert np.all(np.abs(drho - below) > 1e-3 * np.abs(drho))  # the layer below differs
+
+
+def test_propagate_evaluates_the_input_at_the_solver_time():
+    """x' = u(t) = cos t from 0: x(t) = sin t (DOP853 at the default tolerances)."""
+    sol = propagate(lambda x, u: u, np.array([0.0]), (0.0, 2.0),
+                    lambda t: np.array([np.cos(t)]), t_eval=np.array([0.5, 1.0, 2.0]))
+    np.testing.assert_allclose(sol.y[0], np.sin([0.5, 1.0, 2.0]), rtol=0, atol=1e-9)
