@@ -63,8 +63,7 @@ def tree_files() -> list[str]:
 
 
 def copy_tree(dest: Path) -> None:
-    if dest.exists():
-        shutil.rmtree(dest)
+    shutil.rmtree(dest, ignore_errors=True)
     for rel in tree_files():
         target = dest / rel
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -256,7 +255,7 @@ def apply_diff(name: str, diff: str, cwd: Path) -> bool:
 
 
 def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
-    """Each survivor against the group's test files added since its mutmut run."""
+    """Each survivor against the group's test files added or changed since its run."""
     for group in selected_groups(args, cfg):
         raw_path = RAW / f"{group['name']}.json"
         if not raw_path.exists():
@@ -264,7 +263,10 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
         raw = loads(raw_path.read_text("utf-8"))
         wd = args.workdir / f"{group['name']}-recheck"
         copy_tree(wd)
-        new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]]
+        run_copy = args.workdir / group["name"]  # test files added or changed since the run
+        new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]
+                     or not (run_copy / t).is_file()
+                     or (run_copy / t).read_bytes() != (wd / t).read_bytes()]
         previous = raw.get("recheck", {}).get("status", {})
         recheck = raw["recheck"] = {"tests": new_tests, "status": dict(previous)}
         rules, mutant_notes = load_notes()
@@ -316,8 +318,7 @@ def verdict_for(name: str, diff: str, rules: list[dict], mutants: dict) -> str:
     return "UNEXPLAINED"
 
 
-def module_of(name: str) -> str:
-    """'sc_envs.dynamics.vectors.x_cross__mutmut_3' -> 'sc_envs.dynamics.vectors'."""
+def module_of(name: str) -> str:  # 'sc_envs.dynamics.vectors.x_cross__mutmut_3' -> its module
     return re.split(r"\.x[_ǁ]", name, maxsplit=1)[0]
 
 
@@ -411,7 +412,6 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
 def lock_workdir(workdir: Path):
     """Hold an exclusive lock on the scratch directory: two runs must not share a copy."""
     import fcntl
-
     workdir.mkdir(parents=True, exist_ok=True)
     fh = open(workdir / ".lock", "w")  # held until the process exits
     try:
