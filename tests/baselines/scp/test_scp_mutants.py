@@ -414,3 +414,14 @@ def test_the_rk4_substeps_setting_reaches_the_discretisation():
         return solve_ptr(problem, PTRSettings(rk4_substeps=substeps)).u
     difference = np.abs(plan(1) - plan(10)).max()
     assert 1e-9 < difference < 1e-2
+
+
+def test_the_engine_judges_no_ratio_below_the_prediction_floor_of_its_tolerances():
+    """ε_vc = ε_tr = 1e-5 set the floor 10 (ε_vc + ε_tr) = 2e-4: the spring's first steps
+    are judged (r = 1), the last ones, predicting less than the floor, are not."""
+    problem = _Spring(0.5, nodes=21, t_f=3.0, free_final_time=False)
+    result = solve_ptr(problem, PTRSettings(trust_region_update="adaptive", w_tr=1.0))
+    assert result.converged
+    ratios = [h.ratio for h in result.history]
+    assert not np.isnan(ratios[1])
+    assert all(np.isnan(r) for r in ratios[-3:])
