@@ -26,6 +26,8 @@ from sc_envs.constants import (
     SOL_S,
 )
 from sc_envs.dynamics import orbit_geometry as og
+from sc_envs.dynamics import planar as pl
+from sc_envs.dynamics import planar_chain as chain
 from sc_envs.dynamics.atmosphere import HARRIS_PRIESTER_ALTITUDE_M, density_and_derivative
 from sc_envs.dynamics.integrators import propagate, rk4, rk4_step
 from sc_envs.dynamics.low_thrust import (
@@ -35,25 +37,6 @@ from sc_envs.dynamics.low_thrust import (
     rocket_burn_time_s_batch,
 )
 from sc_envs.dynamics.orbit_elements import circular_elements_to_rv, elements_to_rv, rv_to_elements
-from sc_envs.dynamics.planar import (
-    areostationary_state,
-    moon_perturbation_accel,
-    moon_perturbation_jacobian,
-    planar_jacobians,
-    planar_jacobians_with_moons,
-    planar_rhs,
-    planar_rhs_with_moons,
-    point_mass_perturbation_accel,
-    point_mass_perturbation_jacobian,
-    reduced_planar_rhs,
-)
-from sc_envs.dynamics.planar_chain import (
-    moon_accel_columns,
-    moon_accel_scalar,
-    planar_rhs_columns,
-    rk4_columns,
-    rk4_held_scalar,
-)
 from sc_envs.spacecraft import LowThrustSmallsat
 
 MU = MU_EARTH_M3_S2
@@ -100,11 +83,11 @@ def test_the_scalar_moon_kernel_defaults_to_the_thesis_force_like_the_array_kern
     r = R_AREOSTATIONARY_M + rng.normal(0.0, 1e4, 5)
     theta = rng.uniform(0.0, 2.0 * np.pi, 5)
     phases, t = (0.4, 2.9), 3.3e5
-    scalar = np.array(moon_accel_scalar(r.tolist(), theta.tolist(), t, phases))
-    columns = np.column_stack(moon_accel_columns(r, theta, t, phases))
-    array = moon_perturbation_accel(r, theta, t, theta0_phobos_rad=phases[0],
+    scalar = np.array(chain.moon_accel_scalar(r.tolist(), theta.tolist(), t, phases))
+    columns = np.column_stack(chain.moon_accel_columns(r, theta, t, phases))
+    array = pl.moon_perturbation_accel(r, theta, t, theta0_phobos_rad=phases[0],
                                     theta0_deimos_rad=phases[1])
-    indirect = np.array(moon_accel_scalar(r.tolist(), theta.tolist(), t, phases,
+    indirect = np.array(chain.moon_accel_scalar(r.tolist(), theta.tolist(), t, phases,
                                           include_indirect=True))
     np.testing.assert_allclose(scalar, columns, rtol=1e-12)
     np.testing.assert_allclose(scalar, array, rtol=1e-12)
@@ -119,9 +102,9 @@ def test_the_reduced_planar_model_takes_one_state_or_a_grid_and_its_own_mu(shape
     x3 = np.stack([7e6 + rng.normal(0.0, 1e4, shape), rng.normal(0.0, 5.0, shape),
                    1e-3 + rng.normal(0.0, 1e-5, shape)], axis=-1)
     thrust = rng.normal(0.0, 0.05, (*shape, 2))
-    got = reduced_planar_rhs(x3, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)
+    got = pl.reduced_planar_rhs(x3, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)
     x4 = np.concatenate([x3, np.zeros((*shape, 1))], axis=-1)
-    expected = planar_rhs(x4, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)[..., :3]
+    expected = pl.planar_rhs(x4, thrust, mass_kg=90.0, mu=MU_EARTH_M3_S2)[..., :3]
     assert got.shape == (*shape, 3)
     np.testing.assert_array_equal(got, expected)
 
@@ -174,10 +157,10 @@ def test_the_held_force_scalar_step_defaults_to_one_rk4_step_like_the_column_for
     a_r, a_t = 2e-4, -3e-4
 
     def rhs(x, t, out):
-        return planar_rhs_columns(x, a_r, a_t, out=out)
+        return chain.planar_rhs_columns(x, a_r, a_t, out=out)
 
-    columns = rk4_columns(rhs, state[:, None].copy(), 0.0, 600.0)[:, 0]
-    assert list(rk4_held_scalar(tuple(state.tolist()), a_r, a_t, 600.0)) == columns.tolist()
+    columns = chain.rk4_columns(rhs, state[:, None].copy(), 0.0, 600.0)[:, 0]
+    assert list(chain.rk4_held_scalar(tuple(state.tolist()), a_r, a_t, 600.0)) == columns.tolist()
 
 
 def _time_dependent_rhs(calls=None):
@@ -202,7 +185,7 @@ def test_column_rk4_follows_a_time_dependent_field_over_substeps():
     of x' = -x + cos t from t_s = 1 (RK4 error ~h^5/120 a sub-step, 5e-7 over six of
     h = 0.1; a stage at the wrong time is off by ~1e-3)."""
     x0 = np.array([[0.3, -0.2], [1.0, 0.0], [0.5, 0.5], [-1.0, 2.0]])
-    got = rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 6)
+    got = chain.rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 6)
     np.testing.assert_allclose(got, _exact(x0, 1.0, 1.6), rtol=0, atol=2e-6)
     assert np.array_equal(x0[0], [0.3, -0.2])  # not modified
 
@@ -211,12 +194,14 @@ def test_column_rk4_uses_a_given_first_derivative_once_and_defaults_to_one_step(
     x0 = np.array([[0.3], [1.0], [0.5], [-1.0]])
     calls = []
     k1 = _time_dependent_rhs()(x0, 1.0, np.empty_like(x0))
-    with_k1 = rk4_columns(_time_dependent_rhs(calls), x0, 1.0, 0.6, 3, k1=k1)
+    with_k1 = chain.rk4_columns(_time_dependent_rhs(calls), x0, 1.0, 0.6, 3, k1=k1)
     assert len(calls) == 3 * 4 - 1  # k1 of the first sub-step is the one given
-    np.testing.assert_array_equal(with_k1, rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 3))
-    default = rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6)
-    np.testing.assert_array_equal(default, rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 1))
-    assert not np.array_equal(default, rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, 2))
+    def plain(*n):
+        return chain.rk4_columns(_time_dependent_rhs(), x0, 1.0, 0.6, *n)
+
+    np.testing.assert_array_equal(with_k1, plain(3))
+    np.testing.assert_array_equal(plain(), plain(1))
+    assert not np.array_equal(plain(), plain(2))
 
 
 def test_orbital_angles_of_a_tiny_negative_value_wrap_to_zero_not_two_pi():
@@ -230,7 +215,7 @@ def test_orbital_angles_of_a_tiny_negative_value_wrap_to_zero_not_two_pi():
 
 def test_the_default_areostationary_state_is_the_equilibrium_at_zero_angle():
     omega = np.sqrt(MU_MARS_M3_S2 / R_AREOSTATIONARY_M**3)
-    np.testing.assert_array_equal(areostationary_state(), [R_AREOSTATIONARY_M, 0.0, omega, 0.0])
+    np.testing.assert_array_equal(pl.areostationary_state(), [R_AREOSTATIONARY_M, 0.0, omega, 0.0])
 
 
 def test_a_circular_orbit_has_zero_argument_of_periapsis_and_nu_equal_to_u():
@@ -254,26 +239,26 @@ def test_the_simulation_model_is_the_planar_model_plus_the_moon_forces(include_i
     thrust = rng.normal(0.0, 0.05, (6, 2))
     mu, t = 1.05 * MU_MARS_M3_S2, 7.7e5
     kwargs = dict(theta0_phobos_rad=0.4, theta0_deimos_rad=2.9)
-    moons = moon_perturbation_accel(x[:, 0], x[:, 3], t, mu=mu,
+    moons = pl.moon_perturbation_accel(x[:, 0], x[:, 3], t, mu=mu,
                                     include_indirect=include_indirect, **kwargs)
-    expected = planar_rhs(x, thrust, mass_kg=100.0, mu=mu, accel_pert=moons)
-    got = planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu,
+    expected = pl.planar_rhs(x, thrust, mass_kg=100.0, mu=mu, accel_pert=moons)
+    got = pl.planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu,
                                 include_indirect=include_indirect, **kwargs)
     np.testing.assert_array_equal(got, expected)
-    without = planar_rhs(x, thrust, mass_kg=100.0, mu=mu)
+    without = pl.planar_rhs(x, thrust, mass_kg=100.0, mu=mu)
     assert np.abs(got - without).max() > 1e-9  # the moons are in
     if not include_indirect:
         np.testing.assert_array_equal(
-            planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs), got)
+            pl.planar_rhs_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs), got)
     # and its Jacobians are those of the planar model with the moon force and its Jacobian
-    moons_jac = moon_perturbation_jacobian(x[:, 0], x[:, 3], t, mu=mu,
+    moons_jac = pl.moon_perturbation_jacobian(x[:, 0], x[:, 3], t, mu=mu,
                                            include_indirect=include_indirect, **kwargs)
-    expected_jac = planar_jacobians(x, thrust, mass_kg=100.0, mu=mu, accel_pert=moons,
+    expected_jac = pl.planar_jacobians(x, thrust, mass_kg=100.0, mu=mu, accel_pert=moons,
                                     accel_pert_jac=moons_jac)
-    got_jac = planar_jacobians_with_moons(t, x, thrust, mass_kg=100.0, mu=mu,
+    got_jac = pl.planar_jacobians_with_moons(t, x, thrust, mass_kg=100.0, mu=mu,
                                           include_indirect=include_indirect, **kwargs)
-    default_jac = planar_jacobians_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs)
-    bare_a, _ = planar_jacobians(x, thrust, mass_kg=100.0, mu=mu)
+    default_jac = pl.planar_jacobians_with_moons(t, x, thrust, mass_kg=100.0, mu=mu, **kwargs)
+    bare_a, _ = pl.planar_jacobians(x, thrust, mass_kg=100.0, mu=mu)
     for got_m, expected_m in zip(got_jac, expected_jac):
         np.testing.assert_array_equal(got_m, expected_m)
     assert np.abs(got_jac[0] - bare_a).max() > 0.0
@@ -302,11 +287,11 @@ def test_the_moon_force_is_phobos_plus_deimos_on_their_circular_orbits(include_i
     mean motions follow it)."""
     r, theta, t = _moon_case()
     mu = 1.05 * MU_MARS_M3_S2
-    expected = sum(point_mass_perturbation_accel(
+    expected = sum(pl.point_mass_perturbation_accel(
         r, theta, r_p, th0 + np.sqrt(mu / r_p**3) * t, mu_p, include_indirect=include_indirect)
         for r_p, th0, mu_p in ((R_PHOBOS_ORBIT_M, 0.4, MU_PHOBOS_M3_S2),
                                (R_DEIMOS_ORBIT_M, 2.9, MU_DEIMOS_M3_S2)))
-    got = moon_perturbation_accel(r, theta, t, theta0_phobos_rad=0.4, theta0_deimos_rad=2.9,
+    got = pl.moon_perturbation_accel(r, theta, t, theta0_phobos_rad=0.4, theta0_deimos_rad=2.9,
                                   mu=mu, include_indirect=include_indirect)
     np.testing.assert_allclose(got, expected, rtol=1e-12, atol=0.0)
 
@@ -318,13 +303,13 @@ def test_the_moon_force_jacobian_is_its_central_difference(include_indirect):
     r, theta, t = _moon_case(22)
     kwargs = dict(theta0_phobos_rad=0.4, theta0_deimos_rad=2.9, mu=1.05 * MU_MARS_M3_S2)
     flag = {} if include_indirect is None else {"include_indirect": include_indirect}
-    jac = moon_perturbation_jacobian(r, theta, t, **kwargs, **flag)
+    jac = pl.moon_perturbation_jacobian(r, theta, t, **kwargs, **flag)
     if include_indirect is None:
-        np.testing.assert_array_equal(jac, moon_perturbation_jacobian(
+        np.testing.assert_array_equal(jac, pl.moon_perturbation_jacobian(
             r, theta, t, **kwargs, include_indirect=False))
     for column, (dr, dth) in enumerate(((10.0, 0.0), (0.0, 1e-6))):
-        plus = moon_perturbation_accel(r + dr, theta + dth, t, **kwargs, **flag)
-        minus = moon_perturbation_accel(r - dr, theta - dth, t, **kwargs, **flag)
+        plus = pl.moon_perturbation_accel(r + dr, theta + dth, t, **kwargs, **flag)
+        minus = pl.moon_perturbation_accel(r - dr, theta - dth, t, **kwargs, **flag)
         fd = (plus - minus) / (2.0 * (dr + dth))
         scale = np.abs(fd).max()
         np.testing.assert_allclose(jac[:, :, column], fd, rtol=0.0, atol=1e-5 * scale)
@@ -341,10 +326,10 @@ def test_planar_jacobians_broadcast_state_thrust_and_mass(batched):
     single = {"state": x[0], "thrust": thrust[0], "mass": mass[0]}
     args = {k: (full if k == batched else single[k])
             for k, full in (("state", x), ("thrust", thrust), ("mass", mass))}
-    A, B = planar_jacobians(args["state"], args["thrust"], mass_kg=args["mass"])
+    A, B = pl.planar_jacobians(args["state"], args["thrust"], mass_kg=args["mass"])
     full = {k: np.broadcast_to(v, (5, *np.shape(v)[int(k == batched):]))
             for k, v in args.items()}
-    A_full, B_full = planar_jacobians(full["state"], full["thrust"], mass_kg=full["mass"])
+    A_full, B_full = pl.planar_jacobians(full["state"], full["thrust"], mass_kg=full["mass"])
     assert A.shape == (5, 4, 4) and B.shape == (5, 4, 2)
     np.testing.assert_array_equal(A, A_full)
     np.testing.assert_array_equal(B, B_full)
@@ -378,11 +363,11 @@ def test_planar_jacobians_are_the_central_differences_of_the_model(moons):
 
         def rhs(x_, u_, t=t):
             if moons:
-                return planar_rhs_with_moons(t, x_, u_, mass_kg=95.0, **kwargs)
-            return planar_rhs(x_, u_, mass_kg=95.0, mu=mu)
+                return pl.planar_rhs_with_moons(t, x_, u_, mass_kg=95.0, **kwargs)
+            return pl.planar_rhs(x_, u_, mass_kg=95.0, mu=mu)
 
-        A, B = (planar_jacobians_with_moons(t, x, thrust, mass_kg=95.0, **kwargs) if moons
-                else planar_jacobians(x, thrust, mass_kg=95.0, mu=mu))
+        A, B = (pl.planar_jacobians_with_moons(t, x, thrust, mass_kg=95.0, **kwargs) if moons
+                else pl.planar_jacobians(x, thrust, mass_kg=95.0, mu=mu))
         _fd_check(A, lambda z, u=thrust: rhs(z, u), x, [10.0, 1e-3, 1e-9, 1e-6])
         _fd_check(B, lambda z, x0=x: rhs(x0, z), thrust, [1e-4, 1e-4])
 
@@ -416,12 +401,11 @@ def test_the_point_mass_force_and_its_jacobian_default_to_the_thesis_model():
     """The indirect term is off by default in the point-mass kernels too."""
     r, theta = np.array([2.0e7, 2.1e7]), np.array([0.3, 2.0])
     args = (r, theta, R_PHOBOS_ORBIT_M, 0.5, MU_PHOBOS_M3_S2)
-    np.testing.assert_array_equal(point_mass_perturbation_accel(*args),
-                                  point_mass_perturbation_accel(*args, include_indirect=False))
-    np.testing.assert_array_equal(point_mass_perturbation_jacobian(*args),
-                                  point_mass_perturbation_jacobian(*args, include_indirect=False))
-    assert not np.array_equal(point_mass_perturbation_jacobian(*args),
-                              point_mass_perturbation_jacobian(*args, include_indirect=True))
+    np.testing.assert_array_equal(pl.point_mass_perturbation_accel(*args),
+                                  pl.point_mass_perturbation_accel(*args, include_indirect=False))
+    jacobian = pl.point_mass_perturbation_jacobian
+    np.testing.assert_array_equal(jacobian(*args), jacobian(*args, include_indirect=False))
+    assert not np.array_equal(jacobian(*args), jacobian(*args, include_indirect=True))
 
 
 def test_at_a_table_height_the_density_derivative_is_that_of_the_layer_above():
