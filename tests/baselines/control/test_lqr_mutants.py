@@ -68,7 +68,7 @@ def test_discretisation_refuses_a_node_count_mismatch_in_either_array(which):
         x_ref = x_ref[:-1]
     else:
         u_ref = u_ref[:-1]
-    with pytest.raises(ValueError, match="3 times, [23] states and [23] inputs"):
+    with pytest.raises(ValueError, match=r"3 times, [23] states and [23] inputs"):
         discretize_error_dynamics(t_s, x_ref, u_ref, AgileImager())
 
 
