@@ -367,8 +367,8 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                          f"{c['not_run']} | {run_score:.1f} % | {now_score:.1f} % |")
         for path in group["files"]:  # e.g. every function decorated: see the hand mutants
             if path.removesuffix(".py").replace("/", ".") not in per_module:
-                lines.append(f"| {group['name']} | {path} | 0 (no function mutmut mutates: "
-                             "see the hand mutants) | | | | | | | |")
+                lines.append(f"| {group['name']} | {path} | 0 (no function mutmut mutates; "
+                             "hand mutants, if any, below) | | | | | | | |")
         left_out = raw.get("deselect") or group.get("deselect")
         details.append(f"\n## {group['name']}\n\nTests: {', '.join(raw['tests'])} "
                        f"({raw['seconds']} s)."
