@@ -425,3 +425,14 @@ def test_the_engine_judges_no_ratio_below_the_prediction_floor_of_its_tolerances
     ratios = [h.ratio for h in result.history]
     assert not np.isnan(ratios[1])
     assert all(np.isnan(r) for r in ratios[-3:])
+
+
+def test_the_iteration_count_stops_at_convergence_or_at_n_max():
+    """Algorithm 1: stop when (2.141) holds, else after N_max subproblems."""
+    converged = solve_ptr(DoubleIntegrator(1.0, nodes=21, t_f=3.0, free_final_time=False),
+                          PTRSettings())
+    assert converged.converged and converged.iterations < PTRSettings().max_iterations
+    capped = solve_ptr(DoubleIntegrator(1.0, nodes=21, t_f=3.0, free_final_time=False),
+                       PTRSettings(w_tr=1e4, max_iterations=2))
+    assert capped.status == "max_iterations" and capped.iterations == 2
+    assert len(capped.history) == 2
