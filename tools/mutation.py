@@ -1,23 +1,19 @@
-"""Mutation testing of the physics kernels, the PTR discretisation and the controllers.
+"""Mutation testing of the physics kernels, the PTR engine and the controllers.
 
 Slow, so outside CI. It runs mutmut 3.8 (``pip install -e '.[mutation]'``) one group of
-modules at a time, each against the fast tests that exercise it, on one worker, in a scratch
-copy of the tree (the working tree is never mutated). The groups, their tests and the hand
-mutants (module constants and dataclass defaults, which mutmut leaves alone) are in
-tools/mutation.toml; verdicts on the survivors are in results/mutation/notes.toml.
+modules at a time against the fast tests that exercise it, on one worker, in a scratch copy
+of the tree (the working tree is never mutated); the groups, their tests and the hand
+mutants (what mutmut leaves alone: constants, defaults, decorated functions) are in
+tools/mutation.toml, the verdicts on survivors in results/mutation/notes.toml.
 
-    python tools/mutation.py run [--group NAME ...] [--budget S]      # resumable
-    python tools/mutation.py hand                                      # hand mutants
+    python tools/mutation.py run [--group NAME ...] [--budget S]   # resumable, --fresh
+    python tools/mutation.py hand [--hand REGEX]                    # hand mutants
     python tools/mutation.py recheck [--group NAME ...]   # survivors vs tests added since
     python tools/mutation.py report                       # results/mutation/REPORT.md
 
-``run --collect-only`` writes the raw file from the verdicts stored so far (a partial
-group lists its untested mutants as "not checked").
-
-``run`` keeps mutmut's per-mutant results in <workdir>/<group>/mutants/; run it again after
-an interruption and it carries on with the mutants that have no result yet. ``--fresh``
-recopies the tree first (and so starts that group again). Each step writes
-results/mutation/raw/<group>.json as it finishes a group.
+``run`` keeps mutmut's verdicts in <workdir>/<group>/mutants/ and carries on from them after
+an interruption (``--fresh`` recopies the tree and starts again; ``--collect-only`` only
+rewrites results/mutation/raw/<group>.json, listing untested mutants as "not checked").
 """
 
 from __future__ import annotations
@@ -31,6 +27,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 try:
@@ -66,18 +63,24 @@ def tree_files() -> list[str]:
 
 
 def copy_tree(dest: Path) -> None:
-    if dest.exists():
-        shutil.rmtree(dest)
+    shutil.rmtree(dest, ignore_errors=True)
     for rel in tree_files():
         target = dest / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / rel, target)
 
 
-def clean_env() -> dict:
+def clean_env(deselect: list[str] | None = None) -> dict:
+    """The environment of mutmut and pytest: no PYTHONPATH, a fixed hash seed, and the
+    group's ``deselect`` tests left out through PYTEST_ADDOPTS (mutmut does not hash the
+    environment into its config fingerprint, so deselecting a slow test keeps the verdicts
+    it has stored)."""
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
+    env.pop("PYTEST_ADDOPTS", None)
     env["PYTHONHASHSEED"] = "0"
+    if deselect:
+        env["PYTEST_ADDOPTS"] = " ".join(f"--deselect={t}" for t in deselect)
     return env
 
 
@@ -101,12 +104,13 @@ def setup_cfg(group: dict, tests: list[str], cfg: dict) -> str:
     )
 
 
-def mutmut_run(cwd: Path, log: Path, budget_s: float | None) -> None:
-    """``mutmut run`` on one worker; past ``budget_s`` it is interrupted (SIGINT, as Ctrl-C:
-    mutmut keeps the verdicts it has, and ``run`` later carries on from there)."""
+def mutmut_run(cwd: Path, log: Path, budget_s: float | None,
+               deselect: list[str] | None = None) -> None:
+    """``mutmut run`` on one worker; past ``budget_s``, SIGINT, then a kill (the verdicts so
+    far are kept: ``run`` later carries on from there)."""
     cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", "1"]
     with open(log, "a", encoding="utf-8") as fh:
-        proc = subprocess.Popen(cmd, cwd=cwd, env=clean_env(), stdout=fh,
+        proc = subprocess.Popen(cmd, cwd=cwd, env=clean_env(deselect), stdout=fh,
                                 stderr=subprocess.STDOUT)
         try:
             proc.wait(timeout=budget_s)
@@ -146,7 +150,8 @@ def collect(group: dict, wd: Path, tests: list[str], seconds: float) -> dict:
                          cwd=wd, env=clean_env(), capture_output=True, text=True, check=True)
     found = json.loads(out.stdout.strip().splitlines()[-1])
     return {"group": group["name"], "files": group["files"], "tests": tests,
-            "seconds": round(seconds, 1), "status": dict(sorted(found["status"].items())),
+            "deselect": group.get("deselect", []), "seconds": round(seconds, 1),
+            "status": dict(sorted(found["status"].items())),
             "survivors": dict(sorted(found["survivors"].items()))}
 
 
@@ -158,11 +163,11 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
             copy_tree(wd)
         tests = existing(group["tests"], wd)
         (wd / "setup.cfg").write_text(setup_cfg(group, tests, cfg), "utf-8")
-        print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: mutmut on {group['files']} "
-              f"with {tests} (log {wd / 'mutmut.log'})", flush=True)
+        print(f"[{time.strftime('%H:%M:%S')}] {group['name']}: {group['files']} with {tests}, "
+              f"deselected {group.get('deselect', [])} (log {wd / 'mutmut.log'})", flush=True)
         start = time.monotonic()
         if not args.collect_only:
-            mutmut_run(wd, wd / "mutmut.log", args.budget)
+            mutmut_run(wd, wd / "mutmut.log", args.budget, group.get("deselect"))
         result = collect(group, wd, tests, time.monotonic() - start)
         raw_path = RAW / f"{group['name']}.json"
         if raw_path.exists():  # a resumed group: add up its time, keep its recheck
@@ -171,16 +176,8 @@ def cmd_run(args: argparse.Namespace, cfg: dict) -> int:
             if "recheck" in old:
                 result["recheck"] = old["recheck"]
         write_json(raw_path, result)
-        counts = tally(result["status"])
-        print(f"    {counts}", flush=True)
+        print(f"    {dict(Counter(result['status'].values()))}", flush=True)
     return 0
-
-
-def tally(status: dict) -> dict:
-    counts: dict[str, int] = {}
-    for s in status.values():
-        counts[s] = counts.get(s, 0) + 1
-    return counts
 
 
 def run_pytest(tests: list[str], cwd: Path, timeout: float) -> tuple[str, str]:
@@ -196,58 +193,69 @@ def run_pytest(tests: list[str], cwd: Path, timeout: float) -> tuple[str, str]:
         return "timed out", f"no result within {timeout} s"
     if proc.returncode == 0:
         return "survived", ""
-    failed = re.findall(r"^FAILED (\S+)", proc.stdout, flags=re.M)
-    errors = re.findall(r"^ERROR (\S+)", proc.stdout, flags=re.M)
-    return "killed", (failed or errors or [f"pytest exit {proc.returncode}"])[0]
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", proc.stdout, flags=re.M)
+    return "killed", (failed or [f"pytest exit {proc.returncode}"])[0]
 
 
 def cmd_hand(args: argparse.Namespace, cfg: dict) -> int:
     RAW.mkdir(parents=True, exist_ok=True)
     wd = args.workdir / "hand"
     copy_tree(wd)
-    results = []
+    hand_path = RAW / "hand.json"
+    done = {h["name"]: h for h in loads(hand_path.read_text("utf-8"))["hand"]} if (
+        hand_path.exists() and args.hand) else {}
     for hand in cfg.get("hand", []):
+        if args.hand and not re.search(args.hand, hand["name"]):
+            continue
         path = wd / hand["file"]
         original = path.read_text("utf-8")
-        if original.count(hand["old"]) != 1:
-            raise SystemExit(f"hand mutant {hand['name']}: {hand['old']!r} must occur once")
-        path.write_text(original.replace(hand["old"], hand["new"]), "utf-8")
+        # `old` / `new`: a string each or lists (one change in several places); each once
+        olds, news = (h if isinstance(h, list) else [h] for h in (hand["old"], hand["new"]))
+        mutated = original
+        for old, new in zip(olds, news, strict=True):
+            if mutated.count(old) != 1:
+                raise SystemExit(f"hand mutant {hand['name']}: {old!r} must occur once")
+            mutated = mutated.replace(old, new)
+        path.write_text(mutated, "utf-8")
         try:
             verdict, test = run_pytest(hand["tests"], wd, hand["timeout"])
         finally:
             path.write_text(original, "utf-8")
         print(f"{hand['name']}: {verdict} {test}", flush=True)
-        results.append({**hand, "status": verdict, "killed_by": test})
-    write_json(RAW / "hand.json", {"hand": results})
+        done[hand["name"]] = {**hand, "status": verdict, "killed_by": test}
+    order = [h["name"] for h in cfg.get("hand", [])]
+    write_json(hand_path, {"hand": [done[n] for n in order if n in done]})
     return 0
 
 
 def apply_diff(name: str, diff: str, cwd: Path) -> bool:
-    """Write mutmut's mutant (a one-hunk diff of one function) into the copy at ``cwd``.
-
-    The hunk's line numbers count from the function, so the hunk is located by its text,
-    searched from the function's ``def``.
-    """
+    """Write mutmut's mutant (a one-hunk diff of one function) into the copy at ``cwd``; the
+    hunk's line numbers count from the function, so it is found by its text after the def."""
     lines = diff.splitlines()
     path = cwd / lines[0].removeprefix("--- ").strip()
     body = [ln for ln in lines[2:] if not ln.startswith("@@")]
     old = "\n".join(ln[1:] for ln in body if ln[:1] in (" ", "-"))
     new = "\n".join(ln[1:] for ln in body if ln[:1] in (" ", "+"))
+    lead = len(old) - len(old.lstrip("\n"))  # blank context lines above the def
+    old, new = old[lead:], new[lead:]
     func = re.split(r"\.x[_ǁ]", re.split(r"__mutmut_\d+$", name)[0], maxsplit=1)[1]
     func = func.rsplit("ǁ", 1)[-1]
     text = path.read_text("utf-8")
-    start = max(text.find(f"def {func}("), 0)
-    for indent in ("", "    "):  # a method's hunk is shown without its class indentation
-        old_i, new_i = (re.sub(r"(?m)^(?=.)", indent, b) for b in (old, new))
-        at = text.find(old_i, start)
-        if at >= 0:
-            path.write_text(text[:at] + new_i + text[at + len(old_i):], "utf-8")
-            return True
-    return False
+    start = text.rfind("\n\n", 0, max(text.find(f"def {func}("), 0)) + 1  # and decorators
+    # line by line, any indentation: a method's hunk is dedented, its continuation lines not
+    found = re.compile("(?m)^" + "\n".join(r"[ \t]*" + re.escape(ln.lstrip())
+                                           for ln in old.split("\n"))).search(text, start)
+    if not found:
+        return False
+    first = found.group(0)
+    indent = " " * (len(first) - len(first.lstrip(" ")) - (len(old) - len(old.lstrip(" "))))
+    new = re.sub(r"(?m)^(?=.)", indent, new)
+    path.write_text(text[:found.start()] + new + text[found.end():], "utf-8")
+    return True
 
 
 def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
-    """Each survivor against the group's test files added since its mutmut run."""
+    """Each survivor against the group's test files added or changed since its run."""
     for group in selected_groups(args, cfg):
         raw_path = RAW / f"{group['name']}.json"
         if not raw_path.exists():
@@ -255,16 +263,18 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
         raw = loads(raw_path.read_text("utf-8"))
         wd = args.workdir / f"{group['name']}-recheck"
         copy_tree(wd)
-        new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]]
+        run_copy = args.workdir / group["name"]  # test files added or changed since the run
+        new_tests = [t for t in existing(group["tests"], wd) if t not in raw["tests"]
+                     or not (run_copy / t).is_file()
+                     or (run_copy / t).read_bytes() != (wd / t).read_bytes()]
         previous = raw.get("recheck", {}).get("status", {})
-        recheck = {"tests": new_tests, "status": dict(previous)}
+        recheck = raw["recheck"] = {"tests": new_tests, "status": dict(previous)}
         rules, mutant_notes = load_notes()
         for name, diff in raw["survivors"].items():
             # Survivors with a verdict in notes.toml (equivalent / harmless) are not rerun.
-            if not new_tests or verdict_for(name, diff, rules, mutant_notes) != "UNEXPLAINED":
-                continue
-            if previous.get(name, ["survived"])[0] in KILLED or (
-                    args.skip and re.search(args.skip, name)):
+            if (not new_tests or verdict_for(name, diff, rules, mutant_notes) != "UNEXPLAINED"
+                    or previous.get(name, ["survived"])[0] in KILLED
+                    or (args.skip and re.search(args.skip, name))):
                 continue
             files = {f: (wd / f).read_text("utf-8") for f in group["files"]}
             try:
@@ -275,9 +285,7 @@ def cmd_recheck(args: argparse.Namespace, cfg: dict) -> int:
                 for f, text in files.items():
                     (wd / f).write_text(text, "utf-8")
             print(f"{name}: {recheck['status'][name]}", flush=True)
-            raw["recheck"] = recheck
             write_json(raw_path, raw)  # after each mutant, so an interrupted recheck resumes
-        raw["recheck"] = recheck
         write_json(raw_path, raw)
     return 0
 
@@ -310,8 +318,7 @@ def verdict_for(name: str, diff: str, rules: list[dict], mutants: dict) -> str:
     return "UNEXPLAINED"
 
 
-def module_of(name: str) -> str:
-    """'sc_envs.dynamics.vectors.x_cross__mutmut_3' -> 'sc_envs.dynamics.vectors'."""
+def module_of(name: str) -> str:  # 'sc_envs.dynamics.vectors.x_cross__mutmut_3' -> its module
     return re.split(r"\.x[_ǁ]", name, maxsplit=1)[0]
 
 
@@ -342,16 +349,10 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                 "mutants": 0, "killed": 0, "killed_now": 0, "survived": 0, "no_tests": 0,
                 "not_run": 0})
             mod["mutants"] += 1
-            if status in KILLED:
-                mod["killed"] += 1
-            elif status == "no tests":
-                mod["no_tests"] += 1
-            elif status == "not checked":
-                mod["not_run"] += 1
-            elif recheck.get(name, ["survived"])[0] in KILLED:
-                mod["killed_now"] += 1
-            else:
-                mod["survived"] += 1
+            mod["killed" if status in KILLED else "no_tests" if status == "no tests"
+                else "not_run" if status == "not checked"
+                else "killed_now" if recheck.get(name, ["survived"])[0] in KILLED
+                else "survived"] += 1
         for mod, c in sorted(per_module.items()):
             tested = c["mutants"] - c["no_tests"] - c["not_run"]
             run_score = 100.0 * c["killed"] / tested if tested else 0.0
@@ -363,10 +364,16 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
                                "mutants not run")
             lines.append(f"| {group['name']} | {mod} | {c['mutants']} | {c['killed']} | "
                          f"{c['killed_now']} | {c['survived']} | {c['no_tests']} | "
-                         f"{c['not_run']} | "
-                         f"{run_score:.1f} % | {now_score:.1f} % |")
+                         f"{c['not_run']} | {run_score:.1f} % | {now_score:.1f} % |")
+        for path in group["files"]:  # e.g. every function decorated: see the hand mutants
+            if path.removesuffix(".py").replace("/", ".") not in per_module:
+                lines.append(f"| {group['name']} | {path} | 0 (no function mutmut mutates; "
+                             "hand mutants, if any, below) | | | | | | | |")
+        left_out = raw.get("deselect") or group.get("deselect")
         details.append(f"\n## {group['name']}\n\nTests: {', '.join(raw['tests'])} "
-                       f"({raw['seconds']} s)." + (
+                       f"({raw['seconds']} s)."
+                       + (f" Deselected: {', '.join(left_out)}." if left_out else "")
+                       + (f" {group['note']}" if group.get("note") else "") + (
                            f" Added since: {', '.join(raw['recheck']['tests'])}."
                            if raw.get("recheck", {}).get("tests") else ""))
         for name, diff in raw["survivors"].items():
@@ -384,11 +391,12 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
     if hand_path.exists():
         details.append("\n## Hand mutants (module constants and dataclass defaults)\n")
         for h in loads(hand_path.read_text("utf-8"))["hand"]:
-            details.append(f"- `{h['name']}` ({h['file']}: `{h['old']}` -> `{h['new']}`), "
+            olds, news = (x if isinstance(x, list) else [x] for x in (h["old"], h["new"]))
+            change = h.get("change") or "; ".join(f"`{o}` -> `{n}`" for o, n in zip(olds, news))
+            details.append(f"- `{h['name']}` ({h['file']}: {change}), "
                            f"tests {', '.join(h['tests'])}: **{h['status']}**"
                            + (f" by `{h['killed_by']}`" if h["killed_by"] else ""))
-    lines.append("")
-    lines.append(f"Survivors without a verdict: {unexplained}. Meaningful survivors not killed "
+    lines.append(f"\nSurvivors without a verdict: {unexplained}. Meaningful survivors not killed "
                  f"yet (marked MEANINGFUL, each with the test that would kill it): {open_kills}.")
     if partial:
         lines[2:2] = ["**Partial run.** Stopped by the session's time box: " + "; ".join(partial)
@@ -404,7 +412,6 @@ def cmd_report(args: argparse.Namespace, cfg: dict) -> int:
 def lock_workdir(workdir: Path):
     """Hold an exclusive lock on the scratch directory: two runs must not share a copy."""
     import fcntl
-
     workdir.mkdir(parents=True, exist_ok=True)
     fh = open(workdir / ".lock", "w")  # held until the process exits
     try:
@@ -422,6 +429,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fresh", action="store_true", help="recopy the tree (run only)")
     parser.add_argument("--budget", type=float, default=None,
                         help="run: seconds per group before it is interrupted (resumable)")
+    parser.add_argument("--hand", help="hand: run only the hand mutants whose name matches "
+                        "this regex (the others keep their stored verdict)")
     parser.add_argument("--skip", help="recheck: skip survivors whose name matches this regex")
     parser.add_argument("--collect-only", action="store_true",
                         help="run: only read the verdicts mutmut has stored so far")
