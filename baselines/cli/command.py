@@ -19,7 +19,10 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Command", "add_json_flag", "add_result_flags", "add_solver_flag", "solver_logs"]
+from baselines.common.argtypes import int_at_least
+
+__all__ = ["Command", "add_episode_flags", "add_json_flag", "add_kwargs_flags", "add_result_flags",
+           "add_solver_flag", "solver_logs"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,24 @@ class Command:
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     """``--json``: print the command's record as one strict-JSON object on stdout."""
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def add_episode_flags(parser: argparse.ArgumentParser) -> None:
+    """``--episodes N`` and ``--seed S`` of the commands that run seeded episodes of a
+    policy (``evaluate``, ``demos``): episode k is seeded S + k."""
+    parser.add_argument("--episodes", type=int_at_least(1), default=10, metavar="N",
+                        help="number of episodes (default 10)")
+    parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
+                        help="first seed, >= 0; episodes use S..S+N-1 (default 0)")
+
+
+def add_kwargs_flags(parser: argparse.ArgumentParser, env_note: str = "") -> None:
+    """``--env-kwargs JSON`` and ``--policy-kwargs JSON`` (parsed and checked by the
+    command); ``env_note`` is appended to the first's help."""
+    parser.add_argument("--env-kwargs", default="", metavar="JSON",
+                        help=f"JSON object of env keyword arguments{env_note}")
+    parser.add_argument("--policy-kwargs", default="", metavar="JSON",
+                        help="JSON object of policy keyword arguments")
 
 
 def add_result_flags(parser: argparse.ArgumentParser, plots_help: str) -> None:

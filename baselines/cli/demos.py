@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import argparse
 
-from baselines.cli.command import Command, add_json_flag
+from baselines.cli.command import Command, add_episode_flags, add_json_flag, add_kwargs_flags
 from baselines.cli.evaluate import parse_json_object
-from baselines.common.argtypes import int_at_least
 from baselines.common.jsonio import dumps
 from baselines.demos.datasets import EXAMPLE_ID
 from baselines.demos.record import DemosFailed, record_demonstrations
@@ -38,19 +37,13 @@ def add_demos_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", required=True, metavar="NAME",
                         help="policy name (eigenaxis-pd, scp-lqr, tangential-thrust, ..., "
                         "sb3:PATH)")
-    parser.add_argument("--episodes", type=int_at_least(1), default=10, metavar="N",
-                        help="number of episodes (default 10)")
-    parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
-                        help="first seed, >= 0; episodes use S..S+N-1 (default 0)")
+    add_episode_flags(parser)
     parser.add_argument("--out", required=True, metavar="DATASET_ID",
                         help=f"Minari dataset id [NAMESPACE/]NAME-vN, e.g. {EXAMPLE_ID}")
     parser.add_argument("--data-path", default=None, metavar="DIR",
                         help="datasets root (default MINARI_DATASETS_PATH, else "
                         "~/.minari/datasets)")
-    parser.add_argument("--env-kwargs", default="", metavar="JSON",
-                        help="JSON object of env keyword arguments (kept in the env spec)")
-    parser.add_argument("--policy-kwargs", default="", metavar="JSON",
-                        help="JSON object of policy keyword arguments")
+    add_kwargs_flags(parser, " (kept in the env spec)")
     parser.add_argument("--force", action="store_true",
                         help="replace an existing dataset of that id")
     add_json_flag(parser)

@@ -28,7 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from baselines.cli.command import Command
+from baselines.cli.command import Command, add_episode_flags, add_kwargs_flags
 from baselines.common.argtypes import int_at_least
 from baselines.common.backend import add_backend_arguments, backend_choice
 from baselines.common.errors import ComputationFailed, UsageError
@@ -64,19 +64,13 @@ def add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
                         help="environment id, e.g. sc_envs/Slew-v0 or areostationary_phasing_v0")
     parser.add_argument("--policy", required=True, metavar="NAME",
                         help="policy name (scp-openloop, scp-lqr, eigenaxis-pd, ..., sb3:PATH)")
-    parser.add_argument("--episodes", type=int_at_least(1), default=10, metavar="N",
-                        help="number of episodes (default 10)")
-    parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
-                        help="first seed, >= 0; episodes use S..S+N-1 (default 0)")
+    add_episode_flags(parser)
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="output directory (new or empty; see --force)")
     parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
                         help="worker processes (default 1); with --backend ray and no "
                         "--address, the CPUs of the local Ray")
-    parser.add_argument("--env-kwargs", default="", metavar="JSON",
-                        help="JSON object of env keyword arguments")
-    parser.add_argument("--policy-kwargs", default="", metavar="JSON",
-                        help="JSON object of policy keyword arguments")
+    add_kwargs_flags(parser)
     parser.add_argument("--strict", action="store_true",
                         help="exit 1 if any plan failed (the policy flew its fallback)")
     again = parser.add_mutually_exclusive_group()
