@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from baselines.scp.engine import PTRSettings, solve_ptr
+from baselines.scp.subproblem import Scaling
 from tests.baselines.scp.test_scp_engine import DoubleIntegrator
 from tests.baselines.scp.test_scp_mutants import _Spring
 
@@ -134,3 +135,30 @@ def test_settings_at_the_edge_of_their_range_are_accepted(kwargs):
     settings = PTRSettings(**kwargs)
     assert getattr(settings, next(iter(kwargs))) == next(iter(kwargs.values()))
 
+
+
+@pytest.mark.parametrize("field", ["x_scale", "u_scale"])
+@pytest.mark.parametrize("bad", [0.0, -1.0])
+def test_a_scaling_refuses_a_scale_that_is_not_positive(field, bad):
+    kwargs = {"x_scale": np.ones(2), "x_offset": np.zeros(2), "u_scale": np.ones(1),
+              "u_offset": np.zeros(1)}
+    kwargs[field] = np.array([1.0, bad]) if field == "x_scale" else np.array([bad])
+    with pytest.raises(ValueError, match=f"Scaling.{field} must be positive"):
+        Scaling(**kwargs)
+
+
+@pytest.mark.parametrize("bad", [0.0, -2.0, np.nan])
+def test_a_scaling_refuses_a_time_scale_that_is_not_positive(bad):
+    with pytest.raises(ValueError, match="time_scale_s must be positive"):
+        Scaling(np.ones(2), np.zeros(2), np.ones(1), np.zeros(1), bad)
+
+
+def test_a_scaling_holds_read_only_copies_of_its_arrays():
+    """A problem's Scaling cannot change under the subproblem compiled for it."""
+    given = np.ones(2)
+    scaling = Scaling(given, np.zeros(2), np.ones(1), np.zeros(1), 1.0)
+    given[0] = 5.0
+    assert scaling.x_scale[0] == 1.0
+    for name in ("x_scale", "x_offset", "u_scale", "u_offset"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(scaling, name)[0] = 2.0
