@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import time
 
+import cvxpy as cp
 import numpy as np
 import pytest
 
+from baselines.scp.conic import SolveAttempt, solve_with_fallback
 from baselines.scp.engine import PTRSettings, solve_ptr
 from baselines.scp.subproblem import Scaling
 from tests.baselines.scp.test_scp_engine import DoubleIntegrator
@@ -162,3 +164,89 @@ def test_a_scaling_holds_read_only_copies_of_its_arrays():
     for name in ("x_scale", "x_offset", "u_scale", "u_offset"):
         with pytest.raises(ValueError, match="read-only"):
             getattr(scaling, name)[0] = 2.0
+
+
+def _ball_problem():
+    y = cp.Variable(2)
+    return cp.Problem(cp.Minimize(cp.sum_squares(y - 1)), [cp.norm(y) <= 0.5])
+
+
+def test_a_problem_the_solver_cannot_take_is_a_failed_attempt_with_its_reason():
+    """QOCO takes no exponential cone: cvxpy refuses the problem before any solve."""
+    x = cp.Variable(2)
+    problem = cp.Problem(cp.Minimize(-cp.sum(cp.log(x))), [cp.sum(x) <= 1])
+    result = solve_with_fallback(problem, "QOCO", {}, None, {}, set())
+    assert result.status == cp.SOLVER_ERROR and not result.ok
+    assert result.attempts == (SolveAttempt("QOCO", cp.SOLVER_ERROR, "", None, 0.0,
+                                            "The solver QOCO cannot solve this problem."),)
+    assert result.compile_s == 0.0 and result.solve_s == 0.0
+    assert result.describe() == "solver_error (QOCO solver_error)"
+
+
+def test_a_solver_that_raises_is_a_failed_attempt_named_by_its_exception():
+    t0 = time.perf_counter()
+    result = solve_with_fallback(_ball_problem(), "QOCO", {"max_iters": "many"}, None, {}, set())
+    wall = time.perf_counter() - t0
+    (attempt,) = result.attempts
+    assert result.status == cp.SOLVER_ERROR and attempt.solver == "QOCO"
+    assert attempt.status == cp.SOLVER_ERROR and attempt.raw_status == "TypeError"
+    assert attempt.iterations is None and attempt.error.startswith("TypeError: ")
+    assert 0.0 <= attempt.seconds <= wall and 0.0 < result.compile_s <= wall
+    assert result.describe().startswith("solver_error (QOCO solver_error (TypeError)")
+
+
+def test_the_times_of_a_fallback_solve_add_up_over_its_attempts():
+    """QOCO stopped after one iteration (iterate not usable), then Clarabel: the solve time
+    is the sum of both attempts', each shorter than the call; a solver compiled before
+    reports no compile time."""
+    problem, compiled = _ball_problem(), set()
+    t0 = time.perf_counter()
+    result = solve_with_fallback(problem, "QOCO", {"max_iters": 1}, "CLARABEL", {}, compiled)
+    wall = time.perf_counter() - t0
+    assert [a.solver for a in result.attempts] == ["QOCO", "CLARABEL"]
+    assert result.status == cp.OPTIMAL and compiled == {"QOCO", "CLARABEL"}
+    assert all(0.0 < a.seconds <= wall for a in result.attempts)
+    assert result.solve_s == pytest.approx(sum(a.seconds for a in result.attempts), rel=1e-12)
+    assert 0.0 < result.compile_s <= wall
+    again = solve_with_fallback(problem, "CLARABEL", {}, None, {}, compiled)
+    assert again.status == cp.OPTIMAL and again.compile_s == 0.0
+
+
+def test_an_infeasibility_clarabel_detects_ends_the_subproblem():
+    """Policy: Clarabel's infeasibility verdict is trusted, no further attempt is made."""
+    y = cp.Variable(2)
+    problem = cp.Problem(cp.Minimize(cp.sum(y)), [y >= 1, y <= 0])
+    result = solve_with_fallback(problem, "CLARABEL", {}, "QOCO", {}, set())
+    assert result.status == cp.INFEASIBLE and len(result.attempts) == 1
+    assert result.solve_s == result.attempts[0].seconds > 0.0
+
+
+def test_a_usable_iterate_reports_its_attempts_and_times():
+    problem = cp.Problem(cp.Minimize(cp.sum(x := cp.Variable(3))), [x >= 1, cp.norm(x) <= 10])
+    result = solve_with_fallback(problem, "QOCO", {"max_iters": 3}, None, {}, set())
+    assert result.status == "usable" and len(result.attempts) == 1
+    assert result.solve_s == result.attempts[0].seconds > 0.0 and result.compile_s > 0.0
+    assert result.describe().startswith("usable (QOCO user_limit")
+
+
+def test_one_compiled_problem_solves_each_new_parameter_value_from_scratch():
+    """The subproblem is compiled once and solved for changing parameter values; each
+    solution is the projection of p onto {||z|| <= 1, z >= -0.5}, as a fresh solve gives."""
+    p, z = cp.Parameter(2), cp.Variable(2)
+    problem = cp.Problem(cp.Minimize(cp.sum_squares(z - p)), [cp.norm(z) <= 1, z >= -0.5])
+    compiled: set[str] = set()
+    for value in ([2.0, 0.0], [0.0, 3.0], [-1.0, -1.0], [0.3, 0.2]):
+        p.value = np.array(value)
+        assert solve_with_fallback(problem, "QOCO", {}, None, {}, compiled).status == cp.OPTIMAL
+        fresh = cp.Variable(2)
+        cp.Problem(cp.Minimize(cp.sum_squares(fresh - np.array(value))),
+                   [cp.norm(fresh) <= 1, fresh >= -0.5]).solve(solver=cp.CLARABEL)
+        np.testing.assert_allclose(z.value, fresh.value, atol=1e-3)
+
+
+def test_the_solvers_print_their_logs_only_when_verbose(capfd):
+    solve_with_fallback(_ball_problem(), "QOCO", {}, None, {}, set())
+    assert "QOCO" not in capfd.readouterr().out
+    solve_ptr(DoubleIntegrator(1.0, nodes=5, t_f=3.0, free_final_time=False),
+              PTRSettings(verbose=True, max_iterations=1, compute_defect=False))
+    assert "QOCO" in capfd.readouterr().out
