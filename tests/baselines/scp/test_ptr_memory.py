@@ -56,6 +56,9 @@ def test_the_dense_array_is_held_against_all_the_available_memory(memory_gb):
     dense = ptr_memory_bytes(3200, 7, 3, 24)[1]
     memory_gb(dense / 0.9 / 1e9)
     check_ptr_memory(3200, 7, 3, 24, "orbit raise, K = 3200")
+    memory_gb(dense / 1.1 / 1e9)  # 1.1 of the memory: refused
+    with pytest.raises(UsageError, match="dense coefficient array"):
+        check_ptr_memory(3200, 7, 3, 24, "orbit raise, K = 3200")
 
 
 def test_the_resident_estimate_and_the_callers_arrays_are_held_at_80_percent(memory_gb):

@@ -250,3 +250,30 @@ def test_the_solvers_print_their_logs_only_when_verbose(capfd):
     solve_ptr(DoubleIntegrator(1.0, nodes=5, t_f=3.0, free_final_time=False),
               PTRSettings(verbose=True, max_iterations=1, compute_defect=False))
     assert "QOCO" in capfd.readouterr().out
+
+
+class _FastSpring(_Spring):
+    """p'' = -400 p + u (ω = 20 rad/s): over a few long FOH intervals an integrator without
+    error control goes far wrong, so the engine's defect propagation must keep its own."""
+
+    def dynamics(self, x, u):
+        return np.concatenate([x[..., 1:2], -400.0 * x[..., 0:1] + u[..., 0:1]], axis=-1)
+
+    def jacobians(self, x, u):
+        a, b = super().jacobians(x, u)
+        a[..., 1, 0] = -400.0
+        return a, b
+
+
+def test_the_defect_propagation_keeps_its_error_control_over_long_fast_intervals():
+    """4 intervals of 0.75 s (15 rad each): the engine's propagated plan equals an
+    independent DOP853 propagation at rtol 1e-12 to 1e-8 (measured 1.1e-11 on states of
+    3.8e-3); with the absolute tolerance voided (atol 1e8) it is off by 6e7."""
+    from baselines.scp.discretization import propagate_foh
+
+    problem = _FastSpring(0.001, nodes=5, t_f=3.0, free_final_time=False)
+    result = solve_ptr(problem, PTRSettings())
+    assert result.x_propagated is not None
+    reference = propagate_foh(problem.dynamics, result.x[0], result.u, result.t_f,
+                              rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(result.x_propagated, reference, rtol=0, atol=1e-8)
