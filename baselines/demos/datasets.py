@@ -44,11 +44,13 @@ def require_minari():
 
 def datasets_root(data_path: str | os.PathLike | None = None) -> Path:
     """The datasets root: ``data_path``, else ``$MINARI_DATASETS_PATH``, else
-    ``~/.minari/datasets`` (Minari's default)."""
+    ``~/.minari/datasets`` (Minari's default), made absolute: Minari joins a relative root
+    to paths it has already rooted (``DIR/.../DIR/...``), so it is given an absolute one."""
     if data_path is not None:
-        return Path(data_path).expanduser()
+        return Path(data_path).expanduser().absolute()
     env = os.environ.get(DATASETS_ENV)
-    return Path(env).expanduser() if env else Path.home() / ".minari" / "datasets"
+    root = Path(env).expanduser() if env else Path.home() / ".minari" / "datasets"
+    return root.absolute()
 
 
 @contextlib.contextmanager

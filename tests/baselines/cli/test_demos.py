@@ -105,6 +105,22 @@ def test_json_summary_and_default_root_from_the_environment(tmp_path, capsys, mo
     assert minari.load_dataset(DATASET).total_episodes == 2
 
 
+@pytest.mark.parametrize("where", ["flag", "environment"])
+def test_a_relative_root_records_and_reads_back(where, tmp_path, capsys, monkeypatch):
+    # Minari joins a relative root to paths it has rooted already (DIR/.../DIR/...): the
+    # command hands it the root made absolute, from the flag or MINARI_DATASETS_PATH.
+    monkeypatch.chdir(tmp_path)
+    argv = _demos("rel/root", episodes="2")
+    if where == "environment":
+        monkeypatch.setenv("MINARI_DATASETS_PATH", "rel/root")
+        argv = argv[:-2]
+    code, _, err = _run(argv, capsys)
+    assert (code, err) == (0, "")
+    assert load_demonstrations(DATASET, "rel/root" if where == "flag" else None
+                               ).total_episodes == 2
+    assert (tmp_path / "rel" / "root" / DATASET / "data" / "main_data.hdf5").is_file()
+
+
 def test_force_replaces_an_existing_dataset(tmp_path, capsys):
     assert _run(_demos(tmp_path, episodes="1"), capsys)[0] == 0
     code, out, err = _run(_demos(tmp_path, "--force", episodes="2", seed="0"), capsys)
