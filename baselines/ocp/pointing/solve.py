@@ -47,8 +47,12 @@ Choices where the thesis is silent:
       4 PTR iterations; 40 of 40 seeded random tasks, 3-6 iterations). The default,
       ``"slerp"``, gives the guess the slerp's own body rates (kinematically consistent,
       (2.69)) and converges in 2-3 iterations (40 of 40 random tasks) to plans that meet the
-      same Table 3.5 tolerances: the better method, and what ``solve pointing`` and the
-      ``scp-*`` policies use.
+      same Table 3.5 tolerances in fewer iterations, and is what ``solve pointing`` and
+      the ``scp-*`` policies use. The plans cost the same (J 2.30 on the thesis' pass), but
+      the env scores how the plan replays under a zero-order hold of its step-averaged
+      inputs: on the nominal plant that replay scores 15-80 % worse on (3.14) than the
+      zero-rate guess's plan (4 tasks measured), under the thesis' inertia mismatch 27 %
+      better (CHANGELOG.md).
 
 Notation:
     x = [q (4), ω (3), ρ_r (n_r)], u = τ_r (n_r)      state and input (3.1)-(3.2)
