@@ -2,23 +2,27 @@
 the reference run's seeds, write the reports and ``summary.json``.
 
     python -m training.pipeline [--runs-table results/rl/runs.yml]
-        [--stage train|evaluate|report|all] [--backend local|ray] [--address ADDR]
+        [--stage datasets|train|evaluate|report|all] [--backend local|ray] [--address ADDR]
         [--jobs J] [--only SLUG...]
 
 Run from the repository root with the project installed (``pip install -e ".[all]"``). The
-table (``training.pipeline_table``) lists the runs; the stages (``training.pipeline_stages``)
-skip what is finished and resume what was interrupted, so the command can be rerun after a
-kill: ``train`` (``jobs`` trainings at a time locally, default 2; one Ray task per training
+table (``training.pipeline_table``) lists the runs and the demonstration datasets they start
+from; the stages skip what is finished and resume what was interrupted, so the command can
+be rerun after a kill: ``datasets`` (``training.pipeline_datasets``: every listed dataset
+missing from the table's ``datasets_dir`` recorded as ``sc-baselines demos`` records it, in
+this process; a bc-finetuned row trains with ``--pretrain-data-path <datasets_dir>``),
+``train`` (``training.pipeline_stages``; ``jobs`` trainings at a time locally, default 2; one Ray task per training
 with ``--backend ray``, on a local Ray of ``jobs`` CPUs or the cluster at ``--address``, whose
 nodes must see the repository at the same path), ``evaluate`` (``sc-baselines evaluate`` on
-the same backend), ``report`` (``sc-baselines report`` over the reference bench run, the
-evaluations and the learning curves, then ``training.summary``'s ``summary.json``); ``all``
-runs the three. ``--only`` limits train and evaluate to the named rows (the report always
-covers the whole table).
+the same backend), ``report`` (``sc-baselines report`` over every row's reference bench
+run (the row's ``reference``, else the table's), the evaluations and the learning curves,
+then ``training.summary``'s ``summary.json``); ``all`` runs the four. ``--only`` limits
+datasets, train and evaluate to the named rows (the report always covers the whole table).
 
-Exit codes: 0 done; 1 a training failed or an evaluation errored (the stages after it do not
-run; one line each); 2 a usage error (bad flags, a bad table, an unknown slug, Ray missing or
-no cluster at the address), before any work; 130 interrupted.
+Exit codes: 0 done; 1 a recording, a training or an evaluation failed (the stages after it
+do not run; one line each); 2 a usage error (bad flags, a bad table, a dataset recorded
+otherwise than the table says, an unknown slug, Ray missing or no cluster at the address),
+before any work; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from baselines.common.backend import (
     open_backend,
 )
 from baselines.common.errors import ComputationFailed, UsageError, one_line
+from training.pipeline_datasets import dataset_stage
 from training.pipeline_stages import evaluate_stage, train_stage
 from training.pipeline_table import RunsTable, load_table, shown_path
 from training.summary import write_summary
@@ -44,7 +49,7 @@ __all__ = ["DEFAULT_TABLE", "STAGES", "build_parser", "main", "report_stage", "r
 
 PROG = "python -m training.pipeline"
 DEFAULT_TABLE = Path("results/rl/runs.yml")
-STAGES = ("train", "evaluate", "report", "all")
+STAGES = ("datasets", "train", "evaluate", "report", "all")
 
 
 DESCRIPTION = ("Train, evaluate and report the RL agents of a runs table "
@@ -64,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--runs-table", type=Path, default=DEFAULT_TABLE, metavar="FILE.yml",
                         help=f"the runs table (default {DEFAULT_TABLE})")
     parser.add_argument("--stage", choices=STAGES, default="all",
-                        help="train, evaluate, report or all of them in turn (default all)")
+                        help="datasets, train, evaluate, report or all of them in turn "
+                        "(default all)")
     parser.add_argument("--jobs", type=int, default=int(os.environ.get("JOBS", "2") or 2),
                         metavar="J", help="trainings at a time and evaluation workers "
                         "(default $JOBS or 2); with --backend ray and no --address, the "
@@ -77,10 +83,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def report_stage(table: RunsTable, report_dir: Path | None = None,
                  summary_path: Path | None = None) -> dict:
-    """``sc-baselines report`` over the reference run's env directories, the evaluations and
-    the training runs, then ``summary.json`` (default: the table's directories); the summary."""
-    references = list(dict.fromkeys(row.reference_run for row in table.rows))
-    words = ["--runs", *(str(shown_path(table.reference / r)) for r in references),
+    """``sc-baselines report`` over the rows' reference env directories, the evaluations
+    and the training runs, then ``summary.json`` (default: the table's directories); the
+    summary."""
+    references = list(dict.fromkeys(row.reference / row.reference_run for row in table.rows))
+    words = ["--runs", *(str(shown_path(r)) for r in references),
              str(shown_path(table.eval_dir)), "--training-runs",
              str(shown_path(table.train_dir)), "--out",
              str(shown_path(report_dir or table.report_dir))]
@@ -105,25 +112,26 @@ def run_pipeline(table: RunsTable, stage: str = "all", *, jobs: int = 2,
         raise UsageError(f"--only: no row {', '.join(unknown)} in {table.path}; the rows: "
                          f"{', '.join(row.slug for row in table.rows)}")
     choice = backend_choice(backend, address)
-    stages = ("train", "evaluate", "report") if stage == "all" else (stage,)
-    if stages == ("report",):
-        report_stage(table)
-        return 0
-    with open_backend(choice, jobs) as runner:
-        runs = table.runs(tuple(only) if only else None, absolute=runner is not None)
-        if "train" in stages:
-            info = runner.info() if runner is not None else local_info(jobs)
-            records = train_stage(runs, jobs, runner, info)
-            failed = [r["run"] for r in records if r["status"] == "failed"]
-            if failed:
-                raise ComputationFailed(f"{len(failed)} of {len(runs)} trainings failed "
-                                        f"({', '.join(failed)}; see train.log there)")
-        if "evaluate" in stages:
-            statuses = evaluate_stage(runs, jobs, choice.name, choice.address)
-            bad = [run.name for run, s in zip(runs, statuses) if s in ("errors", "no model")]
-            if bad:
-                raise ComputationFailed(f"{len(bad)} of {len(runs)} evaluations have no "
-                                        f"model or errored episodes ({', '.join(bad)})")
+    stages = ("datasets", "train", "evaluate", "report") if stage == "all" else (stage,)
+    if "datasets" in stages:
+        dataset_stage(table.row_datasets(tuple(only) if only else None),
+                      shown_path(table.datasets_dir))
+    if "train" in stages or "evaluate" in stages:
+        with open_backend(choice, jobs) as runner:
+            runs = table.runs(tuple(only) if only else None, absolute=runner is not None)
+            if "train" in stages:
+                info = runner.info() if runner is not None else local_info(jobs)
+                records = train_stage(runs, jobs, runner, info)
+                failed = [r["run"] for r in records if r["status"] == "failed"]
+                if failed:
+                    raise ComputationFailed(f"{len(failed)} of {len(runs)} trainings failed "
+                                            f"({', '.join(failed)}; see train.log there)")
+            if "evaluate" in stages:
+                statuses = evaluate_stage(runs, jobs, choice.name, choice.address)
+                bad = [run.name for run, s in zip(runs, statuses) if s in ("errors", "no model")]
+                if bad:
+                    raise ComputationFailed(f"{len(bad)} of {len(runs)} evaluations have no "
+                                            f"model or errored episodes ({', '.join(bad)})")
     if "report" in stages:
         report_stage(table)
     return 0

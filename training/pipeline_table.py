@@ -9,16 +9,20 @@ directory) and one row per env variant and kind of agent::
     eval_dir: eval                         # <eval_dir>/<slug>/<algo>-seed<S>/
     report_dir: report
     summary: summary.json
+    datasets_dir: demos                    # the demonstration datasets' root (default demos)
+    datasets: []                           # the datasets to record (training.pipeline_datasets)
     seeds: [0, 1, 2]                       # default of every row
     runs:
       - slug: Slew-v0                      # the runs' directory name, unique
         env: sc_envs/Slew-v0
         variant: Slew-v0                   # env id + a label of its kwargs (default: slug)
         env_kwargs: {}                     # default {}
+        reference: ../bench/20261213T015848Z   # this row's bench run (default: the table's)
         reference_run: Slew-v0             # the bench's directory of this env (default: variant)
         kind: from-scratch                 # from-scratch | bc-finetuned | residual
         base_policy: null                  # residual: the reference it corrects (--residual-on)
-        dataset: null                      # bc-finetuned: the demonstrations (--pretrain-bc)
+        dataset: null                      # bc-finetuned: the demonstrations (--pretrain-bc
+                                           # <dataset> --pretrain-data-path <datasets_dir>)
         algo: ppo
         steps: 1200000
         train_flags: --eval-freq 50000 --eval-episodes 10
@@ -28,8 +32,12 @@ directory) and one row per env variant and kind of agent::
 
 Everything is checked before any work (``load_table``, ``UsageError`` naming the row and
 key): unknown keys, a kind without its ``base_policy`` / ``dataset`` (or with the other's),
-duplicated slugs, and the flags themselves, parsed by ``training.train``'s and
-``sc-baselines evaluate``'s own parsers.
+duplicated slugs, the flags themselves, parsed by ``training.train``'s and
+``sc-baselines evaluate``'s own parsers (``--residual-on``, ``--pretrain-bc`` and
+``--pretrain-data-path`` are the table's, not the flags'), the datasets
+(``training.pipeline_datasets.check_datasets``: a bc-finetuned row's dataset must be listed,
+with the row's env and env kwargs, or present in ``datasets_dir``), and each row's reference:
+``<reference>/<reference_run>`` must be a directory, the same one for every row of a variant.
 """
 
 from __future__ import annotations
@@ -46,13 +54,23 @@ import yaml
 from baselines.cli.evaluate import add_evaluate_arguments
 from baselines.common.errors import UsageError, one_line
 from baselines.common.jsonio import dumps
+from baselines.policies import resolve_env_id
+from training.pipeline_datasets import (
+    DemoDataset,
+    check_datasets,
+    is_present,
+    parse_datasets,
+    recorded_metadata,
+)
 
 __all__ = ["KINDS", "Row", "RunsTable", "TrainingRun", "load_table", "shown_path"]
 
 KINDS = ("from-scratch", "bc-finetuned", "residual")
-_TOP_KEYS = {"reference", "train_dir", "eval_dir", "report_dir", "summary", "seeds", "runs"}
-_ROW_KEYS = {"slug", "env", "variant", "env_kwargs", "reference_run", "kind", "base_policy",
-             "dataset", "algo", "steps", "train_flags", "eval_flags", "cpus", "seeds"}
+_TOP_KEYS = {"reference", "train_dir", "eval_dir", "report_dir", "summary", "datasets_dir",
+             "datasets", "seeds", "runs"}
+_ROW_KEYS = {"slug", "env", "variant", "env_kwargs", "reference", "reference_run", "kind",
+             "base_policy", "dataset", "algo", "steps", "train_flags", "eval_flags", "cpus",
+             "seeds"}
 _REQUIRED = ("slug", "env", "kind", "algo", "steps")
 
 
@@ -64,6 +82,7 @@ class Row:
     env: str
     variant: str
     env_kwargs: dict
+    reference: Path
     reference_run: str
     kind: str
     base_policy: str | None
@@ -84,6 +103,7 @@ class TrainingRun:
     seed: int
     train_dir: Path
     eval_dir: Path
+    datasets_dir: Path | None = None
 
     @property
     def name(self) -> str:
@@ -93,18 +113,22 @@ class TrainingRun:
     def model(self) -> Path:
         return self.train_dir / "model.zip"
 
-    def train_arguments(self) -> list[str]:
-        """The arguments of ``python -m training.train`` (without ``--resume``)."""
+    def train_arguments(self, kind_flags: bool = True) -> list[str]:
+        """The arguments of ``python -m training.train`` (without ``--resume``); those of
+        the row's kind (``--residual-on``, ``--pretrain-bc``, ``--pretrain-data-path``) unless
+        ``kind_flags`` is false."""
         row = self.row
         words = ["--env", row.env, "--algo", row.algo, "--timesteps", str(row.steps),
                  "--seed", str(self.seed), "--out", str(self.train_dir)]
         if row.env_kwargs:
             words += ["--env-kwargs", dumps(row.env_kwargs, sort_keys=True)]
         words += list(row.train_flags)
-        if row.kind == "residual":
+        if kind_flags and row.kind == "residual":
             words += ["--residual-on", str(row.base_policy)]
-        elif row.kind == "bc-finetuned":
+        elif kind_flags and row.kind == "bc-finetuned":
             words += ["--pretrain-bc", str(row.dataset)]
+            if self.datasets_dir is not None:
+                words += ["--pretrain-data-path", str(self.datasets_dir)]
         return [*words, "--no-progress"]
 
     def evaluate_arguments(self) -> list[str]:
@@ -125,7 +149,16 @@ class RunsTable:
     eval_dir: Path
     report_dir: Path
     summary: Path
+    datasets_dir: Path
     rows: tuple[Row, ...] = field(default_factory=tuple)
+    datasets: tuple[DemoDataset, ...] = ()
+
+    def row_datasets(self, only: tuple[str, ...] | None = None) -> tuple[DemoDataset, ...]:
+        """The listed datasets (``only``: those the rows named ``only`` train from)."""
+        if only is None:
+            return self.datasets
+        wanted = {row.dataset for row in self.rows if row.slug in only}
+        return tuple(d for d in self.datasets if d.id in wanted)
 
     def runs(self, only: tuple[str, ...] | None = None, absolute: bool = False
              ) -> list[TrainingRun]:
@@ -135,7 +168,8 @@ class RunsTable:
         place = Path if absolute else shown_path
         return [TrainingRun(row, seed,
                             place(self.train_dir / row.slug / f"{row.algo}-seed{seed}"),
-                            place(self.eval_dir / row.slug / f"{row.algo}-seed{seed}"))
+                            place(self.eval_dir / row.slug / f"{row.algo}-seed{seed}"),
+                            place(self.datasets_dir))
                 for row in self.rows if only is None or row.slug in only
                 for seed in row.seeds]
 
@@ -185,7 +219,7 @@ def _seeds(value, where: str) -> tuple[int, ...]:
     return tuple(value)
 
 
-def _row(raw, index: int, default_seeds) -> Row:
+def _row(raw, index: int, default_seeds, base: Path, reference: Path) -> Row:
     where = f"runs table: row {index}"
     if not isinstance(raw, dict):
         raise UsageError(f"{where}: expected a mapping, got {raw!r}")
@@ -212,8 +246,10 @@ def _row(raw, index: int, default_seeds) -> Row:
     if not isinstance(raw.get("env_kwargs") or {}, dict):
         raise UsageError(f"{where}: 'env_kwargs' must be a mapping")
     variant = str(raw.get("variant") or raw["slug"])
+    if raw.get("reference") is not None:
+        reference = (base / str(raw["reference"])).resolve()
     return Row(slug=str(raw["slug"]), env=str(raw["env"]), variant=variant,
-               env_kwargs=dict(raw.get("env_kwargs") or {}),
+               env_kwargs=dict(raw.get("env_kwargs") or {}), reference=reference,
                reference_run=str(raw.get("reference_run") or variant), kind=kind,
                base_policy=raw.get("base_policy"), dataset=raw.get("dataset"),
                algo=str(raw["algo"]).lower(), steps=steps,
@@ -242,6 +278,11 @@ def _check_flags(runs: list[TrainingRun]) -> None:
         if args.resume or getattr(args, "overwrite", False):
             raise UsageError(f"{where}: train_flags: --resume/--overwrite are the "
                              "pipeline's to choose")
+        args = _parse_quietly(train_parser, run.train_arguments(kind_flags=False))
+        if (args.residual_on, args.pretrain_bc, args.pretrain_data_path) != (None,) * 3:
+            raise UsageError(f"{where}: train_flags: --residual-on/--pretrain-bc/"
+                             "--pretrain-data-path are the table's (kind, base_policy, "
+                             "dataset, datasets_dir)")
         try:
             args = _parse_quietly(eval_parser, run.evaluate_arguments())
         except UsageError as exc:
@@ -271,14 +312,56 @@ def load_table(path) -> RunsTable:
     base = path.resolve().parent
     dirs = {key: (base / str(raw.get(key, default))).resolve() for key, default in (
         ("reference", ""), ("train_dir", "train"), ("eval_dir", "eval"),
-        ("report_dir", "report"), ("summary", "summary.json"))}
+        ("report_dir", "report"), ("summary", "summary.json"), ("datasets_dir", "demos"))}
     if "reference" not in raw:
         raise UsageError("runs table: missing 'reference' (the bench run to compare with)")
-    rows = tuple(_row(r, i, raw.get("seeds", [0])) for i, r in enumerate(raw["runs"]))
+    rows = tuple(_row(r, i, raw.get("seeds", [0]), base, dirs["reference"])
+                 for i, r in enumerate(raw["runs"]))
     slugs = [r.slug for r in rows]
     twice = sorted({s for s in slugs if slugs.count(s) > 1})
     if twice:
         raise UsageError(f"runs table: slugs used twice: {twice}")
-    table = RunsTable(path=path, rows=rows, **{k: Path(v) for k, v in dirs.items()})
+    table = RunsTable(path=path, rows=rows, datasets=parse_datasets(raw.get("datasets")),
+                      **{k: Path(v) for k, v in dirs.items()})
     _check_flags(table.runs())
+    _check_references(rows)
+    _check_row_datasets(table)
     return table
+
+
+def _check_references(rows: tuple[Row, ...]) -> None:
+    """Each row's ``<reference>/<reference_run>`` is a directory, one per variant."""
+    of_variant: dict[str, Path] = {}
+    for row in rows:
+        where = shown_path(row.reference / row.reference_run)
+        if not (row.reference / row.reference_run).is_dir():
+            raise UsageError(f"runs table: row {row.slug}: reference run {where} is not a "
+                             "directory (reference / reference_run: the bench run's directory "
+                             "of this env)")
+        first = of_variant.setdefault(row.variant, row.reference / row.reference_run)
+        if first != row.reference / row.reference_run:
+            raise UsageError(f"runs table: row {row.slug}: variant {row.variant} is compared "
+                             f"with {shown_path(first)} in another row, not {where}")
+
+
+def _check_row_datasets(table: RunsTable) -> None:
+    """A bc-finetuned row's dataset is listed or present, recorded on the row's env with
+    its env kwargs; then every listed dataset (``check_datasets``)."""
+    listed = {d.id: d for d in table.datasets}
+    for row in table.rows:
+        if row.kind != "bc-finetuned":
+            continue
+        where = f"runs table: row {row.slug}: dataset {row.dataset}"
+        if row.dataset in listed:
+            dataset = listed[row.dataset]
+            recorded = (resolve_env_id(dataset.env), dataset.env_kwargs)
+        elif is_present(table.datasets_dir, row.dataset):
+            meta = recorded_metadata(table.datasets_dir, row.dataset) or {}
+            recorded = (meta.get("env"), meta.get("env_kwargs") or {})
+        else:
+            raise UsageError(f"{where} is neither in the table's datasets nor in "
+                             f"{shown_path(table.datasets_dir)}")
+        if recorded != (resolve_env_id(row.env), row.env_kwargs):
+            raise UsageError(f"{where} is of {recorded[0]} with env kwargs {recorded[1]}, the "
+                             f"row trains on {row.env} with {row.env_kwargs}")
+    check_datasets(table.datasets, shown_path(table.datasets_dir))

@@ -3,9 +3,10 @@ reference policy of its env variant, and the Markdown table built from it.
 
 Written by the pipeline's report stage (``python -m training.pipeline --stage report``) from
 the committed evaluations: for every env variant of the table (env id plus a label of its
-kwargs), ``best_reference`` (``policy``, ``main_metric``, ``iqm``, ``ci``, ``success_rate``)
-among the reference policies of the reference bench run, and ``agents``, one per row of the
-table, each ``{kind, base_policy (residual only), dataset (bc-finetuned only), algo,
+kwargs), ``reference`` (the variant's directory of its bench run, relative to the table:
+its rows' ``reference``, else the table's), ``best_reference`` (``policy``, ``main_metric``,
+``iqm``, ``ci``, ``success_rate``) among the reference policies there, and ``agents``, one
+per row of the table, each ``{kind, base_policy (residual only), dataset (bc-finetuned only), algo,
 budget_steps, seeds, episodes, success_rate, main_metric, iqm, ci,
 ratio_to_best_reference}``. From-scratch agents are always listed; ``bc-finetuned`` and
 ``residual`` rows are reference-assisted additions, labelled by their ``kind``.
@@ -136,11 +137,12 @@ def write_summary(table, path, n_resamples: int = DEFAULT_RESAMPLES, seed: int =
     for row in table.rows:
         if row.variant not in variants:
             variants[row.variant] = {"env": row.env, "env_kwargs": row.env_kwargs,
-                                     "reference_run": row.reference_run, "rows": []}
+                                     "reference": row.reference / row.reference_run,
+                                     "rows": []}
         variants[row.variant]["rows"].append(row)
     out = {}
     for name, variant in variants.items():
-        references = _groups([table.reference / variant["reference_run"]])
+        references = _groups([variant["reference"]])
         agents = []
         for row in variant["rows"]:
             dirs = [run.eval_dir for run in table.runs((row.slug,), absolute=True)
@@ -148,6 +150,7 @@ def write_summary(table, path, n_resamples: int = DEFAULT_RESAMPLES, seed: int =
             found = [g for g in _groups(dirs) if g.kind == "agent"]
             agents.append((_described(row), found[0] if found else None))
         out[name] = {"env": variant["env"], "env_kwargs": variant["env_kwargs"],
+                     "reference": str(_relative(variant["reference"], table.path.parent)),
                      **variant_summary(references, agents, main_metric(variant["env"]),
                                        n_resamples, seed)}
     summary = {"generated_by": "python -m training.pipeline --stage report",

@@ -13,9 +13,11 @@ bootstrap (``baselines.evaluation.stats``):
   (``sb3:<algo>/<model file>`` for a model other than ``model.zip``); its units are the
   training seeds (runs of one seed on several evaluation dirs are merged). Without a
   ``config.yml`` the model directory's name minus a trailing ``_<seed>``/``-seed<seed>``
-  names the agent and gives the seed. All runs of one algorithm on one task are one agent
-  (and one learning curve), whatever their hyperparameters: report separate experiments
-  separately. ``random`` is stochastic, but seeded by the episode seed like the others;
+  names the agent and gives the seed. A reference-assisted agent says what it started
+  from (its ``config.yml``'s ``residual`` / ``pretrain_bc`` record): ``sb3:<algo> residual
+  on <policy>``, ``sb3:<algo> BC from <dataset> then <ALGO>``. All runs of one such name on
+  one task are one agent (and one learning curve), whatever their hyperparameters: report
+  separate experiments separately. ``random`` is stochastic, but seeded by the episode seed like the others;
 - any other policy (with its ``--policy-kwargs``, if any) is deterministic given the episode
   seed: each episode is its own unit. ``zero`` and ``random`` are "baseline" policies, the
   others "reference" policies (the best of which the agents are compared to).
@@ -230,6 +232,18 @@ def _model_location(run: EvalRun) -> Path:
     return model
 
 
+def _agent_name(config: dict, suffix: str = "") -> str:
+    """``sb3:<algo><suffix>``, with the reference or dataset a reference-assisted agent
+    started from (the module docstring)."""
+    name = f"sb3:{config['algo']}{suffix}"
+    residual, bc = config.get("residual"), config.get("pretrain_bc")
+    if isinstance(residual, dict) and residual.get("base_policy"):
+        return f"{name} residual on {residual['base_policy']}"
+    if isinstance(bc, dict) and bc.get("dataset_id"):
+        return f"{name} BC from {bc['dataset_id']} then {str(config['algo']).upper()}"
+    return name
+
+
 def _sb3_identity(run: EvalRun) -> tuple[str, str]:
     """(agent name, unit label) of an ``sb3:PATH`` evaluation."""
     model = _model_location(run)
@@ -243,7 +257,7 @@ def _sb3_identity(run: EvalRun) -> tuple[str, str]:
             raise UsageError(f"--runs: {run.path}: model {model} was trained on {env}, "
                              f"evaluated on {run.env}")
         seed = config.get("seed")
-        return f"sb3:{config['algo']}{suffix}", f"seed {seed}" if seed is not None else \
+        return _agent_name(config, suffix), f"seed {seed}" if seed is not None else \
             str(model_dir)
     match = re.fullmatch(r"(.+?)[_-](?:seed)?(\d+)", model_dir.name)
     if match:
@@ -339,14 +353,14 @@ def load_training_runs(dirs) -> list[TrainingRun]:
             raise UsageError(f"--training-runs: {path}/evaluations.npz: {timesteps.size} "
                              f"timesteps for {results.shape[0]} result rows")
         order = np.argsort(timesteps, kind="stable")
+        agent = _agent_name(config)
         twin = next((t for t in out if (t.env, t.agent, t.seed, t.env_kwargs) == (
-            env, f"sb3:{config['algo']}", config.get("seed"), config.get("env_kwargs") or {})),
-            None)
+            env, agent, config.get("seed"), config.get("env_kwargs") or {})), None)
         if twin is not None:
             raise UsageError(f"--training-runs: {path} and {twin.path}: the same agent, env "
                              f"and seed {twin.seed} twice")
         mean_return = results.mean(axis=1) * _agents_per_episode(path, config, env)
-        out.append(TrainingRun(path, env, f"sb3:{config['algo']}", config.get("seed"),
+        out.append(TrainingRun(path, env, agent, config.get("seed"),
                                config.get("env_kwargs") or {},
                                timesteps[order], mean_return[order]))
     return out

@@ -7,8 +7,11 @@ of every numeric column over the episodes with finite values, the success rate, 
 of errored episodes, and the planning record of a planning policy: ``n_failed_plans``
 (episodes whose plan failed, so that the policy flew its fallback; see
 ``baselines.policies.planning_failure``), ``failed_plan_statuses`` (their statuses, counted)
-and ``planning_statuses`` (every episode's, counted). ``status`` and ``message`` say in one
-word and one line whether the evaluation went through: "ok", "failed_plans" or "errors".
+and ``planning_statuses`` (every episode's, counted); for a residual agent
+(``baselines.policies.residual``: rows with ``residual_on``), ``residual``
+(``{"base_policy", "scale"}``: the reference it re-applied). ``status`` and ``message`` say
+in one word and one line whether the evaluation went through: "ok", "failed_plans" or
+"errors".
 
 The journal (``EpisodeJournal``, ``read_journal``): while an evaluation runs, each episode's
 row (and the first episode's trajectory) is appended to ``.episodes.jsonl`` in its directory
@@ -193,9 +196,12 @@ def summarize(rows: list[dict]) -> dict:
     n = len(rows)
     planning = _planning_record(rows)
     status, message = _status(rows, planning)
+    residual = next(({"base_policy": r["residual_on"], "scale": r.get("residual_scale")}
+                     for r in rows if r.get("residual_on")), None)
     return {"episodes": n,
             "success_rate": float(np.mean([bool(r["success"]) for r in rows])) if n else 0.0,
             "n_errors": sum(r["termination"] == "error" for r in rows), **planning,
+            **({"residual": residual} if residual else {}),
             "status": status, "message": message, "metrics": metrics}
 
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Regenerates results/rl/: trains every agent of results/rl/runs.yml (3 seeds per env),
-# evaluates the final models on the seeds and episode counts of the committed reference
+# Regenerates results/rl/: records the demonstration datasets of results/rl/runs.yml that
+# are missing (into results/rl/demos/, as `sc-baselines demos` does), trains every agent of
+# the table (3 seeds per env), evaluates the final models on the seeds and episode counts of the committed reference
 # benchmark run, writes the reports and summary.json. A thin wrapper of the pipeline:
 #
 #   bash results/rl/run.sh [all] [FLAGS]  # all of it: about 2 h on 2 cores (JOBS=2 runs two
@@ -9,10 +10,14 @@
 #                                         # committed evaluations and learning curves
 #
 # which is `python -m training.pipeline --stage all|report --jobs $JOBS FLAGS` (FLAGS: e.g.
-# --backend ray --address auto, --only Slew-v0; see training/pipeline.py). Run from the
-# repository root with the project installed (pip install -e ".[all]").
-# Model files (*.zip, *.pkl, checkpoints) are not committed; config.yml, command.txt,
-# versions.json, evaluations.npz and pipeline.json of every run are. A run whose directory
+# --backend ray --address auto, --only Slew-v0; see training/pipeline.py; its other stages,
+# datasets, train and evaluate, run alone with `python -m training.pipeline --stage NAME`).
+# Run from the repository root with the project installed (pip install -e ".[all]"; a
+# bc-finetuned row needs the offline extra's minari).
+# Model files (*.zip, *.pkl, checkpoints) and the datasets' HDF5 files are not committed;
+# config.yml, command.txt, versions.json, evaluations.npz and pipeline.json of every run
+# are, and each dataset's metadata.json. A dataset present with the table's settings is
+# kept; one recorded otherwise is an error (exit 2) naming what differs, never reused. A run whose directory
 # already holds a model is skipped; one with checkpoints but no model resumes from its last
 # checkpoint; one with neither (a fresh clone) is trained from scratch, overwriting its
 # committed records, and its evaluation is redone. Training is deterministic per seed on one

@@ -8,8 +8,17 @@
 # the reference policies of <reference>/<reference_run>/.
 #
 # kind: from-scratch (plain RL), residual (`--residual-on <base_policy>`: the reference's
-# action plus a learned correction) or bc-finetuned (`--pretrain-bc <dataset>`: cloned from
-# demonstrations, then RL). From-scratch rows stay in every table; the others are additions.
+# action plus a learned correction) or bc-finetuned (`--pretrain-bc <dataset>
+# --pretrain-data-path <datasets_dir>`: cloned from demonstrations, then RL). From-scratch
+# rows stay in every table; the others are additions.
+#
+# A row may set its own `reference: <bench run dir>` (e.g. the bench run of a new env
+# version), used instead of the top-level one for that row in report/ and summary.json.
+# Demonstrations: `datasets_dir:` (default demos) and a `datasets:` list, each entry
+# {id, env, policy, episodes, seed, env_kwargs (optional)} recorded by the pipeline's first
+# stage as `sc-baselines demos --env <env> --policy <policy> --episodes <episodes> --seed
+# <seed> --out <id> --data-path <datasets_dir>` when missing; a bc-finetuned row's dataset
+# must be listed there or present in datasets_dir (training/pipeline_datasets.py).
 # Hyperparameters: the TUNED entries of training/hyperparams/ppo.yml (see tuning/).
 reference: ../bench/20261213T015848Z   # reference and baseline policies on the same seeds
 train_dir: train

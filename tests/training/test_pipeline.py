@@ -147,6 +147,7 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys):
 def test_bad_flags_and_tables_exit_2_in_one_line_before_any_work(tmp_path, capsys, edit,
                                                                  flags, fragment):
     (tmp_path / "hp.yml").write_text(TINY_HYPERPARAMS)
+    (tmp_path / "ref" / "Slew-v0").mkdir(parents=True)
     text = TABLE.format(steps=256, hp=tmp_path / "hp.yml")
     if edit:
         text = text.replace(*edit)
