@@ -37,7 +37,8 @@ duplicated slugs, the flags themselves, parsed by ``training.train``'s and
 ``--pretrain-data-path`` are the table's, not the flags'), the datasets
 (``training.pipeline_datasets.check_datasets``: a bc-finetuned row's dataset must be listed,
 with the row's env and env kwargs, or present in ``datasets_dir``), and each row's reference:
-``<reference>/<reference_run>`` must be a directory, the same one for every row of a variant.
+``<reference>/<reference_run>`` must be a directory, the same one for every row of one env
+and env kwargs.
 """
 
 from __future__ import annotations
@@ -330,18 +331,24 @@ def load_table(path) -> RunsTable:
 
 
 def _check_references(rows: tuple[Row, ...]) -> None:
-    """Each row's ``<reference>/<reference_run>`` is a directory, one per variant."""
-    of_variant: dict[str, Path] = {}
+    """Each row's ``<reference>/<reference_run>`` is a directory, the same one for every row
+    of one env and env kwargs (the report has one table per env and kwargs)."""
+    of_task: dict[tuple[str, str], Path] = {}
     for row in rows:
         where = shown_path(row.reference / row.reference_run)
         if not (row.reference / row.reference_run).is_dir():
             raise UsageError(f"runs table: row {row.slug}: reference run {where} is not a "
                              "directory (reference / reference_run: the bench run's directory "
                              "of this env)")
-        first = of_variant.setdefault(row.variant, row.reference / row.reference_run)
+        try:
+            task = (resolve_env_id(row.env), dumps(row.env_kwargs, sort_keys=True))
+        except UsageError as exc:
+            raise UsageError(f"runs table: row {row.slug}: {exc}") from None
+        first = of_task.setdefault(task, row.reference / row.reference_run)
         if first != row.reference / row.reference_run:
-            raise UsageError(f"runs table: row {row.slug}: variant {row.variant} is compared "
-                             f"with {shown_path(first)} in another row, not {where}")
+            raise UsageError(f"runs table: row {row.slug}: {row.env} with env kwargs "
+                             f"{task[1]} is compared with {shown_path(first)} in another row, "
+                             f"not {where} (one reference run per env and env kwargs)")
 
 
 def _check_row_datasets(table: RunsTable) -> None:
