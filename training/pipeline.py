@@ -1,5 +1,6 @@
-"""The RL results pipeline: train every agent of the runs table, evaluate the final models on
-the reference run's seeds, write the reports and ``summary.json``.
+"""The RL results pipeline: record the demonstration datasets, train every agent of the runs
+table, evaluate the final models on the reference run's seeds, write the reports and
+``summary.json``.
 
     python -m training.pipeline [--runs-table results/rl/runs.yml]
         [--stage datasets|train|evaluate|report|all] [--backend local|ray] [--address ADDR]
@@ -11,13 +12,14 @@ from; the stages skip what is finished and resume what was interrupted, so the c
 be rerun after a kill: ``datasets`` (``training.pipeline_datasets``: every listed dataset
 missing from the table's ``datasets_dir`` recorded as ``sc-baselines demos`` records it, in
 this process; a bc-finetuned row trains with ``--pretrain-data-path <datasets_dir>``),
-``train`` (``training.pipeline_stages``; ``jobs`` trainings at a time locally, default 2; one Ray task per training
-with ``--backend ray``, on a local Ray of ``jobs`` CPUs or the cluster at ``--address``, whose
-nodes must see the repository at the same path), ``evaluate`` (``sc-baselines evaluate`` on
-the same backend), ``report`` (``sc-baselines report`` over every row's reference bench
-run (the row's ``reference``, else the table's), the evaluations and the learning curves,
-then ``training.summary``'s ``summary.json``); ``all`` runs the four. ``--only`` limits
-datasets, train and evaluate to the named rows (the report always covers the whole table).
+``train`` (``training.pipeline_stages``: ``jobs`` trainings at a time locally, default 2;
+one Ray task per training with ``--backend ray``, on a local Ray of ``jobs`` CPUs or the
+cluster at ``--address``, whose nodes must see the repository and the datasets at the same
+path), ``evaluate`` (``sc-baselines evaluate`` on the same backend), ``report``
+(``sc-baselines report`` over every row's reference bench run (the row's ``reference``,
+else the table's), the evaluations and the learning curves, then ``training.summary``'s
+``summary.json``); ``all`` runs the four. ``--only`` limits datasets, train and evaluate to
+the named rows (the report always covers the whole table).
 
 Exit codes: 0 done; 1 a recording, a training or an evaluation failed (the stages after it
 do not run; one line each); 2 a usage error (bad flags, a bad table, a dataset recorded
@@ -52,7 +54,8 @@ DEFAULT_TABLE = Path("results/rl/runs.yml")
 STAGES = ("datasets", "train", "evaluate", "report", "all")
 
 
-DESCRIPTION = ("Train, evaluate and report the RL agents of a runs table "
+DESCRIPTION = ("Record the demonstrations, train, evaluate and report the RL agents of a "
+               "runs table "
                "(results/rl/runs.yml); finished runs are skipped, interrupted ones resumed. "
                "Exit codes: 0 done, 1 a run failed, 2 usage error, 130 interrupted.")
 

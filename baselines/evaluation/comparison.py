@@ -17,7 +17,8 @@ bootstrap (``baselines.evaluation.stats``):
   from (its ``config.yml``'s ``residual`` / ``pretrain_bc`` record): ``sb3:<algo> residual
   on <policy>``, ``sb3:<algo> BC from <dataset> then <ALGO>``. All runs of one such name on
   one task are one agent (and one learning curve), whatever their hyperparameters: report
-  separate experiments separately. ``random`` is stochastic, but seeded by the episode seed like the others;
+  separate experiments separately. ``random`` is stochastic, but seeded by the episode seed
+  like the others;
 - any other policy (with its ``--policy-kwargs``, if any) is deterministic given the episode
   seed: each episode is its own unit. ``zero`` and ``random`` are "baseline" policies, the
   others "reference" policies (the best of which the agents are compared to).

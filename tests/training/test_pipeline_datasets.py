@@ -107,7 +107,8 @@ def test_reference_assisted_rows_are_recorded_trained_evaluated_and_labelled(
         references, tmp_path, capsys):
     table = load_table(table_in(tmp_path, references))
     demos = tmp_path / "demos"
-    assert run_pipeline(table, "all", jobs=2) == 0
+    for stage, jobs in (("datasets", 1), ("train", 2), ("evaluate", 1), ("report", 1)):
+        assert run_pipeline(table, stage, jobs=jobs) == 0  # (evaluated in this process)
     out = capsys.readouterr().out
     assert f"datasets {DATASET}: recorded 2 episodes of eigenaxis-pd" in out
     dataset = load_demonstrations(DATASET, demos)
@@ -137,7 +138,7 @@ def test_reference_assisted_rows_are_recorded_trained_evaluated_and_labelled(
     assert "| `sb3:ppo residual on eigenaxis-pd` | agent |" in reports  # policies table
     assert "| `sb3:ppo residual on eigenaxis-pd` | 1 |" in reports  # learning curves
 
-    assert run_pipeline(load_table(tmp_path / "runs.yml"), "all", jobs=2) == 0  # resumed
+    assert run_pipeline(load_table(tmp_path / "runs.yml"), "all", jobs=1) == 0  # resumed
     out = capsys.readouterr().out
     assert f"datasets {DATASET}: skipped" in out and out.count(": skipped") == 5
 
@@ -197,7 +198,8 @@ BAD_TABLES = [
     (("id: sc_envs/slew-eigenaxis-pd-v0", "id: slew"), "is not a Minari dataset id"),
     (("datasets:\n", "datasets:\n  - {id: sc_envs/slew-eigenaxis-pd-v0, env: sc_envs/Slew-v0, "
       "policy: zero, episodes: 1, seed: 0}\n"), "dataset ids listed twice"),
-    (("    policy: eigenaxis-pd", "    policy: warp-drive"), "dataset sc_envs/slew-eigenaxis-pd-v0: "),
+    (("    policy: eigenaxis-pd", "    policy: warp-drive"),
+     "dataset sc_envs/slew-eigenaxis-pd-v0: "),
     (("dataset: sc_envs/slew-eigenaxis-pd-v0", "dataset: sc_envs/other-v0"),
      "row Slew-bc: dataset sc_envs/other-v0 is neither in the table's datasets nor in"),
     (("    env_kwargs: {max_target_angle_deg: 30.0}\n    reference_run",
