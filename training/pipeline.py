@@ -55,8 +55,8 @@ STAGES = ("datasets", "train", "evaluate", "report", "all")
 
 
 DESCRIPTION = ("Record the demonstrations, train, evaluate and report the RL agents of a "
-               "runs table "
-               "(results/rl/runs.yml); finished runs are skipped, interrupted ones resumed. "
+               "runs table (results/rl/runs.yml); finished runs are skipped, interrupted ones "
+               "resumed. "
                "Exit codes: 0 done, 1 a run failed, 2 usage error, 130 interrupted.")
 
 
