@@ -42,8 +42,8 @@ from baselines.demos import check_dataset_id, record_demonstrations
 from baselines.demos.record import check_demos_request
 from baselines.policies import resolve_env_id
 
-__all__ = ["DATASET_KEYS", "DemoDataset", "check_datasets", "dataset_stage", "is_present",
-           "parse_datasets", "recorded_metadata"]
+__all__ = ["DATASET_KEYS", "DemoDataset", "check_datasets", "check_entry", "dataset_stage",
+           "is_present", "parse_datasets", "recorded_metadata"]
 
 DATASET_KEYS = {"id", "env", "policy", "episodes", "seed", "env_kwargs"}
 _REQUIRED = ("id", "env", "policy", "episodes", "seed")
@@ -78,6 +78,25 @@ def _count(raw: dict, key: str, where: str, least: int) -> int:
     return value
 
 
+def check_entry(raw, where: str, name_key: str, allowed: set, required) -> str:
+    """Check one entry of a table's list: a mapping, no key outside ``allowed``, every
+    ``required`` key given; returns ``where`` with the entry's ``name_key`` value.
+
+    Raises:
+        UsageError: one line starting with that ``where``.
+    """
+    if not isinstance(raw, dict):
+        raise UsageError(f"{where}: expected a mapping, got {raw!r}")
+    where += f" ({raw.get(name_key, '?')})"
+    unknown = sorted(set(raw) - allowed)
+    if unknown:
+        raise UsageError(f"{where}: unknown keys {unknown}; allowed: {sorted(allowed)}")
+    missing = [k for k in required if raw.get(k) in (None, "")]
+    if missing:
+        raise UsageError(f"{where}: missing {', '.join(missing)}")
+    return where
+
+
 def parse_datasets(raw) -> tuple[DemoDataset, ...]:
     """The checked ``datasets:`` list (None: none).
 
@@ -91,17 +110,8 @@ def parse_datasets(raw) -> tuple[DemoDataset, ...]:
         raise UsageError(f"runs table: 'datasets' must be a list, got {raw!r}")
     out = []
     for index, entry in enumerate(raw):
-        where = f"runs table: dataset {index}"
-        if not isinstance(entry, dict):
-            raise UsageError(f"{where}: expected a mapping, got {entry!r}")
-        where += f" ({entry.get('id', '?')})"
-        unknown = sorted(set(entry) - DATASET_KEYS)
-        if unknown:
-            raise UsageError(f"{where}: unknown keys {unknown}; allowed: "
-                             f"{sorted(DATASET_KEYS)}")
-        missing = [k for k in _REQUIRED if entry.get(k) in (None, "")]
-        if missing:
-            raise UsageError(f"{where}: missing {', '.join(missing)}")
+        where = check_entry(entry, f"runs table: dataset {index}", "id", DATASET_KEYS,
+                            _REQUIRED)
         if not isinstance(entry.get("env_kwargs") or {}, dict):
             raise UsageError(f"{where}: 'env_kwargs' must be a mapping")
         try:

@@ -59,6 +59,7 @@ from baselines.policies import resolve_env_id
 from training.pipeline_datasets import (
     DemoDataset,
     check_datasets,
+    check_entry,
     is_present,
     parse_datasets,
     recorded_metadata,
@@ -221,16 +222,7 @@ def _seeds(value, where: str) -> tuple[int, ...]:
 
 
 def _row(raw, index: int, default_seeds, base: Path, reference: Path) -> Row:
-    where = f"runs table: row {index}"
-    if not isinstance(raw, dict):
-        raise UsageError(f"{where}: expected a mapping, got {raw!r}")
-    where += f" ({raw.get('slug', '?')})"
-    unknown = sorted(set(raw) - _ROW_KEYS)
-    if unknown:
-        raise UsageError(f"{where}: unknown keys {unknown}; allowed: {sorted(_ROW_KEYS)}")
-    missing = [k for k in _REQUIRED if raw.get(k) in (None, "")]
-    if missing:
-        raise UsageError(f"{where}: missing {', '.join(missing)}")
+    where = check_entry(raw, f"runs table: row {index}", "slug", _ROW_KEYS, _REQUIRED)
     kind = raw["kind"]
     if kind not in KINDS:
         raise UsageError(f"{where}: 'kind' must be one of {', '.join(KINDS)}, got {kind!r}")
