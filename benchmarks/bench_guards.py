@@ -113,9 +113,8 @@ def run(repeats: int) -> dict:
             "target_ratio": EPISODE_TARGET_RATIO, "within_target": ratio <= EPISODE_TARGET_RATIO},
         "load_average_before": load_before, "load_average_after": list(os.getloadavg()),
         "niceness": os.nice(0),
-        "note": "shared 2-core machine (6 concurrent sessions, one a mutation run keeping a "
-                "core busy): wall times move with the load recorded here; the CPU times of the "
-                "episode and the simulation are the steadier comparison",
+        "note": "wall times move with the machine's load, recorded here before and after; "
+                "the CPU times are the steadier comparison on a shared machine",
         "machine": machine_info(),
     }
 

@@ -26,6 +26,10 @@ eval_dir: eval
 report_dir: report
 summary: summary.json
 seeds: [0, 1, 2]
+datasets_dir: demos
+datasets:
+  - {id: sc_envs/pointing-scp-lqr-v0, env: sc_envs/MultiTargetPointing-v0, policy: scp-lqr, episodes: 1, seed: 0}
+  - {id: sc_envs/slew-scp-lqr-v0, env: sc_envs/Slew-v0, policy: scp-lqr, episodes: 30, seed: 0}
 runs:
   - slug: Slew-v0
     env: sc_envs/Slew-v0
@@ -54,4 +58,37 @@ runs:
     algo: ppo
     steps: 2000000
     train_flags: --eval-freq 500000 --eval-episodes 1
+    eval_flags: --episodes 1 --seed 0
+  - slug: MultiTargetPointing-v0-bc-scp-lqr
+    env: sc_envs/MultiTargetPointing-v0
+    variant: MultiTargetPointing-v0
+    reference_run: MultiTargetPointing-v0
+    kind: bc-finetuned
+    dataset: sc_envs/pointing-scp-lqr-v0
+    algo: ppo
+    steps: 400000
+    train_flags: --eval-freq 50000 --eval-episodes 1 --hyperparams results/rl/bc/ppo_bc.yml
+    eval_flags: --episodes 1 --seed 0
+  - slug: Slew-v0-bc-scp-lqr
+    env: sc_envs/Slew-v0
+    variant: Slew-v0
+    reference_run: Slew-v0
+    kind: bc-finetuned
+    dataset: sc_envs/slew-scp-lqr-v0
+    algo: ppo
+    steps: 600000
+    seeds: [0]
+    train_flags: --eval-freq 50000 --eval-episodes 10 --hyperparams results/rl/bc/ppo_bc.yml
+    eval_flags: --episodes 10 --seed 0
+  - slug: MultiTargetPointing-v0-mismatch-residual-scp-lqr
+    env: sc_envs/MultiTargetPointing-v0
+    variant: MultiTargetPointing-v0-mismatch
+    env_kwargs: {inertia_mismatch: thesis}
+    reference_run: MultiTargetPointing-v0-mismatch
+    reference: ../bench/mtp-mismatch/run
+    kind: residual
+    base_policy: scp-lqr
+    algo: ppo
+    steps: 1200000
+    train_flags: --eval-freq 100000 --eval-episodes 1 --hyperparams results/rl/residual/ppo_residual.yml
     eval_flags: --episodes 1 --seed 0
