@@ -1,0 +1,53 @@
+"""Optional compilation of the float-level kernels with numba (the extra ``fast``).
+
+``jit(fn)`` returns ``numba.njit(cache=True)(fn)`` when numba imports (and
+``NUMBA_DISABLE_JIT`` is not set), else ``fn`` itself: one source, written in the subset of
+Python numba compiles (module-level functions of floats, ints, tuples and float64 arrays; no
+closures over non-constants, no ``bisect``), run compiled or as plain Python. The compiled
+code keeps Python's float results bit for bit: numba compiles without fast-math, so LLVM
+neither reassociates nor contracts a * b + c into a fused multiply-add, + - * / and sqrt
+are IEEE 754 correctly rounded, and ``math.exp`` becomes a call of the C library's ``exp``,
+the function CPython's ``math.exp`` calls (``tests/sc_envs/dynamics/test_leo_rtn.py``
+compares each compiled kernel with its ``py_func``).
+
+``cache=True`` writes the machine code next to the source (``__pycache__``), or, where that
+is not writable, in the user's cache directory (``NUMBA_CACHE_DIR`` sets another): the first
+call in a fresh install compiles (about a second per kernel), later processes load it.
+
+``table(rows)`` holds constant tables (e.g. the atmosphere's layers) in the form each mode
+reads fastest: a read-only (k, n) float64 array for compiled kernels (a tuple argument costs
+numba's dispatcher ~20 ns per element), a tuple of float tuples for plain Python (array
+indexing would return numpy scalars there).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # the optional extra ``fast`` is not installed: plain Python
+    numba = None
+
+__all__ = ["ENABLED", "NUMBA_VERSION", "jit", "table"]
+
+#: numba's version if it is installed, else None.
+NUMBA_VERSION: str | None = None if numba is None else numba.__version__
+#: Whether ``jit`` compiles (numba installed and its JIT not disabled).
+ENABLED: bool = numba is not None and not numba.config.DISABLE_JIT
+
+
+def jit(fn: Callable) -> Callable:
+    """``fn`` compiled by ``numba.njit(cache=True)`` if ``ENABLED``, else ``fn`` unchanged."""
+    return numba.njit(cache=True)(fn) if ENABLED else fn
+
+
+def table(rows: Sequence[Sequence[float]]):
+    """Rows of floats as a read-only float64 array if ``ENABLED``, else tuples of floats."""
+    if ENABLED:
+        array = np.array(rows, dtype=np.float64)
+        array.flags.writeable = False
+        return array
+    return tuple(tuple(map(float, row)) for row in rows)
