@@ -90,7 +90,12 @@ def layer_index(heights, h, last_layer):
 def rtn_accel(x, y, z, vx, vy, vz, m, t_r, t_t, t_n, consts, layers):
     """(ax, ay, az) [m/s^2]: the velocity part of (C.121) at one state with the thrust
     (t_r, t_t, t_n) [N] in its RTN frame (the other parts are rdot = v and a constant mdot
-    over a step); ``consts, layers`` from :func:`rtn_model`."""
+    over a step); ``consts, layers`` from :func:`rtn_model`.
+
+    Outside the model (r x v = 0, e.g. a diverged sub-step) both forms raise
+    ZeroDivisionError, except where rounding leaves r^2 v^2 - (r.v)^2 < 0: plain Python
+    raises ValueError (``math.sqrt``), compiled code gives NaN.
+    """
     mu, r_e, k_j2, half_cds = consts
     r2 = x * x + y * y + z * z
     rn = math.sqrt(r2)
