@@ -2,7 +2,8 @@
 (wrappers included) and through the raw ``env.unwrapped.step``, plus where a step's time goes;
 and the natively batched env (``vector_entry_point``) against ``SyncVectorEnv`` of the single
 env: env-steps/s at each batch size and the ratio at 256 copies (target >= 10x and >= 200,000
-env-steps/s, issue 14).
+env-steps/s, issue 14). Both run the RK4 step of ``sc_envs.dynamics.leo_rtn``, compiled by
+numba when it is installed (the extra ``fast``; the record says whether and which version).
 
 The machine is shared: the vector samples alternate with the sync ones (so both see the same
 load), wall and CPU (process) time are both recorded, and the ratio of the medians is the
@@ -29,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import RESULTS_DIR, machine_info, time_call, write_json_atomic
 
 import sc_envs  # noqa: F401  (registers the ids)
-from sc_envs.dynamics import leo_rtn
+from sc_envs.dynamics import jit, leo_rtn
 from sc_envs.dynamics.integrators import rk4
 from sc_envs.dynamics.orbital import leo_rhs
 from sc_envs.envs.orbit_raise import core
@@ -183,6 +184,7 @@ def main(argv: list[str] | None = None) -> dict:
         "meets_target": {"gym_make": wrapped_rate >= TARGET_STEPS_PER_S,
                          "unwrapped": raw_rate >= TARGET_STEPS_PER_S},
         "per_step_breakdown": breakdown,
+        "numba": {"compiled": jit.ENABLED, "version": jit.NUMBA_VERSION},
         "vector_env": vector,
         "load_average_1_5_15_min": {"before": load_before, "after": os.getloadavg()},
         "machine": machine_info(),

@@ -11,8 +11,11 @@ the function CPython's ``math.exp`` calls (``tests/sc_envs/dynamics/test_leo_rtn
 compares each compiled kernel with its ``py_func``).
 
 ``cache=True`` writes the machine code next to the source (``__pycache__``), or, where that
-is not writable, in the user's cache directory (``NUMBA_CACHE_DIR`` sets another): the first
-call in a fresh install compiles (about a second per kernel), later processes load it.
+is not writable (a read-only install), in the user's cache directory (``NUMBA_CACHE_DIR``
+sets another): the first call in a fresh install compiles (1.5-3 s for the orbit-raise
+kernels), later processes load it (numba's start-up, ~0.3 s for the import and ~0.4 s for
+the first call, remains). Where no cache directory is writable the kernels are compiled in
+each process.
 
 ``table(rows)`` holds constant tables (e.g. the atmosphere's layers) in the form each mode
 reads fastest: a read-only (k, n) float64 array for compiled kernels (a tuple argument costs
@@ -40,8 +43,14 @@ ENABLED: bool = numba is not None and not numba.config.DISABLE_JIT
 
 
 def jit(fn: Callable) -> Callable:
-    """``fn`` compiled by ``numba.njit(cache=True)`` if ``ENABLED``, else ``fn`` unchanged."""
-    return numba.njit(cache=True)(fn) if ENABLED else fn
+    """``fn`` compiled by ``numba.njit(cache=True)`` if ``ENABLED``, else ``fn`` unchanged;
+    without a writable cache directory, compiled on first use in every process."""
+    if not ENABLED:
+        return fn
+    try:
+        return numba.njit(cache=True)(fn)
+    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        return numba.njit(fn)
 
 
 def table(rows: Sequence[Sequence[float]]):

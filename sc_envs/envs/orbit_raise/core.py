@@ -14,15 +14,17 @@ from the action held constant **in the RTN frame** of the current state over a c
 in a 300 s step), mass flow (2.35). Integration is fixed-step RK4 with ``substeps`` per
 control step. Single-state stepping through the batched numpy kernel ``leo_rhs`` costs
 ~100-300 us per call on our machine (array overhead dominates a 7-element state), so the
-env steps with the scalar pure-Python evaluation of the same model,
-``sc_envs.dynamics.leo_rtn.rtn_rk4_stepper``; ``tests`` check it against ``leo_rhs`` (and
-``rk4_step`` of it) to 1e-12 relative. ``leo_rhs_rtn`` is the batched reference with the
+env steps with the float-level evaluation of the same model,
+``sc_envs.dynamics.leo_rtn.rtn_rk4_stepper`` (compiled by numba when installed, else plain
+Python, same bits); ``tests`` check it against ``leo_rhs`` (and ``rk4_step`` of it) to 1e-12
+relative. ``leo_rhs_rtn`` is the batched reference with the
 same thrust convention, for planners and reference propagation.
 
 The ``*_batch`` functions are the batched twins used by ``orbit_raise.vector``: the same
 operations in the same order on (N,) float64 arrays (``math`` functions elementwise, the
-rare burn-to-empty step through the scalar ``transition``), so row i equals the scalar
-function of row i bit for bit.
+RK4 step through ``leo_rtn.rtn_rk4_batch_stepper``, a loop over rows of the single-state
+step, the rare burn-to-empty step through the scalar ``transition``), so row i equals the
+scalar function of row i bit for bit.
 
 Propellant: with constant ||T|| over a step, dm/dt is constant, so the burn ends exactly at
 t_burn = (m - m_dry) / |dm/dt|; a step that runs out of propellant is integrated as a burn

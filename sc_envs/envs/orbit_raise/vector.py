@@ -1,10 +1,13 @@
-"""Natively batched ``OrbitRaise-v0``: ``num_envs`` orbit raises stepped at once in numpy.
+"""Natively batched ``OrbitRaise-v0``: ``num_envs`` orbit raises stepped at once.
 
-The batched twins of the single env's functions (``orbit_raise.core``'s ``*_batch``, the
-RK4 stepper ``sc_envs.dynamics.leo_rtn.rtn_rk4_batch_stepper``, ``potential_h_batch``) do
-the operations of ``OrbitRaiseEnv.step`` in the same order on (num_envs,) float64 arrays,
-with the ``math`` functions (exp of the drag's density, hypot, acos, cos) applied
-elementwise, so sub-environment i seeded with ``seed + i`` reproduces ``OrbitRaiseEnv``
+The batched twins of the single env's functions (``orbit_raise.core``'s ``*_batch``,
+``potential_h_batch``) do the operations of ``OrbitRaiseEnv.step`` in the same order on
+(num_envs,) float64 arrays, with the ``math`` functions (hypot, acos, cos) applied
+elementwise, and the RK4 step ``sc_envs.dynamics.leo_rtn.rtn_rk4_batch_stepper`` runs the
+single env's step on each row (compiled by numba when installed: ~14x ``SyncVectorEnv`` at
+256 copies; without numba a Python loop, about ``SyncVectorEnv``'s speed,
+``results/benchmarks/bench_env_orbit_raise.json``), so sub-environment i seeded with
+``seed + i`` reproduces ``OrbitRaiseEnv``
 seeded with ``seed + i`` step for step, bit for bit: observations, rewards, flags and
 infos. The infos are those of ``SyncVectorEnv`` of the single env too: each sub-environment
 contributes the keys its own env would return (the reset keys at a reset or autoreset, the
@@ -70,7 +73,7 @@ def _params_of(**options):
 
 
 class OrbitRaiseVectorEnv(VectorEnvBase):
-    """``num_envs`` independent ``OrbitRaise-v0`` episodes in one numpy batch.
+    """``num_envs`` independent ``OrbitRaise-v0`` episodes in one batch.
 
     Args:
         num_envs: number of sub-environments, >= 1 (refused if the estimated memory, about

@@ -3,7 +3,7 @@ twins bit for bit, row by row (``sc_envs.dynamics.leo_rtn``, ``low_thrust``,
 ``elementwise``): equality, not closeness, since the vector OrbitRaise-v0 must reproduce the
 single env exactly. Both sides run on this machine, so the check holds on any IEEE 754
 machine (numpy's +, -, *, / and sqrt round as Python's; the ``math`` functions are the same
-calls)."""
+calls; the compiled stepper against its Python source: ``test_leo_rtn_compiled``)."""
 
 from __future__ import annotations
 

@@ -9,7 +9,10 @@ IEEE 754 machine."""
 from __future__ import annotations
 
 import math
+import os
 import re
+import subprocess
+import sys
 import types
 from bisect import bisect_right
 
@@ -73,12 +76,11 @@ def test_layer_search_equals_bisect_at_and_between_every_node():
     for a, b in zip(heights, heights[1:]):
         probes += [a, math.nextafter(a, -math.inf), math.nextafter(a, math.inf), 0.5 * (a + b)]
     probes.append(heights[-1])
-    python = python_kernels()
-    for table in (heights, np.array(heights)):
-        for h in probes:
-            want = min(max(bisect_right(heights, h) - 1, 0), last_layer)
-            assert leo_rtn.layer_index(table, h, last_layer) == want, h
-            assert python.layer_index(table, h, last_layer) == want, h
+    python, (table, *_) = python_kernels(), leo_rtn.rtn_model(VEHICLE)[1]  # the kernels' form
+    for h in probes:
+        want = min(max(bisect_right(heights, h) - 1, 0), last_layer)
+        assert leo_rtn.layer_index(table, h, last_layer) == want, h
+        assert python.layer_index(heights, h, last_layer) == want, h
 
 
 @pytest.mark.parametrize(("j2", "drag"), CONFIGS)
@@ -160,3 +162,22 @@ def test_tables_take_the_form_their_mode_reads():
         assert layers.tolist() == [[1.0, 2.0], [3.0, 4.5]]
     else:
         assert layers == ((1.0, 2.0), (3.0, 4.5))
+
+
+def test_kernels_compile_without_a_writable_cache_directory(tmp_path):
+    """No cache location (a read-only install, no writable home): numba refuses to cache;
+    the kernels are compiled in the process instead, with the same results."""
+    pytest.importorskip("numba")
+    blocked = tmp_path / "a_file"
+    blocked.write_text("")
+    x = random_states(np.random.default_rng(3), 1)[0]
+    code = ("from sc_envs.dynamics import leo_rtn; from sc_envs.spacecraft import "
+            f"LowThrustSmallsat; print(leo_rtn.rtn_rk4_stepper(LowThrustSmallsat())[1]({x!r}, "
+            "0.01, 0.05, 0.03, -2e-6, 50.0, 6))")
+    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "UserProvidedCacheLocator",
+           "NUMBA_CACHE_DIR": str(blocked / "cache")}  # a directory that cannot be made
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    _, step = leo_rtn.rtn_rk4_stepper(VEHICLE)
+    assert done.stdout.strip() == repr(step(x, 0.01, 0.05, 0.03, -2e-6, 50.0, 6))
