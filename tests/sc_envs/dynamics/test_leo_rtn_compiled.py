@@ -8,6 +8,7 @@ IEEE 754 machine."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import re
@@ -73,9 +74,9 @@ def random_thrusts(rng, n: int) -> list[tuple[float, float, float]]:
 def test_layer_search_equals_bisect_at_and_between_every_node():
     heights, *_, last_layer = leo_rtn.harris_priester_layers()
     probes = [-math.inf, -1e6, 0.0, math.inf, 2e6, math.nan]
-    for a, b in zip(heights, heights[1:]):
-        probes += [a, math.nextafter(a, -math.inf), math.nextafter(a, math.inf), 0.5 * (a + b)]
-    probes.append(heights[-1])
+    for a in heights:
+        probes += [a, math.nextafter(a, -math.inf), math.nextafter(a, math.inf)]
+    probes += [0.5 * (a + b) for a, b in itertools.pairwise(heights)]
     python, (table, *_) = python_kernels(), leo_rtn.rtn_model(VEHICLE)[1]  # the kernels' form
     for h in probes:
         want = min(max(bisect_right(heights, h) - 1, 0), last_layer)
