@@ -21,6 +21,7 @@ nav:
       - envs/Slew-v0.md
       - envs/MultiTargetPointing-v0.md
       - envs/OrbitRaise-v0.md
+      - envs/OrbitRaise-v1.md
       - envs/areostationary_phasing_v0.md
       - envs/areostationary_phasing_v1.md
   - Reference policies: policies.md

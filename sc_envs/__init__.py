@@ -60,6 +60,16 @@ register_env(EnvEntry(
     main_metric=MainMetric("final_time_h", lower_is_better=True, successful_only=True),
     trajectory=TrajectoryPlot(y="a_error_km", x="time_h"),
 ))
+register_env(EnvEntry(
+    id="sc_envs/OrbitRaise-v1",
+    summary="OrbitRaise-v0 with the goal monitored at every RK4 sub-step (thrust cut there)",
+    kind="gymnasium",
+    entry_point="sc_envs.envs.orbit_raise.env_v1:OrbitRaiseV1Env",
+    # No native vector env: gymnasium.make_vec uses SyncVectorEnv of the single env.
+    max_episode_steps=847,  # v0's default task and limit
+    main_metric=MainMetric("final_time_h", lower_is_better=True, successful_only=True),
+    trajectory=TrajectoryPlot(y="a_error_km", x="time_h"),
+))
 for _version, _summary in (
         ("v0", "distributed phasing of an areostationary constellation around Mars (Ch. 6)"),
         ("v1", "areostationary phasing with a gated reward and a dead-zone thrust map (Ch. 6)")):

@@ -10,7 +10,8 @@ API checkers.
   ``pickle.dumps`` of them is.
 - ``check_api(env_id, **kwargs)``: Gymnasium's ``check_env`` on the unwrapped env, then
   SB3's on the registered one when stable-baselines3 is importable; both must pass without
-  a warning.
+  a warning (but Gymnasium's notice, on making an id, that a newer version of it is
+  registered: ``superseded_notice``).
 """
 
 from __future__ import annotations
@@ -68,6 +69,19 @@ def rollout():
     return run_rollout
 
 
+def superseded_notice(message: str, env_id: str) -> bool:
+    """Whether ``message`` is Gymnasium's notice that ``env_id`` has a newer registered
+    version (``gymnasium.make`` of OrbitRaise-v0 beside OrbitRaise-v1), exactly as it words
+    it; v0 stays registered by Gymnasium's versioning practice, so the notice is expected."""
+    from gymnasium.envs.registration import find_highest_version, parse_env_id
+
+    namespace, name, version = parse_env_id(env_id)
+    latest = find_highest_version(namespace, name)
+    return (version is not None and latest is not None and latest > version
+            and f"The environment {env_id} is out of date. You should consider upgrading to "
+                f"version `v{latest}`." in message)
+
+
 def run_api_checkers(env_id: str, **kwargs: Any) -> None:
     from gymnasium.utils.env_checker import check_env
 
@@ -82,7 +96,8 @@ def run_api_checkers(env_id: str, **kwargs: Any) -> None:
             env = sc_envs.make(env_id, **kwargs)
             sb3_check_env(env, warn=True)
             env.close()
-    assert [str(w.message) for w in caught] == []
+    assert [str(w.message) for w in caught
+            if not superseded_notice(str(w.message), env_id)] == []
 
 
 @pytest.fixture(scope="session")

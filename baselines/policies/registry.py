@@ -55,6 +55,7 @@ __all__ = [
 
 SLEW = "sc_envs/Slew-v0"
 ORBIT_RAISE = "sc_envs/OrbitRaise-v0"
+ORBIT_RAISE_V1 = "sc_envs/OrbitRaise-v1"
 POINTING = "sc_envs/MultiTargetPointing-v0"
 PHASING = "areostationary_phasing_v0"
 PHASING_V1 = "areostationary_phasing_v1"
@@ -109,6 +110,13 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
     ("tangential-thrust", ORBIT_RAISE): _Factory(f"{_H}:TangentialThrust"),
     ("random", ORBIT_RAISE): _Factory(f"{_H}:RandomPolicy"),
     ("zero", ORBIT_RAISE): _Factory(f"{_H}:ZeroPolicy"),
+    ("scp-openloop", ORBIT_RAISE_V1): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", False),),
+                                               ("baselines.ocp.orbit.orbit_raise",)),
+    ("scp-lqr", ORBIT_RAISE_V1): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", True),),
+                                          ("baselines.ocp.orbit.orbit_raise",)),
+    ("tangential-thrust", ORBIT_RAISE_V1): _Factory(f"{_H}:TangentialThrust"),
+    ("random", ORBIT_RAISE_V1): _Factory(f"{_H}:RandomPolicy"),
+    ("zero", ORBIT_RAISE_V1): _Factory(f"{_H}:ZeroPolicy"),
     ("scp-openloop", POINTING): _Factory(f"{_S}:PointingSCPPolicy", (("track", False),),
                                          ("sc_envs.envs.multi_target_pointing.env",
                                           "baselines.ocp.pointing.solve")),

@@ -203,6 +203,8 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
     _env_name = ENV_NAME
+    #: The control step (v1 overrides it with the terminal-burn monitor).
+    _transition = staticmethod(core.transition)
 
     def __init__(self, render_mode: str | None = None, *, initial_altitude_km: float = 250.0,
                  target_altitude_km: float = 550.0, initial_inclination_deg: float = 28.5,
@@ -214,9 +216,9 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
                  eccentricity_tol: float = 1e-3, inclination_tol_deg: float = 0.1,
                  time_limit_factor: float = 1.5, shaping_gamma: float = 1.0,
                  failure_penalty_h: float | None = None, **unknown) -> None:
-        self.render_mode = check_render_mode(ENV_NAME, render_mode,
+        self.render_mode = check_render_mode(self._env_name, render_mode,
                                              self.metadata["render_modes"])
-        unknown_options(ENV_NAME, unknown, ["render_mode", *opts.OPTIONS])
+        unknown_options(self._env_name, unknown, ["render_mode", *opts.OPTIONS])
         self._config = {
             "initial_altitude_km": initial_altitude_km, "target_altitude_km": target_altitude_km,
             "initial_inclination_deg": initial_inclination_deg,
@@ -229,7 +231,7 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
             "time_limit_factor": time_limit_factor, "shaping_gamma": shaping_gamma,
             "failure_penalty_h": failure_penalty_h,
         }
-        self.params = opts.make_params(self._config)
+        self.params = opts.make_params(self._config, self._env_name)
         self._config["vehicle"] = self.params.vehicle  # one vehicle (and stepper) per env
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self.observation_space = spaces.Box(core.OBSERVATION_LOW, core.OBSERVATION_HIGH,
@@ -240,10 +242,10 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
 
     # --- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed_or_none(ENV_NAME, seed))
+        super().reset(seed=seed_or_none(self._env_name, seed))
         config = dict(self._config)
-        config.update(reset_options(ENV_NAME, options, opts.RESET_OPTIONS))
-        self.params = opts.make_params(config)
+        config.update(reset_options(self._env_name, options, opts.RESET_OPTIONS))
+        self.params = opts.make_params(config, self._env_name)
         # Draw both angles every reset so the generator advances the same way either way.
         raan, arg_latitude = self.np_random.uniform(0.0, 2.0 * math.pi, size=2)
         if config["raan_deg"] is not None:
@@ -272,8 +274,9 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
 
     def step(self, action):
         if self._state is None:
-            raise RuntimeError(f"{ENV_NAME}: call reset() before step()")
-        a_r, a_t, a_n = finite_action_values(ENV_NAME, "OrbitRaiseEnv.step", action, 3, _AXES)
+            raise RuntimeError(f"{self._env_name}: call reset() before step()")
+        a_r, a_t, a_n = finite_action_values(self._env_name, "OrbitRaiseEnv.step", action, 3,
+                                             _AXES)
         largest = max(abs(a_r), abs(a_t), abs(a_n))
         out_of_bounds = largest > 1.0
         if out_of_bounds:  # into the box first (direction exact), so no square can overflow
@@ -286,8 +289,8 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
         self._counts["n_actions_norm_scaled"] += scaled
 
         params = self.params
-        state, result = core.transition(self._state, (t_max * a_r, t_max * a_t, t_max * a_n),
-                                        params)
+        state, result = self._transition(self._state, (t_max * a_r, t_max * a_t, t_max * a_n),
+                                         params)
         summary = core.orbit_summary(state.x)
         band_violation_m = max(params.altitude_min_m - result.altitude_min_m,
                                result.altitude_max_m - params.altitude_max_m, 0.0)
@@ -342,7 +345,7 @@ class OrbitRaiseEnv(RenderMixin, gym.Env):
             :class:`OrbitRaiseProblem` (frozen; SI units; ``initial_state`` read-only).
         """
         if self._state is None or not self._history:
-            raise RuntimeError(f"{ENV_NAME}: call reset() before reference_problem()")
+            raise RuntimeError(f"{self._env_name}: call reset() before reference_problem()")
         p = self.params
         x0 = readonly_array(self._initial_x, np.float64)
         return OrbitRaiseProblem(

@@ -43,11 +43,12 @@ _USER_NAME = {
 }
 
 
-def make_params(config: dict) -> OrbitRaiseParams:
+def make_params(config: dict, env_name: str = ENV_NAME) -> OrbitRaiseParams:
     """Validate user-unit options (naming the option on error) and build the params.
 
     Args:
         config: every key of ``OPTIONS`` (values as the user passed them).
+        env_name: the env named in the messages (``OrbitRaise-v1`` shares these options).
 
     Raises:
         ValueError: naming the offending option.
@@ -58,12 +59,12 @@ def make_params(config: dict) -> OrbitRaiseParams:
             return None
         if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.number) \
                 or isinstance(value, np.complexfloating) or not math.isfinite(value):
-            fail(ENV_NAME, name, "be a finite number", value)
+            fail(env_name, name, "be a finite number", value)
         return float(value)
 
     def check(ok: bool, name: str, what: str) -> None:
         if not ok:
-            fail(ENV_NAME, name, what, config[name])
+            fail(env_name, name, what, config[name])
 
     for name in ("j2", "drag"):
         check(isinstance(config[name], bool | np.bool_), name, "be a bool")
@@ -113,9 +114,9 @@ def make_params(config: dict) -> OrbitRaiseParams:
             shaping_gamma=number("shaping_gamma"), failure_penalty_h=penalty)
     except InvalidParameter as err:
         if err.field == "target_inclination_rad":  # the propellant feasibility check
-            raise ValueError(f"{ENV_NAME}: the task set by options 'initial_altitude_km', "
+            raise ValueError(f"{env_name}: the task set by options 'initial_altitude_km', "
                              f"'target_altitude_km', 'initial_inclination_deg', "
                              f"'target_inclination_deg' and 'vehicle' is infeasible: {err}"
                              ) from err
         name = _USER_NAME.get(err.field, err.field)
-        fail(ENV_NAME, name, err.requirement, config.get(name, err.value))
+        fail(env_name, name, err.requirement, config.get(name, err.value))
