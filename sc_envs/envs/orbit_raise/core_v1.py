@@ -57,8 +57,8 @@ STEP_A_ERROR_BOUND = 20.0
 
 class MonitoredStep(NamedTuple):
     """Diagnostics of one monitored control step: burn time [s], min/max altitude at the
-    sub-step ends flown [m], sub-steps flown (``substeps`` unless the goal cut the step),
-    whether the goal cut it, and the time flown [s]."""
+    sub-step ends flown [m], sub-steps flown, whether the goal cut the step before its last
+    sub-step, and the time flown [s] (the control step unless cut)."""
 
     burn_time_s: float
     altitude_min_m: float
@@ -110,8 +110,9 @@ def monitored_transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, floa
         params: task parameters.
 
     Returns:
-        (state at the cut or the step's end, diagnostics); without a cut the state equals
-        ``orbit_raise.core.transition``'s bit for bit.
+        (state at the cut or the step's end, diagnostics); without a cut (the goal missed
+        at every sub-step end before the last) the state and the first three diagnostics
+        equal ``orbit_raise.core.transition``'s bit for bit.
 
     Raises:
         ValueError: if the thrust is not finite or exceeds T_max.
@@ -120,6 +121,7 @@ def monitored_transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, floa
     segments, burn, empties = _segments(state, thrust_rtn_N, params)
     x, r_lo, r_hi = state.x, math.inf, -math.inf
     flown, elapsed, burned = 0, 0.0, 0.0
+    total = sum(segment[5] for segment in segments)
     for t_r, t_t, t_n, mdot, h, n, burning in segments:
         if empties and not burning:  # v0 sets m = m_dry exactly before the coast
             x = (*x[:6], params.dry_mass_kg)
@@ -131,7 +133,8 @@ def monitored_transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, floa
             burned += h if burning else 0.0
             if empties and burning and k == n - 1:
                 x = (*x[:6], params.dry_mass_kg)  # the burn's end, as v0 sets it
-            if goal_met(orbit_summary(x), params):
+            # The step's last sub-step end is v0's step end: no cut, v0's time and burn.
+            if flown < total and goal_met(orbit_summary(x), params):
                 return (OrbitRaiseState(x, state.time_s + elapsed),
                         MonitoredStep(min(burned, burn), r_lo - R_EARTH_M, r_hi - R_EARTH_M,
                                       flown, True, elapsed))

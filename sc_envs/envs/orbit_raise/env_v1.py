@@ -46,7 +46,7 @@ _V0_DIFFERENCES = (
      "to ~2 km, as wide as the window)."),
     ("``propellant_exhausted``; on the last step",
      "``propellant_exhausted``, ``substeps_flown`` (RK4 sub-steps of the step) and "
-     "``goal_cut`` (the goal stopped the step); on the last step"),
+     "``goal_cut`` (the goal stopped the step before its last sub-step); on the last step"),
     ("- v0: initial version.\n",
      "- v0: initial version.\n    - v1: terminal-burn monitor (goal at every sub-step end, thrust "
      "cut there); observation component 11, the a error in full-thrust steps.\n"),

@@ -135,6 +135,21 @@ def test_a_v0_overshoot_succeeds_in_v1_at_the_first_substep_inside_the_window():
     assert -(total + info0_v1["potential_h"]) == pytest.approx(flown_s / 3600, abs=1e-9)
 
 
+def test_a_goal_first_met_at_the_step_end_is_v0s_success_bit_for_bit():
+    _, v0 = run(OrbitRaiseEnv(**OVERSHOOT), lambda obs: TANGENTIAL, steps=10)
+    # The window (0.05 km) around the 10th step end: its 5th sub-step end, ~0.09 km
+    # before, is outside.
+    a_m = (OVERSHOOT["target_altitude_km"] + v0[-1][4]["a_error_km"]) * 1e3
+    options = {**OVERSHOOT, "target_altitude_km": a_m / 1e3, "semi_major_axis_tol_km": 0.05}
+    _, v0 = run(OrbitRaiseEnv(**options), lambda obs: TANGENTIAL)
+    _, v1 = run(OrbitRaiseV1Env(**options), lambda obs: TANGENTIAL)
+    assert len(v0) == len(v1) == 10 and v0[-1][4]["is_success"]
+    for (o0, r0, te0, tr0, i0), (o1, r1, te1, tr1, i1) in zip(v0, v1):
+        assert o1[:11].tobytes() == o0.tobytes() and (r1, te1, tr1) == (r0, te0, tr0)
+        assert {k: v for k, v in i1.items() if k not in ("substeps_flown", "goal_cut")} == i0
+        assert i1["substeps_flown"] == 6 and not i1["goal_cut"]
+
+
 def test_step_a_error_is_the_a_error_over_one_full_thrust_steps_gain():
     env = OrbitRaiseV1Env(j2=False, drag=False, raan_deg=0.0, arg_latitude_deg=0.0)
     obs, _ = env.reset(seed=0)
