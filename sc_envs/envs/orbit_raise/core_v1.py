@@ -20,8 +20,9 @@ burn / n_burn, the mass set to m_dry, then the coast), monitored the same way.
 
 Extra observation: (a - a_des) / Δa_step, the a error in units of the secular change of a
 in one full-thrust tangential step at the current state, Δa_step = 2 sqrt(a³/μ) (T_max / m)
-dt (Gauss' equation da/dt = 2 a² v f_T / μ on a circular orbit, (2.36)-(2.38)), clipped to
-±``STEP_A_ERROR_BOUND``: near the goal it reads "steps of full thrust still to go" (~0.68
+dt: the energy (2.16)-(2.17) gives da/dt = 2 a² (v · T/m) / μ (Gauss' equation for a),
+= 2 sqrt(a³/μ) T/m for tangential thrust on a circular orbit. Clipped to
+±``STEP_A_ERROR_BOUND``: near the goal it reads "steps of full thrust still to go" (~0.55
 km per step at 550 km on the default task), which the v0 observation (a error / 500 km)
 shows only in its third decimal.
 """
@@ -74,6 +75,16 @@ def goal_met(summary: OrbitSummary, params: OrbitRaiseParams) -> bool:
             and summary.e <= params.eccentricity_tol
             and abs(summary.inclination - params.target_inclination_rad)
             <= params.inclination_tol_rad)
+
+
+def _near_goal_a(x: tuple[float, ...], params: OrbitRaiseParams) -> bool:
+    """A necessary condition of :func:`goal_met`, ~20x cheaper than ``orbit_summary``: a
+    (2.17) within the tolerance of a_des, with a 1 mm margin over the rounding of
+    ``orbit_summary``'s a (whose result decides)."""
+    rx, ry, rz, vx, vy, vz = x[:6]
+    inv_a = 2.0 / math.sqrt(rx * rx + ry * ry + rz * rz) - (vx * vx + vy * vy + vz * vz) / _MU
+    return inv_a > 0.0 and (abs(1.0 / inv_a - params.target_semi_major_axis_m)
+                            <= params.semi_major_axis_tol_m + 1e-3)
 
 
 def _segments(state: OrbitRaiseState, thrust_rtn_N, params: OrbitRaiseParams):
@@ -134,7 +145,8 @@ def monitored_transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, floa
             if empties and burning and k == n - 1:
                 x = (*x[:6], params.dry_mass_kg)  # the burn's end, as v0 sets it
             # The step's last sub-step end is v0's step end: no cut, v0's time and burn.
-            if flown < total and goal_met(orbit_summary(x), params):
+            if flown < total and _near_goal_a(x, params) and goal_met(orbit_summary(x),
+                                                                         params):
                 return (OrbitRaiseState(x, state.time_s + elapsed),
                         MonitoredStep(min(burned, burn), r_lo - R_EARTH_M, r_hi - R_EARTH_M,
                                       flown, True, elapsed))
@@ -145,7 +157,7 @@ def monitored_transition(state: OrbitRaiseState, thrust_rtn_N: tuple[float, floa
 
 def full_thrust_step_delta_a_m(a_m: float, mass_kg: float, params: OrbitRaiseParams) -> float:
     """Δa_step = 2 sqrt(a³/μ) (T_max / m) dt [m]: the secular change of a in one control step
-    of full tangential thrust on a circular orbit of semi-major axis a (Gauss, (2.36))."""
+    of full tangential thrust on a circular orbit of semi-major axis a (from (2.17))."""
     a = max(a_m, R_EARTH_M)
     return (2.0 * math.sqrt(a * a * a / _MU) * params.vehicle.thrust_max_N / mass_kg
             * params.control_step_s)

@@ -35,7 +35,7 @@ _V0_DIFFERENCES = (
     ("| 10 | t / t_limit | - | [0, 1] |\n",
      "| 10 | t / t_limit | - | [0, 1] |\n"
      "    | 11 | (a - a_des) / Δa_step, Δa_step = 2 sqrt(a³/μ) T_max dt / m: full-thrust steps "
-     "to go (Gauss (2.36)) | - | ±20 |\n"),
+     "to go (from (2.17)) | - | ±20 |\n"),
     ("(dt_h = 300 s = 1/12 h)", "(dt_h the time flown in the step: 300 s = 1/12 h, less on "
      "the step the goal cuts)"),
     ("tested at control-step ends; tolerances are arguments).",
