@@ -45,6 +45,18 @@ entries:
       - {name: random, episodes: 2, quick: false}
       - {name: zero, episodes: 2}
 
+  # v0's task with the goal monitored at every RK4 sub-step: the same seeds and episodes.
+  - env: sc_envs/OrbitRaise-v1
+    episodes: 5
+    metrics: [final_time_h, propellant_kg, a_error_km, eccentricity, plan_final_time_h]
+    quick: {episodes: 1}
+    policies:
+      - {name: scp-lqr, episodes: 1, quick: false}
+      - {name: scp-openloop, episodes: 1, quick: false}
+      - tangential-thrust
+      - {name: random, episodes: 2, quick: false}
+      - {name: zero, episodes: 2}
+
   # The default task (the thesis' pass) starts at nadir: every seed gives the same episode,
   # so one each. One plan of its 601-node OCP takes 20-50 s.
   - env: sc_envs/MultiTargetPointing-v0

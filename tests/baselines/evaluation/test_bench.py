@@ -255,6 +255,7 @@ def test_the_shipped_suite_resolves_the_report_settings_of_every_entry():
         "Slew-v0": ("final_time_s", {"y": "attitude_error_deg", "x": "final_time_s",
                                      "x_label": "elapsed time [s]", "log_y": True}),
         "OrbitRaise-v0": ("final_time_h", {"y": "a_error_km", "x": "time_h"}),
+        "OrbitRaise-v1": ("final_time_h", {"y": "a_error_km", "x": "time_h"}),
         "MultiTargetPointing-v0": pointing,
         "MultiTargetPointing-v0-mismatch": pointing,
         "areostationary_phasing_v0": ("final_spacing_err_deg_max",
