@@ -110,13 +110,6 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
     ("tangential-thrust", ORBIT_RAISE): _Factory(f"{_H}:TangentialThrust"),
     ("random", ORBIT_RAISE): _Factory(f"{_H}:RandomPolicy"),
     ("zero", ORBIT_RAISE): _Factory(f"{_H}:ZeroPolicy"),
-    ("scp-openloop", ORBIT_RAISE_V1): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", False),),
-                                               ("baselines.ocp.orbit.orbit_raise",)),
-    ("scp-lqr", ORBIT_RAISE_V1): _Factory(f"{_O}:OrbitRaiseSCPPolicy", (("track", True),),
-                                          ("baselines.ocp.orbit.orbit_raise",)),
-    ("tangential-thrust", ORBIT_RAISE_V1): _Factory(f"{_H}:TangentialThrust"),
-    ("random", ORBIT_RAISE_V1): _Factory(f"{_H}:RandomPolicy"),
-    ("zero", ORBIT_RAISE_V1): _Factory(f"{_H}:ZeroPolicy"),
     ("scp-openloop", POINTING): _Factory(f"{_S}:PointingSCPPolicy", (("track", False),),
                                          ("sc_envs.envs.multi_target_pointing.env",
                                           "baselines.ocp.pointing.solve")),
@@ -141,6 +134,9 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
                                      ("sc_envs.areostationary_phasing_v1",)),
     ("zero", PHASING_V1): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.areostationary_phasing_v1",)),
 }
+#: OrbitRaise-v1 (v0 with the goal monitored at every sub-step) has v0's policies, the same way.
+_FACTORIES.update({(name, ORBIT_RAISE_V1): factory for (name, env), factory in
+                   list(_FACTORIES.items()) if env == ORBIT_RAISE})
 
 
 def resolve_env_id(env_id: str) -> str:
