@@ -55,6 +55,7 @@ __all__ = [
 
 SLEW = "sc_envs/Slew-v0"
 ORBIT_RAISE = "sc_envs/OrbitRaise-v0"
+ORBIT_RAISE_V1 = "sc_envs/OrbitRaise-v1"
 POINTING = "sc_envs/MultiTargetPointing-v0"
 PHASING = "areostationary_phasing_v0"
 PHASING_V1 = "areostationary_phasing_v1"
@@ -133,6 +134,9 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
                                      ("sc_envs.areostationary_phasing_v1",)),
     ("zero", PHASING_V1): _Factory(f"{_H}:ZeroPolicy", (), ("sc_envs.areostationary_phasing_v1",)),
 }
+#: OrbitRaise-v1 (v0 with the goal monitored at every sub-step) has v0's policies, the same way.
+_FACTORIES.update({(name, ORBIT_RAISE_V1): factory for (name, env), factory in
+                   list(_FACTORIES.items()) if env == ORBIT_RAISE})
 
 
 def resolve_env_id(env_id: str) -> str:
