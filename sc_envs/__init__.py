@@ -49,6 +49,19 @@ register_env(EnvEntry(
     trajectory=TrajectoryPlot(y="pointing_error_deg", x="time_s", log_y=True),
 ))
 register_env(EnvEntry(
+    id="sc_envs/MultiTargetPointing-v1",
+    summary="multi-target pointing told the next targets, with an energy cost, ending at the "
+            "last target (Sec. 3.3)",
+    kind="gymnasium",
+    entry_point="sc_envs.envs.multi_target_pointing.env_v1:MultiTargetPointingV1Env",
+    vector_entry_point=("sc_envs.envs.multi_target_pointing.vector_v1:"
+                        "MultiTargetPointingV1VectorEnv"),
+    # v0's window; the episode terminates earlier, when the last target's window closes.
+    max_episode_steps=600,
+    main_metric=MainMetric("q_e_avg", lower_is_better=True, successful_only=False),
+    trajectory=TrajectoryPlot(y="pointing_error_deg", x="time_s", log_y=True),
+))
+register_env(EnvEntry(
     id="sc_envs/OrbitRaise-v0",
     summary="minimum-time low-thrust LEO orbit raise with J2 and drag (Sec. 4.2)",
     kind="gymnasium",

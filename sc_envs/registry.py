@@ -173,11 +173,13 @@ def load_entry_point(target: str) -> Any:
 
 
 def make(env_id: str, **kwargs: Any) -> Any:
-    """A new env of ``env_id``: ``gymnasium.make`` for a Gymnasium id (wrappers included),
-    the ``parallel_env`` factory for a PettingZoo one."""
+    """A new env of ``env_id``: ``gymnasium.make`` of its registered spec for a Gymnasium id
+    (wrappers included; from the spec, so an older version that is asked for by name, as the
+    references of ``MultiTargetPointing-v0`` are, makes no "out of date" notice), the
+    ``parallel_env`` factory for a PettingZoo one."""
     entry = env_entry(env_id)
     if entry.kind == "gymnasium":
         import gymnasium as gym
 
-        return gym.make(env_id, **kwargs)
+        return gym.make(gym.registry[env_id], **kwargs)
     return load_entry_point(entry.entry_point)(**kwargs)

@@ -56,6 +56,7 @@ __all__ = [
 SLEW = "sc_envs/Slew-v0"
 ORBIT_RAISE = "sc_envs/OrbitRaise-v0"
 POINTING = "sc_envs/MultiTargetPointing-v0"
+POINTING_V1 = "sc_envs/MultiTargetPointing-v1"
 PHASING = "areostationary_phasing_v0"
 PHASING_V1 = "areostationary_phasing_v1"
 POLICY_NAMES = ("scp-openloop", "scp-lqr", "passivity", "eigenaxis-pd", "tangential-thrust",
@@ -121,6 +122,18 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
                                    ("sc_envs.envs.multi_target_pointing.env",)),
     ("zero", POINTING): _Factory(f"{_H}:ZeroPolicy", (),
                                  ("sc_envs.envs.multi_target_pointing.env",)),
+    ("scp-openloop", POINTING_V1): _Factory(f"{_S}:PointingSCPPolicy", (("track", False),),
+                                            ("sc_envs.envs.multi_target_pointing.env_v1",
+                                             "baselines.ocp.pointing.solve")),
+    ("scp-lqr", POINTING_V1): _Factory(f"{_S}:PointingSCPPolicy", (("track", True),),
+                                       ("sc_envs.envs.multi_target_pointing.env_v1",
+                                        "baselines.ocp.pointing.solve")),
+    ("eigenaxis-pd", POINTING_V1): _Factory(f"{_H}:EigenaxisPD", (),
+                                            ("sc_envs.envs.multi_target_pointing.env_v1",)),
+    ("random", POINTING_V1): _Factory(f"{_H}:RandomPolicy", (),
+                                      ("sc_envs.envs.multi_target_pointing.env_v1",)),
+    ("zero", POINTING_V1): _Factory(f"{_H}:ZeroPolicy", (),
+                                    ("sc_envs.envs.multi_target_pointing.env_v1",)),
     ("passivity", PHASING): _Factory("baselines.policies.passivity:PassivityController", (),
                                      ("baselines.policies.passivity",
                                       "sc_envs.areostationary_phasing_v0")),

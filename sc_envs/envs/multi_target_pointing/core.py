@@ -75,6 +75,7 @@ __all__ = [
     "PointingTask",
     "control_step",
     "default_task",
+    "error_quaternion_components",
     "load_task",
     "objective_3_14",
     "observation_components",
@@ -298,7 +299,7 @@ def control_step(state, torque_cmd, c, disturbance=None, ops=SCALAR_OPS):
 
 # ---- observation and objective terms --------------------------------------------------------
 
-def _error_quaternion(q, qd):
+def error_quaternion_components(q, qd):
     """q_e = q̄^+ ⊗ q (2.60), (2.65) in components, sign-fixed so that q_e,s >= 0."""
     q1, q2, q3, q4 = q
     p1, p2, p3, p4 = qd
@@ -312,7 +313,7 @@ def _error_quaternion(q, qd):
 
 def pointing_error(state, qd, ops=SCALAR_OPS):
     """e_q = ||q̄^+ ⊗ q - q^I||_2 of (3.14), (3.29), sign-invariant (q_e,s >= 0) [-]."""
-    e1, e2, e3, e4 = _error_quaternion(state[:4], qd)
+    e1, e2, e3, e4 = error_quaternion_components(state[:4], qd)
     e4m = e4 - 1.0
     return ops.sqrt(e1 * e1 + e2 * e2 + e3 * e3 + e4m * e4m)
 
@@ -331,8 +332,8 @@ def observation_components(state, row, rate_scale_inv, rho_max_inv, ops=SCALAR_O
         row: the task's ``obs_rows[k]`` (or ``obs_table`` columns) at the current node.
         rate_scale_inv: 1 / ω_bound per axis (3) [s/rad]; rho_max_inv: 1 / ρ_max [1/(N m s)].
     """
-    e_cur = _error_quaternion(state[:4], row[0:4])
-    e_nxt = _error_quaternion(state[:4], row[4:8])
+    e_cur = error_quaternion_components(state[:4], row[0:4])
+    e_nxt = error_quaternion_components(state[:4], row[4:8])
     clip = ops.clip
     s1, s2, s3 = rate_scale_inv
     return [

@@ -198,6 +198,9 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
 
     ## Version History
     - v0: initial version.
+    - v1 (``multi_target_pointing.env_v1.MultiTargetPointingV1Env``): the same task with the
+      next K targets in the observation, an ADCS energy term in the reward and the episode
+      ending when the last target's window closes.
 
     ## Example
     >>> import gymnasium as gym
@@ -213,13 +216,19 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
     _env_name = ENV_NAME
+    _make_params = staticmethod(make_params)
+    #: v1's hooks (``MultiTargetPointingV1Env``): the reward's cost per joule of ADCS energy
+    #: and whether the episode ends by termination at the last target window (v0: truncation
+    #: at t_f, no energy term).
+    _energy_weight_per_J = 0.0
+    _terminates_at_last_target = False
 
     def __init__(self, render_mode: str | None = None, **options) -> None:
-        self.render_mode = check_render_mode(ENV_NAME, render_mode,
+        self.render_mode = check_render_mode(self._env_name, render_mode,
                                              self.metadata["render_modes"])
-        self.params = p = make_params(**options)
+        self.params = p = self._make_params(**options)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (N_WHEELS,), np.float32)
-        low, high = observation_space_bounds()
+        low, high = self._observation_bounds()
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self._nominal_coefficients = p.coefficients()
         self._thesis_coefficients = (p.coefficients(
@@ -239,7 +248,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
     # ---- Gymnasium API ---------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed_or_none(ENV_NAME, seed))
+        super().reset(seed=seed_or_none(self._env_name, seed))
         task_name, error_deg = parse_reset_options(options, self.params)
         setup = core.sample_episode(self.np_random, self.params, task_name, error_deg)
         self._task = setup.task
@@ -255,6 +264,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         self._true_inertia = setup.true_inertia_kg_m2
         self._state = list(setup.initial_state)
         self._node = 0
+        self._start_task(setup.task)
         self._energy_J = 0.0
         self._clipped_total = 0
         # [passed, hits, Σ e_q, max e_q, Σ e_ω, max e_ω (obs nodes), n, Σ, max (rate nodes)]
@@ -270,13 +280,15 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         return np.array(obs, dtype=np.float32), info
 
     def step(self, action):
+        name = self._env_name
         if self._state is None:
-            raise RuntimeError(f"{ENV_NAME}: call reset() before step()")
-        if self._node >= self._task.n_nodes - 1:
-            raise RuntimeError(f"{ENV_NAME}: the episode ended at t_f = "
-                               f"{self._task.t_final_s:g} s (truncated); call reset()")
-        values = finite_action_values(ENV_NAME, "MultiTargetPointingEnv.step", action,
-                                      N_WHEELS)
+            raise RuntimeError(f"{name}: call reset() before step()")
+        if self._node >= self._end_node:
+            at, how = (("t", "terminated") if self._terminates_at_last_target
+                       else ("t_f", "truncated"))
+            raise RuntimeError(f"{name}: the episode ended at {at} = "
+                               f"{self._end_node * CONTROL_STEP_S:g} s ({how}); call reset()")
+        values = finite_action_values(name, f"{type(self).__name__}.step", action, N_WHEELS)
         torque, clipped = clip_unit(values, self._tau_max)
         self._state, energy = core.control_step(self._state, torque, self._coefficients,
                                                 self._disturbance)
@@ -287,7 +299,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         effort = self._effort_weight * (t1 * t1 + t2 * t2 + t3 * t3 + t4 * t4)
         node_cost, observed, obs_error = self._node_cost()
         self._objective += node_cost + effort
-        cost = self._pending_cost + node_cost + effort
+        cost = self._pending_cost + node_cost + effort + self._energy_weight_per_J * energy
         self._pending_cost = 0.0
         obs = self._observation_list()
         info = self._info(obs, energy / CONTROL_STEP_S, clipped, observed, obs_error)
@@ -296,8 +308,9 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
                                   self._state[:4]))
             if self.render_mode == "human":
                 self.render()
-        truncated = self._node >= self._task.n_nodes - 1
-        return np.array(obs, dtype=np.float32), -cost, False, truncated, info
+        ended = self._node >= self._end_node
+        terminated = ended and self._terminates_at_last_target
+        return np.array(obs, dtype=np.float32), -cost, terminated, ended and not terminated, info
 
     def _make_renderer(self):
         from sc_envs.envs.multi_target_pointing.render import PointingRenderer  # matplotlib
@@ -317,7 +330,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
             RuntimeError: before the first ``reset``.
         """
         if self._state is None:
-            raise RuntimeError(f"{ENV_NAME}: call reset() before reference_problem()")
+            raise RuntimeError(f"{self._env_name}: call reset() before reference_problem()")
         p, task = self.params, self._task
         return PointingReferenceProblem(
             vehicle=p.vehicle,
@@ -340,10 +353,22 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         """Current state [q (body-to-inertial), ω, ρ_r], fresh float64 (11,) array
         [-, rad/s, N m s]."""
         if self._state is None:
-            raise RuntimeError(f"{ENV_NAME}: call reset() before physical_state()")
+            raise RuntimeError(f"{self._env_name}: call reset() before physical_state()")
         return np.array(self._state, dtype=np.float64)
 
-    # ---- helpers ---------------------------------------------------------------------
+    # ---- helpers (v1 overrides the first three) --------------------------------------
+
+    def _start_task(self, task) -> None:
+        """Per-task state of a new episode: the node where it ends (t_f, the window's last)."""
+        self._end_node = task.n_nodes - 1
+
+    def _observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return observation_space_bounds()
+
+    def _observation_list(self) -> list:
+        row = self._task.obs_rows[min(self._node, self._task.n_nodes - 1)]
+        return core.observation_components(self._state, row, self._rate_scale_inv,
+                                           self._rho_max_inv)
 
     def _node_cost(self) -> tuple[float, bool, float]:
         """Attitude and rate terms of the current node (divided by w_q); updates the
@@ -374,11 +399,6 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
             self._hits.append(hit)
         return cost, bool(has_q), e_q
 
-    def _observation_list(self) -> list:
-        row = self._task.obs_rows[min(self._node, self._task.n_nodes - 1)]
-        return core.observation_components(self._state, row, self._rate_scale_inv,
-                                           self._rho_max_inv)
-
     def _info(self, obs, power_W: float, clipped: int, observed: bool, obs_error: float):
         state, rho_max = self._state, self._rho_max
         w1, w2, w3 = state[4:7]
@@ -386,7 +406,7 @@ class MultiTargetPointingEnv(RenderMixin, gym.Env):
         m = self._metrics
         passed, n_rate = m[0], m[6]
         total = self._task.n_observations
-        at_end = self._node >= self._task.n_nodes - 1
+        at_end = self._node >= self._end_node
         sin_half = math.sqrt(obs[0] * obs[0] + obs[1] * obs[1] + obs[2] * obs[2])
         return {
             "time_s": self._node * CONTROL_STEP_S,

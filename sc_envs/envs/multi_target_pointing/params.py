@@ -1,5 +1,6 @@
 """Options of ``sc_envs/MultiTargetPointing-v0``: the validated ``PointingParams`` and the
-validators of the constructor and reset options.
+validators of the constructor and reset options; ``MultiTargetPointingV1Params`` adds the
+options of ``sc_envs/MultiTargetPointing-v1`` (its messages name that id).
 
 Every invalid value raises ``ValueError("MultiTargetPointing-v0: option '<name>' must ...,
 got <value>")`` (``sc_envs.envs._options.fail``; the vehicle check is Slew-v0's,
@@ -26,11 +27,13 @@ from sc_envs.dynamics.gyrostat import (
     GyrostatCoefficients,
     body_rate_bound_rad_s,
     gyrostat_coefficients,
+    max_step_energy_J,
     wheel_rate_bound_rad_s,
 )
 from sc_envs.envs._options import (
     MAX_ABS_STEP_REWARD,
     MAX_SUBSTEPS,
+    bounded_int,
     build_params,
     check_substep,
     fail,
@@ -47,16 +50,23 @@ from sc_envs.spacecraft import THESIS_MISMATCH_INERTIA_KG_M2, AgileImager
 __all__ = [
     "CONTROL_STEP_S",
     "ENV_NAME",
+    "ENV_NAME_V1",
+    "MAX_OBSERVED_TARGETS",
     "RESET_OPTIONS",
     "WINDOW_S",
+    "MultiTargetPointingV1Params",
     "PointingParams",
     "make_params",
+    "make_v1_params",
     "parse_reset_options",
     "validate_attitude_error_deg",
     "validate_task",
 ]
 
 ENV_NAME = "MultiTargetPointing-v0"
+ENV_NAME_V1 = "MultiTargetPointing-v1"
+#: Upper bound of v1's ``observed_targets`` (K).
+MAX_OBSERVED_TARGETS = 32
 #: Control step = schedule node step (1 s, the thesis' K = 601 nodes over 600 s) [s].
 CONTROL_STEP_S = PassGeometry().node_step_s
 #: The pass window t_f, the same for the default and the random tasks [s].
@@ -67,17 +77,18 @@ _GAMMA_ON = ("attitude", "rate")
 _TASKS = ("default", "random")
 
 
-def validate_task(value, option: str = "task") -> str:
+def validate_task(value, option: str = "task", env_name: str = ENV_NAME) -> str:
     """``value`` if it is one of "default", "random"."""
     if not (isinstance(value, str) and value in _TASKS):
-        fail(ENV_NAME, option, f"be one of {_TASKS}", value)
+        fail(env_name, option, f"be one of {_TASKS}", value)
     return str(value)
 
 
-def validate_attitude_error_deg(value, option: str = "initial_attitude_error_deg") -> float:
+def validate_attitude_error_deg(value, option: str = "initial_attitude_error_deg",
+                                env_name: str = ENV_NAME) -> float:
     """``value`` as a float if it is a finite angle in [0, 180] deg."""
     if not (is_finite_real(value) and 0.0 <= value <= 180.0):
-        fail(ENV_NAME, option, "be a finite angle in [0, 180] deg", value)
+        fail(env_name, option, "be a finite angle in [0, 180] deg", value)
     return float(value)
 
 
@@ -126,25 +137,28 @@ class PointingParams:
     rho: float = 1.0
     gamma_on: str = "attitude"
     hit_tolerance: float = 0.01
+    #: The env id's name in option errors (``MultiTargetPointingV1Params`` has its own).
+    env_name = ENV_NAME
 
     def __post_init__(self) -> None:
-        validate_vehicle(ENV_NAME, self.vehicle)
-        validate_task(self.task)
+        validate_vehicle(self.env_name, self.vehicle)
+        validate_task(self.task, env_name=self.env_name)
         object.__setattr__(self, "n_substeps", positive_int(
-            ENV_NAME, "n_substeps", self.n_substeps, MAX_SUBSTEPS))
+            self.env_name, "n_substeps", self.n_substeps, MAX_SUBSTEPS))
         object.__setattr__(self, "initial_attitude_error_deg",
-                           validate_attitude_error_deg(self.initial_attitude_error_deg))
-        real_fields(ENV_NAME, self, _REAL_OPTIONS)
+                           validate_attitude_error_deg(self.initial_attitude_error_deg,
+                                                       env_name=self.env_name))
+        real_fields(self.env_name, self, _REAL_OPTIONS)
         if not (isinstance(self.gamma_on, str) and self.gamma_on in _GAMMA_ON):
-            fail(ENV_NAME, "gamma_on", f"be one of {_GAMMA_ON}", self.gamma_on)
+            fail(self.env_name, "gamma_on", f"be one of {_GAMMA_ON}", self.gamma_on)
         mismatch = self.inertia_mismatch
         if mismatch is not None and not (isinstance(mismatch, str) and mismatch == "thesis"):
             if not (is_finite_real(mismatch) and 0.0 <= mismatch < self.max_inertia_mismatch):
-                fail(ENV_NAME, "inertia_mismatch", f"be None, 'thesis' or a relative size in "
+                fail(self.env_name, "inertia_mismatch", f"be None, 'thesis' or a relative size in "
                      f"[0, {self.max_inertia_mismatch:.4f})", mismatch)
             object.__setattr__(self, "inertia_mismatch", float(mismatch))
         if self.disturbance_torque_Nm is not None:
-            torque = finite_vector3(ENV_NAME, "disturbance_torque_Nm", self.disturbance_torque_Nm,
+            torque = finite_vector3(self.env_name, "disturbance_torque_Nm", self.disturbance_torque_Nm,
                                     "be None or a finite 3-vector [N m]")
             object.__setattr__(self, "disturbance_torque_Nm", tuple(torque.tolist()))
         self._check_torque_unit()
@@ -156,7 +170,7 @@ class PointingParams:
                            f"'disturbance_torque_random_Nm': up to "
                            f"{self.disturbance_bound_Nm:.3g} N m) over the {WINDOW_S:g} s "
                            f"window")
-        check_substep(ENV_NAME, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
+        check_substep(self.env_name, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
                       self.body_rate_bound_rad_s, ", ".join(sources),
                       f"{CONTROL_STEP_S:g} s / n_substeps")
         self._check_reward_bound()
@@ -165,18 +179,22 @@ class PointingParams:
         ratio = self.vehicle.wheel_torque_max_Nm / self.torque_unit_Nm
         unit = self.torque_unit_Nm
         if not (math.isfinite(ratio * ratio) and unit * unit > 0.0):
-            fail(ENV_NAME, "vehicle", "be an AgileImager whose mass gives a usable torque unit "
+            fail(self.env_name, "vehicle", "be an AgileImager whose mass gives a usable torque unit "
                  "τ_r0 = m 1 m²/s² (2.90)", self.vehicle)
 
-    def _check_reward_bound(self) -> None:
+    def step_reward_bound(self) -> float:
         """|r| <= 2 (√2 + (w_ω / w_q) ω_max) + (ρ / w_q) Δt n_r (τ_max / τ_r0)² per step (the
-        first step also pays node 0); refuse weights that exceed ``MAX_ABS_STEP_REWARD``."""
+        first step also pays node 0)."""
         w_q, w_w = self.weights
         ratio = self.vehicle.wheel_torque_max_Nm / self.torque_unit_Nm
-        bound = (2.0 * (math.sqrt(2.0) + w_w / w_q * self.body_rate_bound_rad_s)
-                 + self.rho / w_q * CONTROL_STEP_S * N_WHEELS * ratio * ratio)
+        return (2.0 * (math.sqrt(2.0) + w_w / w_q * self.body_rate_bound_rad_s)
+                + self.rho / w_q * CONTROL_STEP_S * N_WHEELS * ratio * ratio)
+
+    def _check_reward_bound(self) -> None:
+        """Refuse weights whose ``step_reward_bound`` exceeds ``MAX_ABS_STEP_REWARD``."""
+        bound = self.step_reward_bound()
         if not bound <= MAX_ABS_STEP_REWARD:
-            fail(ENV_NAME, "gamma", f"be, with 'rho' and 'gamma_on', such that rewards stay within "
+            fail(self.env_name, "gamma", f"be, with 'rho' and 'gamma_on', such that rewards stay within "
                  f"{MAX_ABS_STEP_REWARD:g} per step (bound {bound:.3g})", self.gamma)
 
     @property
@@ -254,8 +272,48 @@ def make_params(**options) -> PointingParams:
 
 def parse_reset_options(options: dict | None, params: PointingParams) -> tuple[str, float]:
     """(task, initial attitude error [deg]) from ``reset`` options over the constructor's."""
-    options = reset_options(ENV_NAME, options, RESET_OPTIONS)
-    task = validate_task(options.get("task", params.task))
+    name = params.env_name
+    options = reset_options(name, options, RESET_OPTIONS)
+    task = validate_task(options.get("task", params.task), env_name=name)
     error_deg = validate_attitude_error_deg(
-        options.get("initial_attitude_error_deg", params.initial_attitude_error_deg))
+        options.get("initial_attitude_error_deg", params.initial_attitude_error_deg),
+        env_name=name)
     return task, error_deg
+
+
+@dataclass(frozen=True, eq=False)
+class MultiTargetPointingV1Params(PointingParams):
+    """Options of ``sc_envs/MultiTargetPointing-v1``: every ``PointingParams`` field, plus
+
+    Attributes:
+        observed_targets: K, how many scheduled observations ahead the observation shows,
+            integer in [1, ``MAX_OBSERVED_TARGETS``] (default 4: inside a region the
+            observations come 2-5 s apart, so four cover the next 8-20 s of the sweep).
+        energy_weight_per_J: w_E, the reward's cost per joule of ADCS energy (3.28), (B.39)
+            [1/J], in [0, 1e6] (default 1e-3: the planner's 196 J of the default pass cost
+            0.2, two targets missed by the 0.01 tolerance cost 0.02; 0 gives v0's reward).
+    """
+
+    observed_targets: int = 4
+    energy_weight_per_J: float = 1e-3
+    env_name = ENV_NAME_V1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "observed_targets", bounded_int(
+            self.env_name, "observed_targets", self.observed_targets, 1, MAX_OBSERVED_TARGETS))
+        weight = self.energy_weight_per_J
+        if not (is_finite_real(weight) and 0.0 <= weight <= 1e6):
+            fail(self.env_name, "energy_weight_per_J", "be a weight in [0, 1e6] [1/J]", weight)
+        object.__setattr__(self, "energy_weight_per_J", float(weight))
+        super().__post_init__()
+
+    def step_reward_bound(self) -> float:
+        """``PointingParams.step_reward_bound`` plus w_E times the largest step energy
+        (``gyrostat.max_step_energy_J``)."""
+        return (super().step_reward_bound()
+                + self.energy_weight_per_J * max_step_energy_J(self.vehicle))
+
+
+def make_v1_params(**options) -> MultiTargetPointingV1Params:
+    """``MultiTargetPointingV1Params`` from keyword options (as ``make_params``)."""
+    return build_params(MultiTargetPointingV1Params, ENV_NAME_V1, options)

@@ -80,6 +80,9 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
     step_info_dtypes: ClassVar[dict] = {"power_W": np.float64, "action_clipped": np.int64,
                                         "observed": np.bool_, "observation_error": np.float64}
     make_params = staticmethod(make_params)
+    #: v1's hooks, as ``MultiTargetPointingEnv``'s (v0: no energy term, truncation at t_f).
+    _energy_weight_per_J = 0.0
+    _terminates_at_last_target = False
 
     def __init__(self, num_envs: int, max_episode_steps: int = 600, render_mode=None,
                  **options) -> None:
@@ -147,12 +150,13 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
         effort = self._effort_weight * (t1 * t1 + t2 * t2 + t3 * t3 + t4 * t4)
         node_cost, observed, obs_error = self._node_costs(np.ones(n, dtype=bool))
         self._objective += node_cost + effort
-        rewards = -(self._pending + node_cost + effort)
+        rewards = -(self._pending + node_cost + effort + self._energy_weight_per_J * energy)
         self._pending[:] = 0.0
-        terminated = np.zeros(n, dtype=bool)
+        ended = self._node >= self._end_node
+        terminated = ended & self._terminates_at_last_target
         step_info = {"power_W": energy / CONTROL_STEP_S, "action_clipped": clipped,
                      "observed": observed, "observation_error": obs_error}
-        return rewards, terminated, self._node >= self._n_nodes - 1, step_info
+        return rewards, terminated, ended & ~terminated, step_info
 
     # ---- helpers ---------------------------------------------------------------------
 
@@ -186,8 +190,9 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
             counter[indices] = 0
         self._refresh_tables()
 
-    def _refresh_tables(self) -> None:
-        """Stack the lookup rows of the distinct tasks in use; ``_task_index`` maps rows."""
+    def _refresh_tables(self) -> list:
+        """Stack the lookup rows of the distinct tasks in use (returned); ``_task_index``
+        maps rows to them."""
         unique: dict[int, int] = {}
         tasks = []
         index = np.empty(self.num_envs, dtype=np.int64)
@@ -207,6 +212,18 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
         self._obs_table = np.stack([t.obs_table for t in tasks])
         self._cost_table = np.stack([t.cost_table for t in tasks])
         self._targets_total = np.array([t.n_observations for t in tasks])[index]
+        self._end_node = np.array([self._task_end_node(t) for t in tasks])[index]
+        return tasks
+
+    def _task_end_node(self, task) -> int:
+        """The node where an episode of ``task`` ends: t_f, the window's last."""
+        return task.n_nodes - 1
+
+    def _observation_components(self, node) -> list:
+        """The observation entries of every row at its node (v1 overrides)."""
+        rows = list(self._obs_table[self._task_index, node].T)
+        return core.observation_components(self._state, rows, self._rate_scale_inv,
+                                           self._rho_max_inv, _OPS)
 
     def _reset_costs(self, indices):
         """Node-0 terms of freshly reset rows, paid with their first step."""
@@ -246,9 +263,7 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
     def _observations_and_infos(self, step_info: dict):
         state = self._state
         node = np.minimum(self._node, self._n_nodes - 1)
-        rows = list(self._obs_table[self._task_index, node].T)
-        comps = core.observation_components(state, rows, self._rate_scale_inv,
-                                            self._rho_max_inv, _OPS)
+        comps = self._observation_components(node)
         rho_max = self.params.vehicle.wheel_momentum_max_Nms
         rho_abs = np.abs(np.stack(state[7:], axis=1))
         w1, w2, w3 = state[4:7]
@@ -256,7 +271,7 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
         passed, n_rate = m[0], m[6]
         sin_half = np.sqrt(comps[0] * comps[0] + comps[1] * comps[1] + comps[2] * comps[2])
         safe_passed, safe_rate = np.maximum(passed, 1.0), np.maximum(n_rate, 1.0)
-        at_end = self._node >= self._n_nodes - 1
+        at_end = self._node >= self._end_node
         values = {
             "time_s": self._node * CONTROL_STEP_S,
             "pointing_error_deg": np.degrees(2.0 * np.arcsin(np.minimum(sin_half, 1.0))),

@@ -1,0 +1,57 @@
+"""Natively batched ``MultiTargetPointing-v1``: the v0 batch (``multi_target_pointing.vector``)
+with v1's observation (``multi_target_pointing.goal`` on (num_envs,) arrays), energy term
+and termination at the last target window; sub-environment i seeded with ``seed + i``
+reproduces ``MultiTargetPointingV1Env`` seeded with ``seed + i`` bit for bit, as v0's does.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from sc_envs.dynamics.gyrostat import ARRAY_OPS, N_WHEELS
+from sc_envs.envs.multi_target_pointing import goal
+from sc_envs.envs.multi_target_pointing.params import ENV_NAME_V1, make_v1_params
+from sc_envs.envs.multi_target_pointing.vector import MultiTargetPointingVectorEnv
+
+__all__ = ["MultiTargetPointingV1VectorEnv"]
+
+
+class MultiTargetPointingV1VectorEnv(MultiTargetPointingVectorEnv):
+    """``num_envs`` independent ``MultiTargetPointing-v1`` episodes in one numpy batch.
+
+    Arguments, spaces, infos, seeding and reset options as ``MultiTargetPointingVectorEnv``
+    (v0), with v1's options (``observed_targets``, ``energy_weight_per_J``) and observation;
+    a sub-environment terminates at its task's last target window (autoreset on the next
+    step, as Gymnasium's ``NEXT_STEP``).
+    """
+
+    env_name = ENV_NAME_V1
+    make_params = staticmethod(make_v1_params)
+    _terminates_at_last_target = True
+
+    def __init__(self, num_envs: int, max_episode_steps: int = 600, render_mode=None,
+                 **options) -> None:
+        super().__init__(num_envs, max_episode_steps, render_mode, **options)
+        self._energy_weight_per_J = self.params.energy_weight_per_J
+
+    @staticmethod
+    def _single_spaces(params):
+        low, high = goal.goal_observation_bounds(params.observed_targets)
+        return (gym.spaces.Box(-1.0, 1.0, (N_WHEELS,), np.float32),
+                gym.spaces.Box(low, high, dtype=np.float32))
+
+    def _task_end_node(self, task) -> int:
+        return goal.goal_table(task, self.params.observed_targets).end_node
+
+    def _refresh_tables(self) -> list:
+        tasks = super()._refresh_tables()
+        k = self.params.observed_targets
+        self._goal_table = np.stack([goal.goal_table(t, k).table for t in tasks])
+        return tasks
+
+    def _observation_components(self, node) -> list:
+        k = self.params.observed_targets
+        rows = list(self._goal_table[self._task_index, node].T)
+        return goal.goal_observation_components(self._state, rows, k, self._rate_scale_inv,
+                                                self._rho_max_inv, ARRAY_OPS)
