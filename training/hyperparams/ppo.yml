@@ -59,7 +59,7 @@ sc_envs/Slew-v0:
 # Budget: 3.6M steps per seed (3 seeds at once in 82 min on 2 cores); at 1.2M the three seeds
 # ended at -10.5, -5.7 and -4.1 with the curve still rising; at 3.6M at -1.82, -2.28 and
 # -1.62 (benchmark episode), the curves flat from about 1.6M.
-sc_envs/MultiTargetPointing-v0:
+sc_envs/MultiTargetPointing-v0: &multi_target_pointing
   n_envs: 8
   n_timesteps: !!float 3.6e6
   policy: MlpPolicy
@@ -76,6 +76,10 @@ sc_envs/MultiTargetPointing-v0:
   env_wrapper: training.wrappers.PointingErrorShaping
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-0.5)"
+
+# MultiTargetPointing-v1 (next targets observed, energy term, end at the last target): v0's
+# entry as it is (tuned on v0, not on v1), so that the two versions' curves compare.
+sc_envs/MultiTargetPointing-v1: *multi_target_pointing
 
 # Low-thrust orbit raise: 847 steps of 300 s per episode, long-horizon credit assignment; the
 # env's own potential shaping (time to go) makes the reward dense.
