@@ -141,24 +141,25 @@ class PointingParams:
     env_name = ENV_NAME
 
     def __post_init__(self) -> None:
-        validate_vehicle(self.env_name, self.vehicle)
-        validate_task(self.task, env_name=self.env_name)
+        name = self.env_name
+        validate_vehicle(name, self.vehicle)
+        validate_task(self.task, env_name=name)
         object.__setattr__(self, "n_substeps", positive_int(
-            self.env_name, "n_substeps", self.n_substeps, MAX_SUBSTEPS))
+            name, "n_substeps", self.n_substeps, MAX_SUBSTEPS))
         object.__setattr__(self, "initial_attitude_error_deg",
                            validate_attitude_error_deg(self.initial_attitude_error_deg,
-                                                       env_name=self.env_name))
-        real_fields(self.env_name, self, _REAL_OPTIONS)
+                                                       env_name=name))
+        real_fields(name, self, _REAL_OPTIONS)
         if not (isinstance(self.gamma_on, str) and self.gamma_on in _GAMMA_ON):
-            fail(self.env_name, "gamma_on", f"be one of {_GAMMA_ON}", self.gamma_on)
+            fail(name, "gamma_on", f"be one of {_GAMMA_ON}", self.gamma_on)
         mismatch = self.inertia_mismatch
         if mismatch is not None and not (isinstance(mismatch, str) and mismatch == "thesis"):
             if not (is_finite_real(mismatch) and 0.0 <= mismatch < self.max_inertia_mismatch):
-                fail(self.env_name, "inertia_mismatch", f"be None, 'thesis' or a relative size in "
+                fail(name, "inertia_mismatch", f"be None, 'thesis' or a relative size in "
                      f"[0, {self.max_inertia_mismatch:.4f})", mismatch)
             object.__setattr__(self, "inertia_mismatch", float(mismatch))
         if self.disturbance_torque_Nm is not None:
-            torque = finite_vector3(self.env_name, "disturbance_torque_Nm", self.disturbance_torque_Nm,
+            torque = finite_vector3(name, "disturbance_torque_Nm", self.disturbance_torque_Nm,
                                     "be None or a finite 3-vector [N m]")
             object.__setattr__(self, "disturbance_torque_Nm", tuple(torque.tolist()))
         self._check_torque_unit()
@@ -170,16 +171,17 @@ class PointingParams:
                            f"'disturbance_torque_random_Nm': up to "
                            f"{self.disturbance_bound_Nm:.3g} N m) over the {WINDOW_S:g} s "
                            f"window")
-        check_substep(self.env_name, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
+        check_substep(name, "n_substeps", self.n_substeps, CONTROL_STEP_S / self.n_substeps,
                       self.body_rate_bound_rad_s, ", ".join(sources),
                       f"{CONTROL_STEP_S:g} s / n_substeps")
         self._check_reward_bound()
 
     def _check_torque_unit(self) -> None:
+        name = self.env_name
         ratio = self.vehicle.wheel_torque_max_Nm / self.torque_unit_Nm
         unit = self.torque_unit_Nm
         if not (math.isfinite(ratio * ratio) and unit * unit > 0.0):
-            fail(self.env_name, "vehicle", "be an AgileImager whose mass gives a usable torque unit "
+            fail(name, "vehicle", "be an AgileImager whose mass gives a usable torque unit "
                  "τ_r0 = m 1 m²/s² (2.90)", self.vehicle)
 
     def step_reward_bound(self) -> float:
@@ -192,9 +194,9 @@ class PointingParams:
 
     def _check_reward_bound(self) -> None:
         """Refuse weights whose ``step_reward_bound`` exceeds ``MAX_ABS_STEP_REWARD``."""
-        bound = self.step_reward_bound()
+        name, bound = self.env_name, self.step_reward_bound()
         if not bound <= MAX_ABS_STEP_REWARD:
-            fail(self.env_name, "gamma", f"be, with 'rho' and 'gamma_on', such that rewards stay within "
+            fail(name, "gamma", f"be, with 'rho' and 'gamma_on', such that rewards stay within "
                  f"{MAX_ABS_STEP_REWARD:g} per step (bound {bound:.3g})", self.gamma)
 
     @property

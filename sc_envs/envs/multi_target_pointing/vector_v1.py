@@ -36,6 +36,14 @@ class MultiTargetPointingV1VectorEnv(MultiTargetPointingVectorEnv):
         self._energy_weight_per_J = self.params.energy_weight_per_J
 
     @staticmethod
+    def _bytes_per_env(params) -> float:
+        """v0's estimate plus, with ``task="random"``, each task's goal rows (601 nodes x
+        (9 K + 4) float64, twice: the table and its stack)."""
+        rows = 2 * 601 * (goal.TARGET_COLUMNS * params.observed_targets + 4) * 8
+        return (MultiTargetPointingVectorEnv._bytes_per_env(params)
+                + (rows if params.task == "random" else 0))
+
+    @staticmethod
     def _single_spaces(params):
         low, high = goal.goal_observation_bounds(params.observed_targets)
         return (gym.spaces.Box(-1.0, 1.0, (N_WHEELS,), np.float32),

@@ -20,6 +20,7 @@ from sc_envs.envs.multi_target_pointing import core
 from sc_envs.envs.multi_target_pointing import env as mtp
 from sc_envs.envs.multi_target_pointing import params as mtp_params
 from sc_envs.envs.multi_target_pointing.vector import MultiTargetPointingVectorEnv
+from sc_envs.envs.multi_target_pointing.vector_v1 import MultiTargetPointingV1VectorEnv
 from sc_envs.envs.slew import core as slew_core
 from sc_envs.envs.slew.vector import SlewVectorEnv
 from sc_envs.spacecraft import AgileImager
@@ -320,16 +321,19 @@ def test_observations_stay_within_bounds(disturbance, policy):
 
 # ---- batched env ----------------------------------------------------------------------
 
-@pytest.mark.parametrize("options, n_steps", [
-    ({}, 40),
-    (RANDOMISED, 605),
+@pytest.mark.parametrize("options, n_steps, version", [
+    ({}, 40, "v0"),
+    (RANDOMISED, 605, "v0"),
     ({"task": "random", "inertia_mismatch": "thesis",
-      "disturbance_torque_Nm": [1e-4, 0.0, 2e-5]}, 20),
+      "disturbance_torque_Nm": [1e-4, 0.0, 2e-5]}, 20, "v0"),
+    # v1 ends each episode at its task's last target window, before 600 steps.
+    ({**RANDOMISED, "observed_targets": 2}, 605, "v1"),
 ])
-def test_vector_env_equals_single_envs_step_for_step(options, n_steps):
+def test_vector_env_equals_single_envs_step_for_step(options, n_steps, version):
     n, seed = 3, 11
-    vec = MultiTargetPointingVectorEnv(n, **options)
-    singles = [make(**options) for _ in range(n)]
+    vector_env = {"v0": MultiTargetPointingVectorEnv, "v1": MultiTargetPointingV1VectorEnv}
+    vec = vector_env[version](n, **options)
+    singles = [gym.make(f"sc_envs/MultiTargetPointing-{version}", **options) for _ in range(n)]
     obs_v, info_v = vec.reset(seed=seed)
     for i, env in enumerate(singles):
         obs, info = env.reset(seed=seed + i)

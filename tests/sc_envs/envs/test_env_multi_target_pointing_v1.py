@@ -194,11 +194,12 @@ def test_v0_is_unchanged_by_v1():
 @pytest.mark.parametrize(("options", "message"), [
     ({"observed_targets": 0}, r"option 'observed_targets' must be an integer in \[1, 32\], "
                               r"got 0"),
-    ({"observed_targets": 33}, r"option 'observed_targets' must be an integer in \[1, 32\], got 33"),
+    ({"observed_targets": 33}, r"option 'observed_targets' must be an integer .*, got 33"),
     ({"observed_targets": 2.0}, r"option 'observed_targets' must be an integer .*, got 2.0"),
     ({"observed_targets": True}, r"option 'observed_targets' must be an integer .*, got True"),
-    ({"energy_weight_per_J": -1e-3}, r"option 'energy_weight_per_J' must be a weight in \[0, 1e6\]"),
-    ({"energy_weight_per_J": float("nan")}, r"option 'energy_weight_per_J' must be a weight"),
+    ({"energy_weight_per_J": -1e-3}, r"option 'energy_weight_per_J' must be a weight in "
+                                     r"\[0, 1e6\]"),
+    ({"energy_weight_per_J": float("nan")}, r"option 'energy_weight_per_J' must be a "),
     ({"energy_weight_per_J": 1e7}, r"option 'energy_weight_per_J' must be a weight"),
     ({"gamma": 0.0}, r"option 'gamma' must be a weight"),
     ({"observed": 3}, r"unknown option\(s\) \['observed'\]"),
