@@ -20,6 +20,7 @@ nav:
       - envs/index.md
       - envs/Slew-v0.md
       - envs/MultiTargetPointing-v0.md
+      - envs/MultiTargetPointing-v1.md
       - envs/OrbitRaise-v0.md
       - envs/areostationary_phasing_v0.md
       - envs/areostationary_phasing_v1.md

@@ -70,6 +70,22 @@ entries:
       - {name: scp-openloop, quick: false}
       - eigenaxis-pd
 
+  # v1 (the next targets observed, an energy term, the end at the last target window): the
+  # same task and metrics as v0, with and without J~.
+  - env: sc_envs/MultiTargetPointing-v1
+    episodes: 1
+    metrics: [targets_hit, q_e_max, q_e_avg, omega_e_max_rad_s, energy_J]
+    quick: {episodes: 1}
+    policies: [{name: scp-lqr, quick: false}, {name: scp-openloop, quick: false}, eigenaxis-pd,
+               zero]
+  - env: sc_envs/MultiTargetPointing-v1
+    label: MultiTargetPointing-v1-mismatch
+    env_kwargs: {inertia_mismatch: thesis}
+    episodes: 1
+    metrics: [targets_hit, q_e_max, q_e_avg, omega_e_max_rad_s, energy_J]
+    quick: {episodes: 1}
+    policies: [{name: scp-lqr, quick: false}, {name: scp-openloop, quick: false}, eigenaxis-pd]
+
   # One 355-sol episode costs ~2 min (52 526 steps of 10 agents); --quick runs 20 sols.
   - env: areostationary_phasing_v0
     episodes: 1

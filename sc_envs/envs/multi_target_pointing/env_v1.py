@@ -32,24 +32,32 @@ class MultiTargetPointingV1Env(MultiTargetPointingEnv):
     As v0: ``Box(-1, 1, (4,), float32)``, wheel torques τ_r = 0.06 N m × action.
 
     ## Observation Space
-    ``Box(low, high, (18 + 8 (K - 1),), float32)`` (42 for the default K = 4), a fresh
-    array each call. Target j is the j-th scheduled observation after the current node
-    (j = 1 the upcoming one); b_j is its boresight direction (body z of its attitude q̄_j,
-    the line of sight to its ground point at its time) expressed in the current body
-    frame, R(q)^T R(q̄_j) e_z. Entries of a target that does not exist are 0.
+    ``Box(low, high, (42,), float32)`` with the default K = 4 (18 + 8 (K - 1) entries; target
+    j's 8 entries start at 18 + 8 (j - 2)), a fresh array each call. Target j is the j-th
+    scheduled observation after the current node (j = 1 the upcoming one); b_j is its
+    boresight direction (body z of its attitude q̄_j, the line of sight to its ground point
+    at its time) in the current body frame, R(q)^T R(q̄_j) e_z. The entries of a target that
+    does not exist are 0.
 
-    | Index | Observation                                                       | Range   |
-    |-------|-------------------------------------------------------------------|---------|
-    | 0-2   | q_e,v to target 1, q_e = q̄_1^+ ⊗ q sign-fixed (q_e,s >= 0)         | [-1, 1] |
-    | 3-5   | b_1 in the body frame (a unit vector)                             | [-1, 1] |
-    | 6-8   | ω_i / ω_bound,i (as v0), clipped                                  | [-1, 1] |
-    | 9-12  | ρ_ri / ρ_max (as v0)                                              | [-1, 1] |
-    | 13    | time to target 1 / 60 s, clipped                                  | [0, 1]  |
-    | 14    | 1 if the next node has a rate target (ω̄ = 0), else 0              | [0, 1]  |
-    | 15    | t / t_f                                                           | [0, 1]  |
-    | 16    | fraction of the observations passed                               | [0, 1]  |
-    | 17    | 1 if no target is left, else 0                                    | [0, 1]  |
-    | 18+8(j-2) + (0-2, 3-5, 6, 7) | target j = 2..K: q_e,v, b_j, time / 60 s, 1 if it exists | |
+    | Index      | Observation                                                  | Range   |
+    |------------|--------------------------------------------------------------|---------|
+    | 0-2        | q_e,v to target 1, q_e = q̄_1^+ ⊗ q sign-fixed (q_e,s >= 0)    | [-1, 1] |
+    | 3-5        | b_1 in the body frame (a unit vector)                        | [-1, 1] |
+    | 6-8        | ω_i / ω_bound,i (as v0), clipped                             | [-1, 1] |
+    | 9-12       | ρ_ri / ρ_max (as v0)                                         | [-1, 1] |
+    | 13         | time to target 1 / 60 s, clipped                             | [0, 1]  |
+    | 14         | 1 if the next node has a rate target (ω̄ = 0), else 0         | [0, 1]  |
+    | 15         | t / t_f                                                      | [0, 1]  |
+    | 16         | fraction of the observations passed                          | [0, 1]  |
+    | 17         | 1 if no target is left, else 0                               | [0, 1]  |
+    | 18-20      | q_e,v to target 2                                            | [-1, 1] |
+    | 21-23      | b_2 in the body frame                                        | [-1, 1] |
+    | 26-28      | q_e,v to target 3                                            | [-1, 1] |
+    | 29-31      | b_3 in the body frame                                        | [-1, 1] |
+    | 34-36      | q_e,v to target 4                                            | [-1, 1] |
+    | 37-39      | b_4 in the body frame                                        | [-1, 1] |
+    | 24, 32, 40 | time to target 2, 3, 4 / 60 s, clipped                       | [0, 1]  |
+    | 25, 33, 41 | 1 if target 2, 3, 4 exists, else 0                           | [0, 1]  |
 
     Entries 0-2, 6-8 and 9-12 mean what they mean in v0, so a policy reading those (the
     eigenaxis PD heuristic) runs on both. Each target's window is its three rate nodes

@@ -257,6 +257,8 @@ def test_the_shipped_suite_resolves_the_report_settings_of_every_entry():
         "OrbitRaise-v0": ("final_time_h", {"y": "a_error_km", "x": "time_h"}),
         "MultiTargetPointing-v0": pointing,
         "MultiTargetPointing-v0-mismatch": pointing,
+        "MultiTargetPointing-v1": pointing,
+        "MultiTargetPointing-v1-mismatch": pointing,
         "areostationary_phasing_v0": ("final_spacing_err_deg_max",
                                       {"y": "spacing_error_rad_absmax", "log_y": True}),
         "areostationary_phasing_v1": ("final_spacing_err_deg_max",
