@@ -206,7 +206,7 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
     seed_sets = {tuple(sorted({r["seed"] for r in g.rows})) for g in groups}
     if len(seed_sets) > 1:
         lines += ["Note: the policies were not all evaluated on the same episode seeds.", ""]
-    header = ["policy", "kind", "units × episodes", "success", "return mean ± std",
+    header = ["policy", "kind", "units / episodes", "success", "return mean ± std",
               "return IQM [95 % CI]", f"{metric.column} IQM [95 % CI]", "ratio to best ref",
               "compute [ms/step]"]
     table = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -215,7 +215,7 @@ def _env_report(task: tuple[str, str], slug: str, groups: list[PolicyGroup],
         compute = _mean_std(_column(g, "policy_compute_s_per_step"))
         ratio = main[g.name] / main[best_ref] if best_ref and main[best_ref] else math.nan
         table.append("| " + " | ".join([
-            f"`{g.name}`", g.kind, f"{len(g.units)} × {len(g.rows)}", f"{success:.2f}",
+            f"`{g.name}`", g.kind, f"{len(g.units)} / {len(g.rows)}", f"{success:.2f}",
             format_mean_std(_mean_std(_column(g, "return"))), ci["return"][g.name].format(),
             ci[metric.column][g.name].format(), _fmt(ratio, 3),
             _fmt(1e3 * compute["mean"], 3) if compute else "–"]) + " |")

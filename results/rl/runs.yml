@@ -92,3 +92,19 @@ runs:
     steps: 1200000
     train_flags: --eval-freq 100000 --eval-episodes 1 --hyperparams results/rl/residual/ppo_residual.yml
     eval_flags: --episodes 1 --seed 0
+  - slug: OrbitRaise-v1
+    env: sc_envs/OrbitRaise-v1
+    reference: ../bench/orbit-raise-v1/bench
+    kind: from-scratch
+    algo: ppo
+    steps: 1200000
+    train_flags: --eval-freq 50000 --eval-episodes 3
+    eval_flags: --episodes 5 --seed 0
+  - slug: MultiTargetPointing-v1
+    env: sc_envs/MultiTargetPointing-v1
+    reference: ../bench/multi-target-pointing-v1
+    kind: from-scratch
+    algo: ppo
+    steps: 1500000
+    train_flags: --eval-freq 100000 --eval-episodes 1
+    eval_flags: --episodes 1 --seed 0

@@ -48,22 +48,46 @@ def shown(entry: dict) -> str:
     return f"{entry['iqm']:.4g} [{low:.4g}, {high:.4g}]"
 
 
-@pytest.mark.parametrize("env", ["Slew-v0", "MultiTargetPointing-v0", "OrbitRaise-v0",
-                                 "areostationary_phasing_v0"])
+#: Every env variant of the committed runs table (from-scratch and reference-assisted rows).
+VARIANTS = sorted({row.variant for row in load_table(REPO / "results" / "rl" / "runs.yml").rows})
+
+
+def report_label(agent: dict) -> str:
+    """The policy name the report gives an agent (baselines.evaluation.comparison)."""
+    name = f"sb3:{agent['algo']}"
+    if agent["kind"] == "residual":
+        return f"{name} residual on {agent['base_policy']}"
+    if agent["kind"] == "bc-finetuned":
+        return f"{name} BC from {agent['dataset']} then {agent['algo'].upper()}"
+    return name
+
+
+def test_every_from_scratch_env_keeps_its_from_scratch_agent(regenerated):
+    for env in ("Slew-v0", "MultiTargetPointing-v0", "OrbitRaise-v0",
+                "areostationary_phasing_v0"):
+        kinds = [agent["kind"] for agent in regenerated["variants"][env]["agents"]]
+        assert kinds.count("from-scratch") == 1, env
+
+
+@pytest.mark.parametrize("env", VARIANTS)
 def test_summary_numbers_equal_the_reports(regenerated, env):
     variant = regenerated["variants"][env]
-    (agent,) = variant["agents"]
     best = variant["best_reference"]
-    agent_row, best_row = report_row(env, "sb3:ppo"), report_row(env, best["policy"])
-    assert agent_row[6] == shown(agent) and best_row[6] == shown(best)  # main metric IQM
-    assert agent_row[3] == f"{agent['success_rate']:.2f}"
-    assert agent_row[2] == f"3 × {agent['episodes']}" and agent["seeds"] == [0, 1, 2]
-    ratio = agent["ratio_to_best_reference"]
-    assert agent_row[7] == ("–" if ratio is None else f"{ratio:.3g}")  # lower is better here
-    assert best_row[7] == "1"
-    assert variant["main_metric"]["lower_is_better"] is True
-    assert (agent["kind"], agent["algo"]) == ("from-scratch", "ppo")
-    assert "base_policy" not in agent and "dataset" not in agent
+    best_row = report_row(env, best["policy"])
+    assert best_row[6] == shown(best) and best_row[7] == "1"
+    assert variant["main_metric"]["lower_is_better"] is True  # every committed env's metric
+    assert variant["agents"]
+    for agent in variant["agents"]:
+        row = report_row(env, report_label(agent))
+        assert row[1] == "agent"
+        assert row[6] == shown(agent)  # main metric IQM [CI]
+        assert row[3] == f"{agent['success_rate']:.2f}"
+        assert row[2] == f"{len(agent['seeds'])} / {agent['episodes']}"
+        ratio = agent["ratio_to_best_reference"]
+        assert row[7] == ("–" if ratio is None else f"{ratio:.3g}")
+        assert agent["algo"] == "ppo"
+        assert ("base_policy" in agent) == (agent["kind"] == "residual")
+        assert ("dataset" in agent) == (agent["kind"] == "bc-finetuned")
 
 
 def test_ratio_is_above_one_for_a_worse_agent_whatever_the_direction():

@@ -112,7 +112,7 @@ def test_policy_table_matches_csvs(report):
     agent = _table_row(text, "sb3:ppo")
     assert (pd[1], zero[1], agent[1]) == ("reference", "baseline", "agent")
     # Units: the agent's two training seeds; a reference's episode seeds.
-    assert (pd[2], agent[2]) == ("2 × 2", "2 × 4")
+    assert (pd[2], agent[2]) == ("2 / 2", "2 / 4")
     assert (pd[3], zero[3], agent[3]) == ("1.00", "0.00", "1.00")
     returns = np.array([float(r["return"]) for r in pd_rows])
     assert pd[4] == f"{returns.mean():.4g} ± {returns.std(ddof=1):.2g}"
