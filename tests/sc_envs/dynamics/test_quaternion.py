@@ -50,6 +50,24 @@ def test_skew_is_cross_product(rng):
     np.testing.assert_array_equal(skew(a), -np.swapaxes(skew(a), -1, -2))
 
 
+@pytest.mark.parametrize("shape", [(3,), (29, 3), (2, 5, 3), (0, 3)])
+def test_skew_entries_are_the_components_and_their_negations_bit_for_bit(rng, shape):
+    """v^x = [[0, -v3, v2], [v3, 0, -v1], [-v2, v1, 0]] exactly: the entries are copies and
+    negations (signed zeros, infinities and NaNs carried as negation carries them), any
+    leading shape, a fresh C-contiguous float64 array."""
+    v = rng.standard_normal(shape)
+    flat = v.reshape(-1)
+    flat[0::5], flat[1::7], flat[2::11], flat[3::13] = 0.0, -0.0, -np.inf, np.nan
+    zero = np.zeros(shape[:-1])
+    expected = np.stack([np.stack([zero, -v[..., 2], v[..., 1]], axis=-1),
+                         np.stack([v[..., 2], zero, -v[..., 0]], axis=-1),
+                         np.stack([-v[..., 1], v[..., 0], zero], axis=-1)], axis=-2)
+    out = skew(v)
+    assert out.shape == (*shape, 3) and out.dtype == np.float64 and out.flags.c_contiguous
+    np.testing.assert_array_equal(out.view(np.uint64), expected.view(np.uint64))
+    assert not np.shares_memory(out, v)
+
+
 def test_product_is_associative_and_matches_matrix_forms(rng):
     qa, qb, qc = rng.standard_normal((3, N, 4))
     left = quat_multiply(quat_multiply(qa, qb), qc)
