@@ -281,7 +281,9 @@ def _pretrain_record(args: argparse.Namespace, previous: dict[str, Any] | None,
                                     data_path=args.pretrain_data_path,
                                     env_kwargs=dict(args.env_kwargs or {}))
     root = args.pretrain_data_path
-    return {**record, "data_path": None if root is None else str(root.resolve())}
+    # As given (relative to the run's working directory when relative), so that a committed
+    # record names no machine's checkout.
+    return {**record, "data_path": None if root is None else str(root)}
 
 
 def _tensorboard_log(flag: Path | None, hyperparams: Hyperparams) -> Path | None:

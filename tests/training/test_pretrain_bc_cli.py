@@ -62,7 +62,7 @@ def test_a_cloned_run_starts_better_and_records_its_dataset(root, tmp_path):
     record = config["pretrain_bc"]
     assert record["dataset_id"] == DATASET and record["episodes"] == 12
     assert record["policy"]["name"] == "eigenaxis-pd"
-    assert record["data_path"] == str(root.resolve())
+    assert record["data_path"] == str(root)  # as given
     stats = record["stats"]
     assert stats["n_transitions"] > 0 and stats["normalization"] == "frozen"
     assert stats["bc_loss"]["final"] < stats["bc_loss"]["initial"]
