@@ -3,7 +3,7 @@
 and the natively batched env (``vector_entry_point``) against ``SyncVectorEnv`` of the single
 env: env-steps/s at each batch size and the ratio at 256 copies (target >= 10x and >= 200,000
 env-steps/s, issue 14). Both run the RK4 step of ``sc_envs.dynamics.leo_rtn``, compiled by
-numba when it is installed (the extra ``fast``; the record says whether and which version).
+numba (a dependency; the record says whether it compiled and which version).
 
 The machine is shared: the vector samples alternate with the sync ones (so both see the same
 load), wall and CPU (process) time are both recorded, and the ratio of the medians is the

@@ -1,4 +1,4 @@
-"""Optional compilation of the float-level kernels with numba (the extra ``fast``).
+"""Compilation of the float-level kernels with numba (a dependency of the package).
 
 ``jit(fn)`` returns ``numba.njit(cache=True)(fn)`` when numba imports (and
 ``NUMBA_DISABLE_JIT`` is not set), else ``fn`` itself: one source, written in the subset of
@@ -17,6 +17,11 @@ kernels), later processes load it (numba's start-up, ~0.3 s for the import and ~
 the first call, remains). Where no cache directory is writable the kernels are compiled in
 each process.
 
+Without numba (not installed, or ``NUMBA_DISABLE_JIT=1``) the results are the same but the
+batched OrbitRaise-v0 is a Python loop over its rows: measured at 0.72x ``SyncVectorEnv``
+at 256 copies, against 13x compiled (``benchmarks/bench_env_orbit_raise.py``); hence numba
+is a dependency, not an extra.
+
 ``table(rows)`` holds constant tables (e.g. the atmosphere's layers) in the form each mode
 reads fastest: a read-only (k, n) float64 array for compiled kernels (a tuple argument costs
 numba's dispatcher ~20 ns per element), a tuple of float tuples for plain Python (array
@@ -31,7 +36,7 @@ import numpy as np
 
 try:
     import numba
-except ImportError:  # the optional extra ``fast`` is not installed: plain Python
+except ImportError:  # numba unavailable (e.g. a Python it does not support yet): plain Python
     numba = None
 
 __all__ = ["ENABLED", "NUMBA_VERSION", "jit", "table"]
