@@ -115,8 +115,8 @@ def run(args) -> dict:
         "results": results, "same_rows_as_local_pool": bool(same_rows),
         "ray_version": ray.__version__,
         "load_average_before": load_before, "load_average_after": list(os.getloadavg()),
-        "note": "shared 2-core machine (5 concurrent sessions): wall times and ratios move "
-                "with the load recorded here",
+        "note": "wall times and ratios move with the machine's load, recorded here before "
+                "and after",
         "machine": machine_info(),
     }
 
