@@ -16,9 +16,10 @@ Four commands, run here in one process through the entry points they name:
 The step budget is ``--timesteps`` (or the environment variable ``SC_ENVS_TUTORIAL_TIMESTEPS``);
 the default 300k steps took 2.5 minutes of CPU (5 minutes of wall time on a shared 2-core
 machine), and that agent reached 8 of the 10 goals at 2.2 times the planner's time
-(``docs/tutorial/train_and_compare.out``; the same seed gives another agent on a machine
-that rounds differently: an earlier recording reached 9 at 1.9 times). The run directory (``--out``) holds the model,
-both evaluations and the report; it must not hold an earlier run (or pass ``--force``).
+(``docs/tutorial/train_and_compare.out``; the same seed gives another agent on a
+machine that rounds differently: an earlier recording reached 9 at 1.9 times). The run
+directory (``--out``) holds the model, both evaluations and the report; it must not hold an
+earlier run (or pass ``--force``).
 Exit code: 0, or that of the first command that failed.
 """
 

@@ -13,7 +13,7 @@ current state (2.12), constant mass flow (2.35) over a step. ``leo_rhs`` of
 One source, compiled or not: :func:`rtn_accel`, :func:`rtn_rk4_step` and the row loops are
 module-level functions in the subset of Python numba compiles, taking the model's constants
 as arguments (:func:`rtn_model`), and ``sc_envs.dynamics.jit.jit`` compiles them with
-``numba.njit(cache=True)`` when numba imports (a dependency; ``sc_envs.dynamics.jit``). Exactness: the
+``numba.njit(cache=True)`` when numba imports (a dependency of the package). Exactness: the
 kernels use only IEEE 754 + - * / and sqrt (correctly rounded, compiled or not) and
 ``math.exp`` (libm's ``exp`` either way); numba compiles without fast-math, so nothing is
 reassociated or contracted into fused multiply-adds. Without numba the same functions run
