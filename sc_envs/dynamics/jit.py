@@ -7,7 +7,7 @@ closures over non-constants, no ``bisect``), run compiled or as plain Python. Th
 code keeps Python's float results bit for bit: numba compiles without fast-math, so LLVM
 neither reassociates nor contracts a * b + c into a fused multiply-add, + - * / and sqrt
 are IEEE 754 correctly rounded, and ``math.exp`` becomes a call of the C library's ``exp``,
-the function CPython's ``math.exp`` calls (``tests/sc_envs/dynamics/test_leo_rtn.py``
+the function CPython's ``math.exp`` calls (``tests/sc_envs/dynamics/test_leo_rtn_compiled.py``
 compares each compiled kernel with its ``py_func``).
 
 ``cache=True`` writes the machine code next to the source (``__pycache__``), or, where that

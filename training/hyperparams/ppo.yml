@@ -87,7 +87,7 @@ sc_envs/MultiTargetPointing-v1: *multi_target_pointing
 # (about 48.1 h to the goal; tangential thrust: 47.5 h) within 600k steps (7 min on one core);
 # SAC (sac.yml entry) was at -77 after 10k steps and runs ~10x fewer steps per second, so
 # PPO is the choice for a ~1 h budget. Budget: 1.2M steps per seed.
-sc_envs/OrbitRaise-v0:
+sc_envs/OrbitRaise-v0: &orbit_raise
   n_envs: 8
   n_timesteps: !!float 1.2e6
   policy: MlpPolicy
@@ -105,21 +105,7 @@ sc_envs/OrbitRaise-v0:
 
 # OrbitRaise-v1 (the terminal-burn monitor, and the a error in full-thrust steps observed):
 # v0's entry unchanged, so the two versions' agents differ only by the env.
-sc_envs/OrbitRaise-v1:
-  n_envs: 8
-  n_timesteps: !!float 1.2e6
-  policy: MlpPolicy
-  normalize: true
-  n_steps: 1024
-  batch_size: 512
-  n_epochs: 10
-  gamma: 0.995
-  gae_lambda: 0.98
-  learning_rate: lin_3e-4
-  clip_range: 0.2
-  ent_coef: 0.0
-  max_grad_norm: 0.5
-  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh)"
+sc_envs/OrbitRaise-v1: *orbit_raise
 
 # Areostationary phasing, 10 satellites sharing one policy (each sub-env is one agent, so one
 # env copy gives 10 sub-envs and n_timesteps counts agent-steps). Steps of 600 s, 52 526 per

@@ -206,7 +206,7 @@ class MultiTargetPointingVectorEnv(VectorEnvBase):
             index[i] = slot
         n_nodes = {t.n_nodes for t in tasks}
         if len(n_nodes) != 1:
-            raise ValueError(f"{ENV_NAME}: tasks of different lengths {n_nodes}")
+            raise ValueError(f"{self.env_name}: tasks of different lengths {n_nodes}")
         self._n_nodes = n_nodes.pop()
         self._task_index = index
         self._obs_table = np.stack([t.obs_table for t in tasks])

@@ -49,13 +49,23 @@ class MultiTargetPointingV1VectorEnv(MultiTargetPointingVectorEnv):
         return (gym.spaces.Box(-1.0, 1.0, (N_WHEELS,), np.float32),
                 gym.spaces.Box(low, high, dtype=np.float32))
 
+    def _goal_of(self, task) -> goal.GoalTable:
+        """The ``GoalTable`` of a task in use, built once per task object: ``goal_table``'s
+        own cache holds 32, fewer than the random tasks of a large batch."""
+        cache = self.__dict__.setdefault("_goal_cache", {})
+        entry = cache.get(id(task))
+        if entry is None or entry[0] is not task:
+            entry = cache[id(task)] = (task, goal.goal_table(task, self.params.observed_targets))
+        return entry[1]
+
     def _task_end_node(self, task) -> int:
-        return goal.goal_table(task, self.params.observed_targets).end_node
+        return self._goal_of(task).end_node
 
     def _refresh_tables(self) -> list:
         tasks = super()._refresh_tables()
-        k = self.params.observed_targets
-        self._goal_table = np.stack([goal.goal_table(t, k).table for t in tasks])
+        tables = [self._goal_of(t) for t in tasks]
+        self._goal_cache = {id(t): (t, table) for t, table in zip(tasks, tables)}  # in use only
+        self._goal_table = np.stack([table.table for table in tables])
         return tasks
 
     def _observation_components(self, node) -> list:

@@ -6,10 +6,13 @@ tol_i, osculating, (C.96)/(C.99)) is tested at the end of every RK4 sub-step, an
 stops at the first sub-step end where it holds: the thrust is cut there, and the step's
 time, burn time and propellant are those of the sub-steps flown. This is how a low-thrust
 mission ends its last burn (the on-board monitor of the target elements), and it removes
-v0's failure mode: under J2 the osculating a of a near-circular LEO orbit swings by ~±2 km
-twice per revolution and a full-thrust 300 s step moves it by up to ~2 km, as wide as the
-goal window, so v0 (goal tested at step ends only) can cross the window with no step end
-inside it (results/bench/orbit-raise-v1/README.md gives the measured figures).
+v0's misses between step ends: under J2 the osculating a of a near-circular LEO orbit swings
+by ~±2 km twice per revolution and a full-thrust 300 s step moves it by up to ~2 km, as wide
+as the goal window, so v0 (goal tested at step ends only) can cross the window with no step
+end inside it. It does not rescue a crossing made while the eccentricity is above its
+tolerance (results/bench/orbit-raise-v1/README.md: of 30 full-thrust episodes the same 5 fail
+on v0 and v1); for that an agent must throttle down, which the extra observation helps it
+see.
 
 The sub-steps are v0's, flown one at a time through the same scalar stepper
 (``step(x, T_R, T_T, T_N, mdot, h, 1)`` repeated n times equals ``step(..., h, n)`` bit for

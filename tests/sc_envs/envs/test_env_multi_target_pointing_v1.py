@@ -228,3 +228,26 @@ def test_goal_table_rows_are_the_schedule():
     assert row[-1] == 0.0
     last = np.asarray(table.rows[LAST_NODE])
     assert (last[8], last[17], last[-1]) == (0.0, 0.0, 1.0)
+
+
+def test_vector_env_builds_each_random_tasks_goal_table_once(monkeypatch):
+    """40 random tasks (more than ``goal_table``'s own cache of 32): one table per task at
+    the reset, none rebuilt by a step without an episode end, one per autoreset task."""
+    calls = []
+    built = goal.goal_table.__wrapped__
+
+    def counting(task, k):
+        calls.append(id(task))
+        return built(task, k)
+
+    monkeypatch.setattr(goal, "goal_table", counting)
+    n = 40
+    env = gym.make_vec("sc_envs/MultiTargetPointing-v1", num_envs=n,
+                       vectorization_mode="vector_entry_point", task="random")
+    env.reset(seed=0)
+    assert len(calls) == len(set(calls)) == n
+    env.step(np.zeros((n, 4), dtype=np.float32))
+    assert len(calls) == n
+    env.reset(seed=1, options={"reset_mask": np.arange(n) < 3})
+    assert len(calls) == n + 3
+    env.close()

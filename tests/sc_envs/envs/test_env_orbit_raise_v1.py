@@ -154,7 +154,7 @@ def test_step_a_error_is_the_a_error_over_one_full_thrust_steps_gain():
     env = OrbitRaiseV1Env(j2=False, drag=False, raan_deg=0.0, arg_latitude_deg=0.0)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (12,) and obs[11] == -core_v1.STEP_A_ERROR_BOUND  # 300 km to go
-    # Gauss (2.36): the change of a over one full tangential step without J2 or drag.
+    # Gauss, from the energy (2.16)-(2.17): the change of a over one full tangential step without J2 or drag.
     a_before = env.unwrapped._summary.a
     predicted = core_v1.full_thrust_step_delta_a_m(a_before, env.unwrapped._state.x[6],
                                                    env.params)
@@ -218,3 +218,36 @@ def test_empty_tank_burn_is_monitored_too():
     assert terminated and info["termination"] == "propellant" and len(steps) == 50
     assert info["substeps_flown"] == 6 and not info["goal_cut"]
     assert env.unwrapped._state.x[6] == vehicle.wet_mass_kg - 0.05
+
+
+@pytest.mark.parametrize("burn_left_s, substeps, cut_in_step_s", [
+    (130.0, 2, 2 * 130.0 / 3),  # 3 burn sub-steps of 43.3 s: cut inside the burn
+    (80.0, 2, 80.0),            # 2 of 40 s: cut at the burn's end, the mass set to m_dry
+])
+def test_a_cut_in_the_step_that_empties_the_tank(burn_left_s, substeps, cut_in_step_s):
+    """The overshoot case's crossing step flown with the tank emptying within it (a state
+    the options' feasibility check would not let a task start towards): the cut comes at
+    the first sub-step end inside the window, the burn time and the propellant counted to
+    there, the elapsed time the cut's."""
+    v0_env = OrbitRaiseEnv(**OVERSHOOT)
+    _, v0 = run(v0_env, lambda obs: TANGENTIAL)
+    crossing = next(k for k, (*_, info) in enumerate(v0) if info["a_error_km"] > 0.0)
+    v0_env.reset(seed=0)
+    for _ in range(crossing):
+        v0_env.step(TANGENTIAL)
+    x, time_s = v0_env.unwrapped._state
+    params = OrbitRaiseV1Env(**OVERSHOOT).params
+    vehicle = params.vehicle
+    mdot = vehicle.thrust_max_N / (G0_M_S2 * vehicle.specific_impulse_s)  # [kg/s]
+    state = core.OrbitRaiseState((*x[:6], params.dry_mass_kg + burn_left_s * mdot), time_s)
+    new, diag = core_v1.monitored_transition(state, (0.0, vehicle.thrust_max_N, 0.0), params)
+    assert diag.goal_cut and diag.substeps_flown == substeps
+    assert core_v1.goal_met(core.orbit_summary(new.x), params)
+    # The burn the tank feeds, propellant / mdot, is known to ~1e-11 (m_dry + m_p - m_dry).
+    assert diag.burn_time_s == pytest.approx(cut_in_step_s, rel=1e-9)
+    assert diag.elapsed_s == pytest.approx(cut_in_step_s, rel=1e-9)
+    assert new.time_s == pytest.approx(time_s + cut_in_step_s, rel=1e-12)
+    left_kg = new.x[6] - params.dry_mass_kg
+    assert left_kg == pytest.approx((burn_left_s - cut_in_step_s) * mdot, rel=1e-9, abs=1e-15)
+    if burn_left_s == cut_in_step_s:
+        assert new.x[6] == params.dry_mass_kg  # set at the burn's end, as v0 sets it
