@@ -154,7 +154,8 @@ def test_step_a_error_is_the_a_error_over_one_full_thrust_steps_gain():
     env = OrbitRaiseV1Env(j2=False, drag=False, raan_deg=0.0, arg_latitude_deg=0.0)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (12,) and obs[11] == -core_v1.STEP_A_ERROR_BOUND  # 300 km to go
-    # Gauss, from the energy (2.16)-(2.17): the change of a over one full tangential step without J2 or drag.
+    # Gauss, from the energy (2.16)-(2.17): the change of a over one full tangential step
+    # without J2 or drag.
     a_before = env.unwrapped._summary.a
     predicted = core_v1.full_thrust_step_delta_a_m(a_before, env.unwrapped._state.x[6],
                                                    env.params)
