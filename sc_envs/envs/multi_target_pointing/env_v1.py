@@ -93,7 +93,7 @@ class MultiTargetPointingV1Env(MultiTargetPointingEnv):
     ## Arguments
     v0's (``PointingParams``), and
     - ``observed_targets``: K, integer in [1, 32] (4).
-    - ``energy_weight_per_J``: w_E in [0, 1e6] [1/J] (1e-3; 0 gives v0's reward).
+    - ``energy_weight_per_J``: w_E in [0, 1e6] per J (1e-3; 0 gives v0's reward).
 
     ## Version History
     - v1: the next K targets in the observation, the ADCS energy term, termination at the

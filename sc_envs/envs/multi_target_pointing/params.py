@@ -292,7 +292,7 @@ class MultiTargetPointingV1Params(PointingParams):
             integer in [1, ``MAX_OBSERVED_TARGETS``] (default 4: inside a region the
             observations come 2-5 s apart, so four cover the next 8-20 s of the sweep).
         energy_weight_per_J: w_E, the reward's cost per joule of ADCS energy (3.28), (B.39)
-            [1/J], in [0, 1e6] (default 1e-3: the planner's 196 J of the default pass cost
+            [per J], in [0, 1e6] (default 1e-3: the planner's 196 J of the default pass cost
             0.2, two targets missed by the 0.01 tolerance cost 0.02; 0 gives v0's reward).
     """
 
@@ -305,7 +305,7 @@ class MultiTargetPointingV1Params(PointingParams):
             self.env_name, "observed_targets", self.observed_targets, 1, MAX_OBSERVED_TARGETS))
         weight = self.energy_weight_per_J
         if not (is_finite_real(weight) and 0.0 <= weight <= 1e6):
-            fail(self.env_name, "energy_weight_per_J", "be a weight in [0, 1e6] [1/J]", weight)
+            fail(self.env_name, "energy_weight_per_J", "be a weight in [0, 1e6] per J", weight)
         object.__setattr__(self, "energy_weight_per_J", float(weight))
         super().__post_init__()
 
