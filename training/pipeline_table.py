@@ -29,6 +29,8 @@ directory) and one row per env variant and kind of agent::
         eval_flags: --episodes 10 --seed 0
         cpus: 1                            # CPUs a training run uses (Ray's num_cpus; default 1:
                                            # DummyVecEnv and one torch thread)
+        goal: {max_ratio: 1.6, min_success_rate: 1.0}   # optional (training.goals): judged
+                                           # in summary.json, met or missed with the figure
 
 Everything is checked before any work (``load_table``, ``UsageError`` naming the row and
 key): unknown keys, a kind without its ``base_policy`` / ``dataset`` (or with the other's),
@@ -56,6 +58,7 @@ from baselines.cli.evaluate import add_evaluate_arguments
 from baselines.common.errors import UsageError, one_line
 from baselines.common.jsonio import dumps
 from baselines.policies import resolve_env_id
+from training.goals import parse_goal
 from training.pipeline_datasets import (
     DemoDataset,
     check_datasets,
@@ -72,7 +75,7 @@ _TOP_KEYS = {"reference", "train_dir", "eval_dir", "report_dir", "summary", "dat
              "datasets", "seeds", "runs"}
 _ROW_KEYS = {"slug", "env", "variant", "env_kwargs", "reference", "reference_run", "kind",
              "base_policy", "dataset", "algo", "steps", "train_flags", "eval_flags", "cpus",
-             "seeds"}
+             "seeds", "goal"}
 _REQUIRED = ("slug", "env", "kind", "algo", "steps")
 
 
@@ -95,6 +98,7 @@ class Row:
     eval_flags: tuple[str, ...]
     cpus: float
     seeds: tuple[int, ...]
+    goal: dict | None = None  # training.goals: what the agent is judged against
 
 
 @dataclass(frozen=True)
@@ -248,7 +252,8 @@ def _row(raw, index: int, default_seeds, base: Path, reference: Path) -> Row:
                algo=str(raw["algo"]).lower(), steps=steps,
                train_flags=_flags(raw.get("train_flags"), f"{where}: train_flags"),
                eval_flags=_flags(raw.get("eval_flags"), f"{where}: eval_flags"),
-               cpus=cpus, seeds=_seeds(raw.get("seeds", default_seeds), where))
+               cpus=cpus, seeds=_seeds(raw.get("seeds", default_seeds), where),
+               goal=parse_goal(raw.get("goal"), where))
 
 
 def _check_flags(runs: list[TrainingRun]) -> None:

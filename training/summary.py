@@ -6,10 +6,12 @@ the committed evaluations: for every env variant of the table (env id plus a lab
 kwargs), ``reference`` (the variant's directory of its bench run, relative to the table:
 its rows' ``reference``, else the table's), ``best_reference`` (``policy``, ``main_metric``,
 ``iqm``, ``ci``, ``success_rate``) among the reference policies there, and ``agents``, one
-per row of the table, each ``{kind, base_policy (residual only), dataset (bc-finetuned only), algo,
-budget_steps, seeds, episodes, success_rate, main_metric, iqm, ci,
-ratio_to_best_reference}``. From-scratch agents are always listed; ``bc-finetuned`` and
-``residual`` rows are reference-assisted additions, labelled by their ``kind``.
+per row of the table, each ``{kind, base_policy (residual only), dataset (bc-finetuned
+only), algo, budget_steps, seeds, episodes, success_rate, main_metric, iqm, ci,
+ratio_to_best_reference, goal}`` (``goal`` where the row has one: ``training.goals``, with
+``met`` and, for each clause not met, the measured figure). From-scratch agents are always
+listed; ``bc-finetuned`` and ``residual`` rows are reference-assisted additions, labelled by
+their ``kind``.
 
 The numbers are those of ``sc-baselines report`` (``baselines.evaluation.report``): the
 same groups (``baselines.evaluation.comparison``: an agent's units are its training seeds, a
@@ -44,6 +46,7 @@ from baselines.evaluation.comparison import (
 )
 from baselines.evaluation.stats import DEFAULT_RESAMPLES, two_stage_bootstrap_ci
 from sc_envs.registry import MainMetric
+from training.goals import check_goal
 
 __all__ = ["group_estimate", "markdown_table", "oriented_ratio", "variant_summary",
            "write_summary"]
@@ -101,17 +104,21 @@ def variant_summary(references: list[PolicyGroup], agents: list[tuple[dict, Poli
     rows = []
     for described, group in agents:
         entry = {**described, "main_metric": metric.column}
+        goal = entry.pop("goal", None)
         if group is None:
-            rows.append({**entry, "status": "not evaluated", "seeds": [], "episodes": 0,
-                         "success_rate": None, "iqm": None, "ci": None,
-                         "ratio_to_best_reference": None})
-            continue
-        estimate = group_estimate(group, metric, n_resamples, seed)
-        rows.append({**entry, "status": "evaluated",
-                     "seeds": [_seed_of(u) for u in estimate.pop("units")], **estimate,
-                     "ratio_to_best_reference": oriented_ratio(
-                         estimate["iqm"], best_entry and best_entry["iqm"],
-                         metric.lower_is_better)})
+            row = {**entry, "status": "not evaluated", "seeds": [], "episodes": 0,
+                   "success_rate": None, "iqm": None, "ci": None,
+                   "ratio_to_best_reference": None}
+        else:
+            estimate = group_estimate(group, metric, n_resamples, seed)
+            row = {**entry, "status": "evaluated",
+                   "seeds": [_seed_of(u) for u in estimate.pop("units")], **estimate,
+                   "ratio_to_best_reference": oriented_ratio(
+                       estimate["iqm"], best_entry and best_entry["iqm"],
+                       metric.lower_is_better)}
+        if goal is not None:
+            row["goal"] = check_goal(goal, row, None if group is None else group.rows)
+        rows.append(row)
     return {"main_metric": {"column": metric.column, "lower_is_better": metric.lower_is_better,
                             "successful_only": metric.successful_only},
             "best_reference": best_entry, "agents": rows}
@@ -123,7 +130,8 @@ def _described(row) -> dict:
         out["base_policy"] = row.base_policy
     if row.kind == "bc-finetuned":
         out["dataset"] = row.dataset
-    return {**out, "slug": row.slug, "algo": row.algo, "budget_steps": row.steps}
+    out = {**out, "slug": row.slug, "algo": row.algo, "budget_steps": row.steps}
+    return out if row.goal is None else {**out, "goal": row.goal}
 
 
 def write_summary(table, path, n_resamples: int = DEFAULT_RESAMPLES, seed: int = 0) -> dict:
@@ -181,7 +189,7 @@ def markdown_table(summary: dict) -> str:
     """The README's table of the summary: one line per agent, with its variant's best
     reference and the ratio (> 1 worse)."""
     lines = ["| env variant | agent | budget per seed | seeds | success | main metric IQM "
-             "[95 % CI] | best reference | ratio (> 1 worse) |", "|" + "---|" * 8]
+             "[95 % CI] | best reference | ratio (> 1 worse) | goal |", "|" + "---|" * 9]
     for name, variant in summary["variants"].items():
         metric = variant["main_metric"]
         best = variant["best_reference"]
@@ -197,8 +205,15 @@ def markdown_table(summary: dict) -> str:
                 f"| {name} | {agent['algo']} {label} | {agent['budget_steps'] / 1e6:g}M | "
                 f"{len(agent['seeds'])} | {success} | `{metric['column']}` ({arrow} better) "
                 f"{_interval(agent)} | {shown_best} | "
-                f"{_number(agent['ratio_to_best_reference'], 3)} |")
+                f"{_number(agent['ratio_to_best_reference'], 3)} | {_goal(agent.get('goal'))} |")
     return "\n".join(lines)
+
+
+def _goal(goal: dict | None) -> str:
+    """The table's goal cell: met, or missed with what was measured."""
+    if goal is None:
+        return "–"
+    return "met" if goal["met"] else "missed: " + "; ".join(goal["missed"])
 
 
 def main(argv: list[str] | None = None) -> int:

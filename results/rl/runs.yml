@@ -19,6 +19,8 @@
 # stage as `sc-baselines demos --env <env> --policy <policy> --episodes <episodes> --seed
 # <seed> --out <id> --data-path <datasets_dir>` when missing; a bc-finetuned row's dataset
 # must be listed there or present in datasets_dir (training/pipeline_datasets.py).
+# goal: what the row's agent is judged against in summary.json (training/goals.py), the
+# goals of issue 17 (areostationary's "above the zero policy" is read from the report).
 # Hyperparameters: the TUNED entries of training/hyperparams/ppo.yml (see tuning/).
 reference: ../bench/20261213T015848Z   # reference and baseline policies on the same seeds
 train_dir: train
@@ -38,6 +40,7 @@ runs:
     steps: 1200000
     train_flags: --eval-freq 50000 --eval-episodes 10
     eval_flags: --episodes 10 --seed 0
+    goal: {max_ratio: 1.6, min_success_rate: 1.0}
   - slug: MultiTargetPointing-v0
     env: sc_envs/MultiTargetPointing-v0
     kind: from-scratch
@@ -45,6 +48,7 @@ runs:
     steps: 3600000
     train_flags: --eval-freq 100000 --eval-episodes 1
     eval_flags: --episodes 1 --seed 0
+    goal: {max_ratio: 10}
   - slug: OrbitRaise-v0
     env: sc_envs/OrbitRaise-v0
     kind: from-scratch
@@ -52,6 +56,7 @@ runs:
     steps: 1200000
     train_flags: --eval-freq 50000 --eval-episodes 3
     eval_flags: --episodes 5 --seed 0
+    goal: {max_ratio: 1.02, min_success_rate: 0.93}   # >= 14 of 15
   - slug: areostationary_phasing_v0
     env: areostationary_phasing_v0
     kind: from-scratch
@@ -59,6 +64,7 @@ runs:
     steps: 2000000
     train_flags: --eval-freq 500000 --eval-episodes 1
     eval_flags: --episodes 1 --seed 0
+    goal: {max_mean: {satellite_lost: 0.34}}   # no loss in >= 2 of 3 seeds
   - slug: MultiTargetPointing-v0-bc-scp-lqr
     env: sc_envs/MultiTargetPointing-v0
     variant: MultiTargetPointing-v0
@@ -69,6 +75,7 @@ runs:
     steps: 400000
     train_flags: --eval-freq 50000 --eval-episodes 1 --hyperparams results/rl/bc/ppo_bc.yml
     eval_flags: --episodes 1 --seed 0
+    goal: {max_ratio: 3}
   - slug: Slew-v0-bc-scp-lqr
     env: sc_envs/Slew-v0
     variant: Slew-v0
@@ -80,6 +87,7 @@ runs:
     seeds: [0]
     train_flags: --eval-freq 50000 --eval-episodes 10 --hyperparams results/rl/bc/ppo_bc.yml
     eval_flags: --episodes 10 --seed 0
+    goal: {max_ratio: 1.2, min_success_rate: 1.0}
   - slug: MultiTargetPointing-v0-mismatch-residual-scp-lqr
     env: sc_envs/MultiTargetPointing-v0
     variant: MultiTargetPointing-v0-mismatch
@@ -92,6 +100,7 @@ runs:
     steps: 1200000
     train_flags: --eval-freq 100000 --eval-episodes 1 --hyperparams results/rl/residual/ppo_residual.yml
     eval_flags: --episodes 1 --seed 0
+    goal: {max_ratio: 0.5, min_mean: {targets_hit: 190}}
   - slug: OrbitRaise-v1
     env: sc_envs/OrbitRaise-v1
     reference: ../bench/orbit-raise-v1/bench
@@ -100,6 +109,7 @@ runs:
     steps: 1200000
     train_flags: --eval-freq 50000 --eval-episodes 3
     eval_flags: --episodes 5 --seed 0
+    goal: {max_ratio: 1.02, min_success_rate: 0.93}   # OrbitRaise-v0's
   - slug: MultiTargetPointing-v1
     env: sc_envs/MultiTargetPointing-v1
     reference: ../bench/multi-target-pointing-v1
@@ -108,3 +118,4 @@ runs:
     steps: 1500000
     train_flags: --eval-freq 100000 --eval-episodes 1
     eval_flags: --episodes 1 --seed 0
+    goal: {max_ratio: 10}   # MultiTargetPointing-v0's

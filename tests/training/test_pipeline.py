@@ -143,6 +143,8 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys):
     (("steps: 256", "steps: 1e3"), [], "'steps' must be an integer"),
     (("algo: ppo", "algo: ppo\n    colour: red"), [], "unknown keys ['colour']"),
     (("reference: ref", "refrence: ref"), [], "unknown keys ['refrence']"),
+    (("algo: ppo", "algo: ppo\n    goal: {max_ratio: -1}"), [], "goal: 'max_ratio' must be > 0"),
+    (("algo: ppo", "algo: ppo\n    goal: {ratio: 2}"), [], "goal: unknown key(s) 'ratio'"),
 ])
 def test_bad_flags_and_tables_exit_2_in_one_line_before_any_work(tmp_path, capsys, edit,
                                                                  flags, fragment):

@@ -136,3 +136,28 @@ def test_markdown_table_has_one_line_per_agent(regenerated, capsys):
     assert main([str(COMMITTED)]) == 0
     assert capsys.readouterr().out.strip() == table
     assert main([str(REPO / "results" / "rl" / "runs.yml")]) == 2
+
+
+def test_every_goal_is_judged_on_the_agents_own_figures(regenerated):
+    """Each row's goal (runs.yml) is in its agent's entry, ``met`` exactly when no clause is
+    missed, and the ratio and success clauses agree with the entry's own numbers."""
+    goals = {row.slug: row.goal for row in load_table(REPO / "results" / "rl" / "runs.yml").rows}
+    judged = 0
+    for variant in regenerated["variants"].values():
+        for agent in variant["agents"]:
+            goal = agent.get("goal")
+            assert (goal is None) == (goals[agent["slug"]] is None), agent["slug"]
+            if goal is None:
+                continue
+            judged += 1
+            assert {k: v for k, v in goal.items() if k not in ("met", "missed")} == \
+                goals[agent["slug"]]
+            assert goal["met"] == (not goal["missed"])
+            missed = " ".join(goal["missed"])
+            if "max_ratio" in goal and agent["ratio_to_best_reference"] is not None:
+                within = agent["ratio_to_best_reference"] <= goal["max_ratio"]
+                assert within == ("ratio " not in missed), agent["slug"]
+            if "min_success_rate" in goal and agent["success_rate"] is not None:
+                within = agent["success_rate"] >= goal["min_success_rate"]
+                assert within == ("success rate" not in missed), agent["slug"]
+    assert judged >= 4
