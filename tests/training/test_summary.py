@@ -32,8 +32,21 @@ def test_committed_summary_regenerates_from_the_committed_evaluations(regenerate
     assert "NaN" not in COMMITTED.read_text() and "Infinity" not in COMMITTED.read_text()
 
 
-def report_row(env: str, policy: str) -> list[str]:
-    text = (REPO / "results" / "rl" / "report" / f"{env}.md").read_text()
+def report_of(variant: dict) -> Path:
+    """The committed report of a summary variant: the one titled with its env id and, when
+    it has env kwargs, stating them (the report names a variant by its env and kwargs)."""
+    kwargs = json.dumps(variant["env_kwargs"], sort_keys=True) if variant["env_kwargs"] else None
+    for path in sorted((REPO / "results" / "rl" / "report").glob("*.md")):
+        lines = path.read_text().splitlines()
+        stated = next((line[len("Env kwargs: `"):-1] for line in lines[:4]
+                       if line.startswith("Env kwargs: `")), None)
+        if lines[0].endswith(f" ({variant['env']})") and stated == kwargs:
+            return path
+    raise AssertionError(f"no report of {variant['env']} with env kwargs {kwargs}")
+
+
+def report_row(path: Path, policy: str) -> list[str]:
+    text = path.read_text()
     line = next(line for line in text.splitlines() if line.startswith(f"| `{policy}` |"))
     return [cell.strip() for cell in line.strip("|").split("|")]
 
@@ -73,12 +86,13 @@ def test_every_from_scratch_env_keeps_its_from_scratch_agent(regenerated):
 def test_summary_numbers_equal_the_reports(regenerated, env):
     variant = regenerated["variants"][env]
     best = variant["best_reference"]
-    best_row = report_row(env, best["policy"])
+    report = report_of(variant)
+    best_row = report_row(report, best["policy"])
     assert best_row[6] == shown(best) and best_row[7] == "1"
     assert variant["main_metric"]["lower_is_better"] is True  # every committed env's metric
     assert variant["agents"]
     for agent in variant["agents"]:
-        row = report_row(env, report_label(agent))
+        row = report_row(report, report_label(agent))
         assert row[1] == "agent"
         assert row[6] == shown(agent)  # main metric IQM [CI]
         assert row[3] == f"{agent['success_rate']:.2f}"

@@ -31,8 +31,11 @@ def _flag_values(words: list[str], flag: str) -> list[str]:
 
 
 def test_every_env_has_a_committed_report():
-    assert {p.stem for p in REPORTS} == {"Slew-v0", "MultiTargetPointing-v0", "OrbitRaise-v0",
-                                         "areostationary_phasing_v0"}
+    # One per env variant of results/rl/runs.yml, named by the env and its kwargs.
+    assert {p.stem for p in REPORTS} == {
+        "Slew-v0", "MultiTargetPointing-v0", "OrbitRaise-v0", "areostationary_phasing_v0",
+        "MultiTargetPointing-v0-inertia_mismatch=thesis", "OrbitRaise-v1",
+        "MultiTargetPointing-v1"}
 
 
 def test_reports_regenerate_from_their_command(tmp_path, monkeypatch):
@@ -62,5 +65,10 @@ def test_reports_state_training_and_evaluation_commands(report):
     text = report.read_text().split("## Commands", 1)[1]
     training = [line for line in text.splitlines() if line.startswith("python -m training.train")]
     evaluations = [line for line in text.splitlines() if line.startswith("sc-baselines evaluate")]
-    assert len(training) >= 3  # three training seeds, each started at least once
-    assert sum("--policy sb3:" in line for line in evaluations) == 3
+    # The agents' training seeds (their units in the policy table), each trained (started
+    # at least once) and evaluated once.
+    units = sum(int(line.split("|")[3].split("/")[0]) for line in report.read_text().splitlines()
+                if line.startswith("| `sb3:") and line.split("|")[2].strip() == "agent")
+    assert units >= 3
+    assert len(training) >= units
+    assert sum("--policy sb3:" in line for line in evaluations) == units

@@ -1,0 +1,77 @@
+env: sc_envs/OrbitRaise-v1
+algo: ppo
+multi_agent: false
+seed: 0
+total_timesteps: 1200000
+env_kwargs: &id001 {}
+eval_env_kwargs: *id001
+hyperparams_file: /work/main/training/hyperparams/ppo.yml
+hyperparams_key: sc_envs/OrbitRaise-v1
+hyperparams:
+  n_envs: 8
+  n_timesteps: 1200000.0
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 1024
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.98
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.Tanh)
+residual: null
+pretrain_bc: null
+resolved:
+  policy: MlpPolicy
+  n_envs: 8
+  algo_kwargs:
+    n_steps: 1024
+    batch_size: 512
+    n_epochs: 10
+    gamma: 0.995
+    gae_lambda: 0.98
+    learning_rate: LinearSchedule(start=0.0003, end=0.0, end_fraction=1.0)
+    clip_range: 0.2
+    ent_coef: 0.0
+    max_grad_norm: 0.5
+    policy_kwargs:
+      net_arch:
+        pi:
+        - 128
+        - 128
+        vf:
+        - 128
+        - 128
+      activation_fn: torch.nn.modules.activation.Tanh
+  normalize:
+    gamma: 0.995
+  noise: null
+  env_wrapper: []
+args:
+  eval_freq: 50000
+  eval_episodes: 3
+  checkpoint_freq: 50000
+  vec_env: dummy
+  device: auto
+  torch_threads: 1
+runs:
+- started_utc: '2026-12-22T15:19:44+00:00'
+  start_timesteps: 0
+  target_timesteps: 1200000
+  resumed_from: null
+  device: cpu
+  status: done
+  versions:
+    python: 3.11.7
+    torch: 2.13.0+cpu
+    stable_baselines3: 2.9.2
+    gymnasium: 1.4.0
+    numpy: 2.4.6
+    pettingzoo: 1.28.0
+    sc_envs: 0.1.0
+    platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
+  end_timesteps: 1204224
+  ended_utc: '2026-12-22T15:30:03+00:00'
