@@ -191,7 +191,17 @@ def named_paths() -> list[str]:
         words += [line.split()[0] for line in block.splitlines() if line.strip()]
     pattern = re.compile(r"^[\w.-]+(/[\w.<>-]*)*$")
     return sorted({w for w in words if "/" in w and pattern.match(w)
-                   and w.split("/")[0] in tops | {"docs"}})
+                   and w.split("/")[0] in tops | {"docs"} and w not in _ids()})
+
+
+def _ids() -> set[str]:
+    """Names that look like paths and are not: env ids and the runs table's dataset ids."""
+    from sc_envs.registry import env_ids
+    from training.pipeline_table import load_table
+
+    table = load_table(ROOT / "results" / "rl" / "runs.yml")
+    return set(env_ids()) | {d.id for d in table.datasets} | {
+        row.dataset for row in table.rows if row.dataset}
 
 
 def test_named_paths_exist():
