@@ -32,6 +32,7 @@ datasets_dir: demos
 datasets:
   - {id: sc_envs/pointing-scp-lqr-v0, env: sc_envs/MultiTargetPointing-v0, policy: scp-lqr, episodes: 1, seed: 0}
   - {id: sc_envs/slew-scp-lqr-v0, env: sc_envs/Slew-v0, policy: scp-lqr, episodes: 30, seed: 0}
+  - {id: sc_envs/slew-eigenaxis-pd-v0, env: sc_envs/Slew-v0, policy: eigenaxis-pd, episodes: 30, seed: 0}
 runs:
   - slug: Slew-v0
     env: sc_envs/Slew-v0
@@ -85,6 +86,17 @@ runs:
     algo: ppo
     steps: 600000
     seeds: [0]
+    train_flags: --eval-freq 50000 --eval-episodes 10 --hyperparams results/rl/bc/ppo_bc.yml
+    eval_flags: --episodes 10 --seed 0
+    goal: {max_ratio: 1.2, min_success_rate: 1.0}
+  - slug: Slew-v0-bc-eigenaxis-pd
+    env: sc_envs/Slew-v0
+    variant: Slew-v0
+    reference_run: Slew-v0
+    kind: bc-finetuned
+    dataset: sc_envs/slew-eigenaxis-pd-v0
+    algo: ppo
+    steps: 600000
     train_flags: --eval-freq 50000 --eval-episodes 10 --hyperparams results/rl/bc/ppo_bc.yml
     eval_flags: --episodes 10 --seed 0
     goal: {max_ratio: 1.2, min_success_rate: 1.0}
