@@ -127,7 +127,7 @@ runs:
     reference: ../bench/multi-target-pointing-v1
     kind: from-scratch
     algo: ppo
-    steps: 1500000
+    steps: 2500000
     train_flags: --eval-freq 100000 --eval-episodes 1
     eval_flags: --episodes 1 --seed 0
     goal: {max_ratio: 10}   # MultiTargetPointing-v0's

@@ -2,9 +2,9 @@ env: sc_envs/MultiTargetPointing-v1
 algo: ppo
 multi_agent: false
 seed: 0
-total_timesteps: 1500000
-env_kwargs: &id001 {}
-eval_env_kwargs: *id001
+total_timesteps: 2500000
+env_kwargs: {}
+eval_env_kwargs: {}
 hyperparams_file: /work/main/training/hyperparams/ppo.yml
 hyperparams_key: sc_envs/MultiTargetPointing-v1
 hyperparams:
@@ -80,3 +80,20 @@ runs:
     platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
   end_timesteps: 1503232
   ended_utc: '2026-12-22T16:02:23+00:00'
+- started_utc: '2026-12-22T17:03:45+00:00'
+  start_timesteps: 1503232
+  target_timesteps: 2500000
+  resumed_from: results/rl/train/MultiTargetPointing-v1/ppo-seed0/checkpoints/rl_model_1503232_steps.zip
+  device: cpu
+  status: done
+  versions:
+    python: 3.11.7
+    torch: 2.13.0+cpu
+    stable_baselines3: 2.9.2
+    gymnasium: 1.4.0
+    numpy: 2.4.6
+    pettingzoo: 1.28.0
+    sc_envs: 0.1.0
+    platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
+  end_timesteps: 2502656
+  ended_utc: '2026-12-22T17:12:38+00:00'
