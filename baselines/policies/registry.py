@@ -29,6 +29,7 @@ arguments) raise ``baselines.common.errors.UsageError``, a ``ValueError``, with 
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.util
 from collections.abc import Callable
@@ -123,18 +124,6 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
                                    ("sc_envs.envs.multi_target_pointing.env",)),
     ("zero", POINTING): _Factory(f"{_H}:ZeroPolicy", (),
                                  ("sc_envs.envs.multi_target_pointing.env",)),
-    ("scp-openloop", POINTING_V1): _Factory(f"{_S}:PointingSCPPolicy", (("track", False),),
-                                            ("sc_envs.envs.multi_target_pointing.env_v1",
-                                             "baselines.ocp.pointing.solve")),
-    ("scp-lqr", POINTING_V1): _Factory(f"{_S}:PointingSCPPolicy", (("track", True),),
-                                       ("sc_envs.envs.multi_target_pointing.env_v1",
-                                        "baselines.ocp.pointing.solve")),
-    ("eigenaxis-pd", POINTING_V1): _Factory(f"{_H}:EigenaxisPD", (),
-                                            ("sc_envs.envs.multi_target_pointing.env_v1",)),
-    ("random", POINTING_V1): _Factory(f"{_H}:RandomPolicy", (),
-                                      ("sc_envs.envs.multi_target_pointing.env_v1",)),
-    ("zero", POINTING_V1): _Factory(f"{_H}:ZeroPolicy", (),
-                                    ("sc_envs.envs.multi_target_pointing.env_v1",)),
     ("passivity", PHASING): _Factory("baselines.policies.passivity:PassivityController", (),
                                      ("baselines.policies.passivity",
                                       "sc_envs.areostationary_phasing_v0")),
@@ -150,6 +139,13 @@ _FACTORIES: dict[tuple[str, str], _Factory] = {
 #: OrbitRaise-v1 (v0 with the goal monitored at every sub-step) has v0's policies, the same way.
 _FACTORIES.update({(name, ORBIT_RAISE_V1): factory for (name, env), factory in
                    list(_FACTORIES.items()) if env == ORBIT_RAISE})
+_POINTING_ENV, _POINTING_V1_ENV = ("sc_envs.envs.multi_target_pointing.env",
+                                   "sc_envs.envs.multi_target_pointing.env_v1")
+#: MultiTargetPointing-v1 (v0's task, more observed) has v0's policies, requiring its own env.
+_FACTORIES.update({
+    (name, POINTING_V1): dataclasses.replace(factory, requires=tuple(
+        _POINTING_V1_ENV if m == _POINTING_ENV else m for m in factory.requires))
+    for (name, env), factory in list(_FACTORIES.items()) if env == POINTING})
 
 
 def resolve_env_id(env_id: str) -> str:
